@@ -1,0 +1,203 @@
+"""RSGP — the Reversible Single Growth Point algorithm (thesis Algorithms 1–4, SEMANTICS.md §3).
+
+Given a target tree, produce construction rules along a depth-first traversal from a leaf,
+communication rules that walk the growth point back to the branch node that still has
+unattached children, the exact reversal of every forward rule but the last, and FRR weights.
+Everything is linear in the number of modules and iterative (deep trees do not recurse).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ggc.diagnostics import Span
+from ggc.dsl.lower import Edge, TargetTree
+from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
+
+__all__ = ["DEFAULT_FRR", "compile_tree", "default_start", "growth_plan", "label_of"]
+
+#: The thesis's sample run (Fig. 5.2) uses FRR 6; so does ggc unless told otherwise.
+DEFAULT_FRR = 6
+
+
+def label_of(module: str, k: int) -> str:
+    """The k-th label (k ≥ 1) a module takes during assembly: readable and never ``A``."""
+    return f"{module}:{k}"
+
+
+def _bfs(adj: Sequence[Sequence[int]], src: int) -> list[int]:
+    dist = [-1] * len(adj)
+    dist[src] = 0
+    queue = [src]
+    for x in queue:
+        dx = dist[x] + 1
+        for y in adj[x]:
+            if dist[y] < 0:
+                dist[y] = dx
+                queue.append(y)
+    return dist
+
+
+def _index_adjacency(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> list[list[int]]:
+    index = {n: i for i, n in enumerate(nodes)}
+    adj: list[list[int]] = [[] for _ in nodes]
+    for u, v in edges:
+        adj[index[u]].append(index[v])
+        adj[index[v]].append(index[u])
+    return adj
+
+
+def default_start(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> str:
+    """The start leaf that minimises communication rules: an end of a longest path.
+
+    RSGP never walks back along the path from the start to the last attached leaf, so the
+    communication rules number ``|V| - 1 - ecc(start)``; the minimum is at a diameter end.
+    In a tree ``ecc(v) = max(d(v, a), d(v, b))`` for the ends a, b of any one diameter, which
+    finds every diameter end in linear time. Ties go to the module declared first.
+    """
+    adj = _index_adjacency(nodes, edges)
+    d0 = _bfs(adj, 0)
+    a = max(range(len(nodes)), key=lambda i: (d0[i], -i))
+    da = _bfs(adj, a)
+    b = max(range(len(nodes)), key=lambda i: (da[i], -i))
+    db = _bfs(adj, b)
+    diameter = da[b]
+    for i in range(len(nodes)):
+        if len(adj[i]) == 1 and max(da[i], db[i]) == diameter:
+            return nodes[i]
+    raise AssertionError("a tree with two or more modules has a diameter end")  # pragma: no cover
+
+
+def growth_plan(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
+                start: str) -> list[tuple[str, int, int]]:
+    """The RSGP growth order as a list of steps ``(kind, a, b)`` over node indices.
+
+    ``("construct", x, y)`` attaches y to the growth point x; ``("walk-back", y, x)`` moves the
+    growth point from y to its parent x. Children are visited by increasing subtree height
+    (ties: declaration order), so the deepest is last and needs no walk back.
+    """
+    index = {n: i for i, n in enumerate(nodes)}
+    adj = _index_adjacency(nodes, edges)
+    root = index[start]
+    n = len(nodes)
+    parent = [-1] * n
+    order = [root]
+    parent[root] = root
+    for x in order:
+        for y in adj[x]:
+            if parent[y] < 0:
+                parent[y] = x
+                order.append(y)
+    height = [0] * n
+    for x in reversed(order):
+        p = parent[x]
+        if p != x and height[x] + 1 > height[p]:
+            height[p] = height[x] + 1
+    children: list[list[int]] = [[] for _ in range(n)]
+    for x in order[1:]:
+        children[parent[x]].append(x)
+    for ch in children:
+        if len(ch) > 1:
+            ch.sort(key=lambda c: height[c])  # stable: declaration order breaks ties
+    # The final path: from the root, always the last (deepest) child.
+    on_final = [False] * n
+    x = root
+    on_final[x] = True
+    while children[x]:
+        x = children[x][-1]
+        on_final[x] = True
+
+    plan: list[tuple[str, int, int]] = []
+    # Iterative DFS: a stack of (node, next child position).
+    stack: list[list[int]] = [[root, 0]]
+    while stack:
+        frame = stack[-1]
+        x, i = frame
+        if i < len(children[x]):
+            frame[1] = i + 1
+            c = children[x][i]
+            plan.append(("construct", x, c))
+            stack.append([c, 0])
+            continue
+        stack.pop()
+        if stack and not on_final[x]:
+            plan.append(("walk-back", x, parent[x]))
+    return plan
+
+
+def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | None = None,
+                 modules: int | None = None) -> RuleSet:
+    """Compile a checked target tree into its RSGP rule set.
+
+    Parameters
+    ----------
+    tree
+        A target from :func:`ggc.dsl.lower.lower` (a tree with at least two modules).
+    frr
+        The Forward Reaction Rate: weight of every forward rule (reversals weigh 1).
+        Defaults to the target's ``frr`` setting, then :data:`DEFAULT_FRR`.
+    start
+        The leaf growth starts from. Defaults to the ``start`` setting, then
+        :func:`default_start`. The caller has checked that it is a leaf.
+    modules
+        The number of modules in the environment to record (defaults to the setting).
+
+    Returns
+    -------
+    RuleSet
+        Forward rules first, in growth order (ids 1…F; the last one is irreversible), then
+        the reversal of each forward rule but the last, in the same order.
+    """
+    nodes = tree.nodes
+    pairs = [(e.u, e.v) for e in tree.edges]
+    weight = frr if frr is not None else tree.settings.frr if tree.settings.frr is not None else DEFAULT_FRR
+    if start is None:
+        start = tree.settings.start if tree.settings.start is not None else default_start(nodes, pairs)
+    if modules is None:
+        modules = tree.settings.modules
+
+    edge_of: dict[tuple[int, int], Edge] = {}
+    index = {n: i for i, n in enumerate(nodes)}
+    for e in tree.edges:
+        edge_of[(index[e.u], index[e.v])] = e
+        edge_of[(index[e.v], index[e.u])] = e
+
+    def ports_of(a: int, b: int) -> tuple[str | None, str | None]:
+        e = edge_of[(a, b)]
+        return (e.port_u, e.port_v) if e.u == nodes[a] else (e.port_v, e.port_u)
+
+    counter = [0] * len(nodes)
+    current = [FREE_LABEL] * len(nodes)
+
+    def advance(i: int) -> str:
+        counter[i] += 1
+        lab = label_of(nodes[i], counter[i])
+        current[i] = lab
+        return lab
+
+    forward: list[Rule] = []
+    plan = growth_plan(nodes, pairs, start)
+    for step, a, b in plan:
+        e = edge_of[(a, b)]
+        span: Span = e.span
+        lhs = (current[a], current[b])
+        rhs = (advance(a), advance(b))
+        kind = RuleKind.CONSTRUCT if step == "construct" else RuleKind.COMMUNICATE
+        prov = Provenance(Step.CONSTRUCT if step == "construct" else Step.WALK_BACK,
+                          (nodes[a], nodes[b]), span)
+        forward.append(Rule(len(forward) + 1, kind, lhs, rhs, weight, None, False,
+                            ports_of(a, b), prov))
+    last = forward[-1]
+    forward[-1] = Rule(last.id, last.kind, last.lhs, last.rhs, last.weight, None, True,
+                       last.ports, last.provenance)
+    reversals: list[Rule] = []
+    next_id = len(forward) + 1
+    for r in forward[:-1]:
+        kind = RuleKind.DESTROY if r.kind is RuleKind.CONSTRUCT else RuleKind.COMMUNICATE
+        assert r.provenance.edge is not None
+        reversals.append(Rule(next_id, kind, r.rhs, r.lhs, 1, r.id, False, r.ports,
+                              Provenance(Step.REVERSAL, r.provenance.edge, r.provenance.span)))
+        next_id += 1
+    edge_ports = tuple((e.port_u, e.port_v) for e in tree.edges)
+    target = Target(tree.name, tuple(nodes), tuple(pairs), edge_ports, tuple(current))
+    return RuleSet(target, tuple(forward) + tuple(reversals), FREE_LABEL, weight, modules, start)

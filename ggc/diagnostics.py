@@ -1,0 +1,115 @@
+"""Located diagnostics: the one way ggc tells a user what is wrong with their input.
+
+A :class:`Diagnostic` is data (where, what, a stable kebab-case code, optional notes); it is
+rendered as ``file:line:col: error: message [code]`` followed by the source line and a caret.
+:class:`GgcError` carries one or more diagnostics and is raised for anything the *user* caused.
+Anything else that escapes is ours: the CLI reports it as an internal error, asking for a bug report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["Span", "Diagnostic", "GgcError", "SourceFile", "render", "BUG_REPORT_URL"]
+
+BUG_REPORT_URL = "https://github.com/ggc-robotics/ggc/issues"
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """A source range: 1-based line and column, end column exclusive (lark's convention)."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+    def to_json(self) -> list[int]:
+        """The compact form written into rules.json provenance: ``[line, col, end_line, end_col]``."""
+        return [self.line, self.column, self.end_line, self.end_column]
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """One finding about the user's input."""
+
+    message: str
+    code: str
+    span: Span | None = None
+    #: For a file that has no location (missing file, bad encoding): the path to name.
+    path: str | None = None
+    severity: str = "error"
+    #: Secondary messages, each optionally located (e.g. "the other use is here").
+    notes: tuple[tuple[str, Span | None], ...] = field(default_factory=tuple)
+    #: A line of advice on how to fix it.
+    hint: str | None = None
+
+
+class SourceFile:
+    """The text of an input file, kept so that diagnostics can quote the offending line."""
+
+    __slots__ = ("path", "text", "_lines")
+
+    def __init__(self, path: str, text: str) -> None:
+        self.path = path
+        self.text = text
+        self._lines: list[str] | None = None
+
+    def line(self, number: int) -> str | None:
+        if self._lines is None:
+            self._lines = self.text.splitlines()
+        if 1 <= number <= len(self._lines):
+            return self._lines[number - 1]
+        return None
+
+
+class GgcError(Exception):
+    """Raised for input the user can fix. Carries every diagnostic found, in source order."""
+
+    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int = 1) -> None:
+        diags = [diagnostics] if isinstance(diagnostics, Diagnostic) else list(diagnostics)
+        if not diags:
+            raise ValueError("GgcError needs at least one diagnostic")
+        super().__init__(diags[0].message)
+        self.diagnostics = diags
+        self.exit_code = exit_code
+
+
+def _location(span: Span | None, path: str | None) -> str:
+    if span is not None:
+        return str(span)
+    return path or "ggc"
+
+
+def _quote(source: SourceFile | None, span: Span | None) -> list[str]:
+    if source is None or span is None or span.file != source.path:
+        return []
+    text = source.line(span.line)
+    if text is None:
+        return []
+    text = text.expandtabs(1)  # one column per character, so the caret lines up
+    start = max(span.column - 1, 0)
+    if span.end_line == span.line:
+        width = max(span.end_column - span.column, 1)
+    else:
+        width = max(len(text) - start, 1)
+    return ["    " + text, "    " + " " * start + "^" + "~" * (width - 1)]
+
+
+def render(diagnostic: Diagnostic, source: SourceFile | None = None) -> str:
+    """Render a diagnostic as compilers do: location, severity, message, code, quoted source."""
+    lines = [
+        f"{_location(diagnostic.span, diagnostic.path)}: {diagnostic.severity}: "
+        f"{diagnostic.message} [{diagnostic.code}]"
+    ]
+    lines += _quote(source, diagnostic.span)
+    for note, span in diagnostic.notes:
+        lines.append(f"{_location(span, diagnostic.path) if span else diagnostic.path or 'ggc'}: note: {note}")
+        lines += _quote(source, span)
+    if diagnostic.hint:
+        lines.append(f"    hint: {diagnostic.hint}")
+    return "\n".join(lines)

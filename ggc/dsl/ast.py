@@ -1,0 +1,132 @@
+"""The located AST of a .gg file: frozen nodes, each with the span it was written at."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Union
+
+from ggc.diagnostics import Span
+
+__all__ = [
+    "Name",
+    "Port",
+    "ModuleRef",
+    "RangeRef",
+    "InstanceRef",
+    "Element",
+    "Chain",
+    "Setting",
+    "Statement",
+    "Param",
+    "Target",
+    "Part",
+    "Definition",
+    "File",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Name:
+    text: str
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Port:
+    name: Name
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Bound:
+    """A range bound or part argument: an integer literal or a parameter name."""
+
+    value: int | Name
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class ModuleRef:
+    """``a`` or ``a.E``."""
+
+    name: Name
+    port: Port | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class RangeRef:
+    """``s[1..n]``: the chain ``s1 -- s2 -- … -- sn``."""
+
+    stem: Name
+    low: Bound
+    high: Bound
+    port: Port | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class InstanceRef:
+    """``l1:leg(3)``: a fresh copy of part ``leg`` named ``l1_*``; stands for the part's root."""
+
+    instance: Name
+    part: Name
+    args: tuple[Bound, ...]
+    port: Port | None
+    span: Span
+
+
+Element = Union[ModuleRef, RangeRef, InstanceRef]
+
+
+@dataclass(frozen=True, slots=True)
+class Chain:
+    """``e1 -- e2 -- …``: one edge per ``--``; a chain of one element just declares it."""
+
+    elements: tuple[Element, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Setting:
+    """``frr = 6``, ``modules = 23``, ``start = h``."""
+
+    key: Name
+    value: float | int | Name
+    value_span: Span
+    span: Span
+
+
+Statement = Union[Chain, Setting]
+
+
+@dataclass(frozen=True, slots=True)
+class Param:
+    name: Name
+    default: int | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Target:
+    name: Name
+    body: tuple[Statement, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Part:
+    name: Name
+    params: tuple[Param, ...]
+    body: tuple[Statement, ...]
+    span: Span
+
+
+Definition = Union[Target, Part]
+
+
+@dataclass(frozen=True, slots=True)
+class File:
+    path: str
+    definitions: tuple[Definition, ...]
+    span: Span

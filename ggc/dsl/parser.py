@@ -1,0 +1,292 @@
+"""Parse .gg text into the located AST (:mod:`ggc.dsl.ast`).
+
+Parsing is two passes, as lark recommends: lark builds its parse tree with positions
+(``propagate_positions=True``), then :func:`_build` walks it into frozen AST nodes. Every lark
+error becomes a located :class:`~ggc.diagnostics.GgcError` that says what was expected.
+"""
+
+from __future__ import annotations
+
+import functools
+from importlib import resources
+from pathlib import Path
+
+import lark
+from lark import Lark, Token, Tree
+
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile, Span
+from ggc.dsl import ast
+
+__all__ = ["parse_text", "parse_file", "read_source", "grammar_text"]
+
+
+def grammar_text() -> str:
+    """The lark grammar of the .gg language (shipped as package data)."""
+    return resources.files("ggc.dsl").joinpath("ggc.lark").read_text(encoding="utf-8")
+
+
+@functools.lru_cache(maxsize=1)
+def _parser() -> Lark:
+    return Lark(
+        grammar_text(),
+        parser="lalr",
+        lexer="contextual",
+        propagate_positions=True,
+        maybe_placeholders=False,
+    )
+
+
+def read_source(path: str) -> SourceFile:
+    """Read a .gg file as UTF-8 text, or raise a located error saying why it cannot be read."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise GgcError(
+            Diagnostic(f"no such file: '{path}'", "file-not-found", path=path,
+                       hint="check the path; .gg files are plain text")
+        ) from None
+    except IsADirectoryError:
+        raise GgcError(Diagnostic(f"'{path}' is a directory, not a .gg file", "file-not-found",
+                                  path=path)) from None
+    except OSError as exc:
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror}", "file-unreadable",
+                                  path=path)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise GgcError(
+            Diagnostic(
+                f"file is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
+                "not-utf8",
+                span=Span(path, line, column, line, column + 1),
+                hint="save the file as UTF-8",
+            )
+        ) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    if "\x00" in text:
+        offset = text.index("\x00")
+        line = text.count("\n", 0, offset) + 1
+        column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+        raise GgcError(Diagnostic("file is not text (it contains a NUL byte)", "not-utf8",
+                                  span=Span(path, line, column, line, column + 1)))
+    return SourceFile(path, text)
+
+
+def parse_file(path: str) -> tuple[SourceFile, ast.File]:
+    """Read and parse a .gg file."""
+    source = read_source(path)
+    return source, parse_text(source.text, path)
+
+
+# How lark's terminal names read to a user.
+_TERMINAL_WORDS = {
+    "NAME": "a name",
+    "INT": "a whole number",
+    "SIGNED_NUMBER": "a number",
+    "_NL": "a newline",
+    "$END": "the end of the file",
+}
+
+
+def _describe_terminal(name: str) -> str:
+    if name in _TERMINAL_WORDS:
+        return _TERMINAL_WORDS[name]
+    try:
+        pattern = _parser().get_terminal(name).pattern
+    except KeyError:
+        return name
+    if isinstance(pattern, lark.lexer.PatternStr):
+        return f"'{pattern.value}'"
+    return name.lower()
+
+
+def _expected(names: set[str] | frozenset[str] | list[str]) -> str:
+    words = sorted({_describe_terminal(n) for n in names}, key=lambda w: (w.startswith("a "), w))
+    if not words:
+        return "something else"
+    if len(words) == 1:
+        return words[0]
+    return ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _found(token: Token) -> str:
+    if token.type == "$END":
+        return "end of file"
+    if token.type == "_NL":
+        return "end of line"
+    return f"'{token}'"
+
+
+def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) -> GgcError:
+    line = getattr(exc, "line", None)
+    column = getattr(exc, "column", None)
+    if not isinstance(line, int) or line < 1:
+        # Unexpected end of input: point just past the last character.
+        lines = text.splitlines() or [""]
+        line, column = len(lines), len(lines[-1]) + 1
+    assert isinstance(column, int)
+    if isinstance(exc, lark.exceptions.UnexpectedCharacters):
+        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else ""
+        message = f"unexpected character {char!r}"
+        allowed = exc.allowed or set()
+        if allowed:
+            message += f"; expected {_expected(allowed)}"
+        span = Span(path, line, column, line, column + 1)
+        hint = "names are [A-Za-z_][A-Za-z0-9_]*; edges are written 'a -- b'"
+        return GgcError(Diagnostic(message, "syntax", span=span, hint=hint))
+    if isinstance(exc, lark.exceptions.UnexpectedToken):
+        token = exc.token
+        expected = exc.expected or set()
+        message = f"unexpected {_found(token)}; expected {_expected(expected)}"
+        width = max(len(str(token)), 1) if token.type not in ("$END", "_NL") else 1
+        span = Span(path, line, column, line, column + width)
+        return GgcError(Diagnostic(message, "syntax", span=span))
+    if isinstance(exc, lark.exceptions.UnexpectedEOF):
+        message = f"unexpected end of the file; expected {_expected(exc.expected)}"
+        return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1)))
+    return GgcError(Diagnostic(str(exc).splitlines()[0], "syntax",
+                               span=Span(path, line, column, line, column + 1)))
+
+
+def parse_text(text: str, path: str = "<string>") -> ast.File:
+    """Parse .gg source text.
+
+    Raises
+    ------
+    GgcError
+        ``empty-file`` when the text holds no definition, ``syntax`` for malformed text.
+    """
+    try:
+        tree = _parser().parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise _syntax_error(exc, text, path) from None
+    builder = _Builder(path)
+    result = builder.file(tree)
+    if not result.definitions:
+        raise GgcError(
+            Diagnostic("the file defines no target", "empty-file",
+                       span=Span(path, 1, 1, 1, 1),
+                       hint="write a target, e.g. 'target snake { a -- b -- c }'")
+        )
+    return result
+
+
+class _Builder:
+    """Walks lark's parse tree into AST nodes (the second pass)."""
+
+    __slots__ = ("path",)
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def span(self, node: Tree | Token) -> Span:
+        if isinstance(node, Token):
+            return Span(self.path, node.line or 1, node.column or 1,
+                        node.end_line or node.line or 1, node.end_column or node.column or 1)
+        meta = node.meta
+        if getattr(meta, "empty", True):
+            return Span(self.path, 1, 1, 1, 1)
+        return Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def name(self, token: Token) -> ast.Name:
+        return ast.Name(str(token), Span(self.path, token.line or 1, token.column or 1,
+                                         token.end_line or 1, token.end_column or 1))
+
+    def file(self, tree: Tree) -> ast.File:
+        defs: list[ast.Definition] = []
+        for child in tree.children:
+            assert isinstance(child, Tree)
+            if child.data == "target":
+                defs.append(self.target(child))
+            else:
+                defs.append(self.part(child))
+        return ast.File(self.path, tuple(defs), self.span(tree))
+
+    def target(self, tree: Tree) -> ast.Target:
+        name_tok, body = tree.children
+        assert isinstance(name_tok, Token) and isinstance(body, Tree)
+        return ast.Target(self.name(name_tok), self.body(body), self.span(tree))
+
+    def part(self, tree: Tree) -> ast.Part:
+        name_tok = tree.children[0]
+        assert isinstance(name_tok, Token)
+        params: tuple[ast.Param, ...] = ()
+        body = tree.children[-1]
+        if len(tree.children) == 3:
+            ptree = tree.children[1]
+            assert isinstance(ptree, Tree)
+            params = tuple(self.param(p) for p in ptree.children if isinstance(p, Tree))
+        assert isinstance(body, Tree)
+        return ast.Part(self.name(name_tok), params, self.body(body), self.span(tree))
+
+    def param(self, tree: Tree) -> ast.Param:
+        name_tok = tree.children[0]
+        assert isinstance(name_tok, Token)
+        default = int(tree.children[1]) if len(tree.children) > 1 else None
+        return ast.Param(self.name(name_tok), default, self.span(tree))
+
+    def body(self, tree: Tree) -> tuple[ast.Statement, ...]:
+        out: list[ast.Statement] = []
+        chain = self.chain
+        for child in tree.children:
+            assert isinstance(child, Tree)
+            if child.data == "chain":
+                out.append(chain(child))
+            else:
+                out.append(self.setting(child))
+        return tuple(out)
+
+    def setting(self, tree: Tree) -> ast.Setting:
+        key_tok, value_tree = tree.children
+        assert isinstance(key_tok, Token) and isinstance(value_tree, Tree)
+        raw = value_tree.children[0]
+        assert isinstance(raw, Token)
+        value: float | int | ast.Name
+        if value_tree.data == "number":
+            text = str(raw)
+            value = int(text) if text.lstrip("+-").isdigit() else float(text)
+        else:
+            value = self.name(raw)
+        return ast.Setting(self.name(key_tok), value, self.span(raw), self.span(tree))
+
+    def chain(self, tree: Tree) -> ast.Chain:
+        elements = tuple(self.element(e) for e in tree.children if isinstance(e, Tree))
+        return ast.Chain(elements, self.span(tree))
+
+    def port(self, children: list[Tree | Token]) -> ast.Port | None:
+        last = children[-1] if children else None
+        if isinstance(last, Tree) and last.data == "port":
+            tok = last.children[0]
+            assert isinstance(tok, Token)
+            return ast.Port(self.name(tok), self.span(last))
+        return None
+
+    def bound(self, tree: Tree) -> ast.Bound:
+        tok = tree.children[0]
+        assert isinstance(tok, Token)
+        if tree.data == "int_bound":
+            return ast.Bound(int(tok), self.span(tok))
+        return ast.Bound(self.name(tok), self.span(tok))
+
+    def element(self, tree: Tree) -> ast.Element:
+        children = tree.children
+        port = self.port(children)
+        span = self.span(tree)
+        if tree.data == "module":
+            tok = children[0]
+            assert isinstance(tok, Token)
+            return ast.ModuleRef(self.name(tok), port, span)
+        if tree.data == "range":
+            stem, low, high = children[0], children[1], children[2]
+            assert isinstance(stem, Token) and isinstance(low, Tree) and isinstance(high, Tree)
+            return ast.RangeRef(self.name(stem), self.bound(low), self.bound(high), port, span)
+        inst, part = children[0], children[1]
+        assert isinstance(inst, Token) and isinstance(part, Token)
+        args: tuple[ast.Bound, ...] = ()
+        if len(children) > 2 and isinstance(children[2], Tree) and children[2].data == "args":
+            args = tuple(self.bound(b) for b in children[2].children if isinstance(b, Tree))
+        return ast.InstanceRef(self.name(inst), self.name(part), args, port, span)

@@ -1,0 +1,51 @@
+"""The front door: .gg file (or rules.json) in, checked RuleSet out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ggc.compile.rsgp import compile_tree
+from ggc.diagnostics import SourceFile
+from ggc.dsl.lower import TargetTree, lower, select_target
+from ggc.dsl.parser import parse_text, read_source
+from ggc.rules.ir import RuleSet
+
+__all__ = ["Compiled", "compile_source", "compile_text", "load_ruleset", "is_rules_file"]
+
+
+@dataclass(frozen=True, slots=True)
+class Compiled:
+    source: SourceFile
+    tree: TargetTree
+    ruleset: RuleSet
+
+
+def compile_text(text: str, path: str = "<string>", target: str | None = None,
+                 frr: float | int | None = None, start: str | None = None) -> Compiled:
+    """Parse, check and compile .gg source text (``GgcError`` on any user mistake)."""
+    source = SourceFile(path, text)
+    file = parse_text(text, path)
+    tree = lower(file, select_target(file, target))
+    return Compiled(source, tree, compile_tree(tree, frr=frr, start=start))
+
+
+def compile_source(path: str, target: str | None = None, frr: float | int | None = None,
+                   start: str | None = None) -> Compiled:
+    """Read and compile a .gg file."""
+    source = read_source(path)
+    return compile_text(source.text, path, target, frr, start)
+
+
+def is_rules_file(path: str) -> bool:
+    """Whether a path names a rules.json (by its ending) rather than a .gg source."""
+    return path.endswith(".json")
+
+
+def load_ruleset(path: str, target: str | None = None, frr: float | int | None = None,
+                 start: str | None = None) -> RuleSet:
+    """A rule set from a .gg file (compiled) or a ggc-rules/1 file (read as it is)."""
+    if is_rules_file(path):
+        from ggc.rules.serial import load
+
+        return load(path)
+    return compile_source(path, target, frr, start).ruleset

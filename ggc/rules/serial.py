@@ -1,0 +1,424 @@
+"""rules.json — format ``ggc-rules/1`` (SEMANTICS.md §6; schema in docs/rules.schema.json).
+
+Writing is deterministic (fixed key order, one rule per line, no timestamps) so that the same
+input and options give byte-identical files. Reading accepts any ggc-rules/1 file — RSGP output,
+hand-written or mutated — and reports every problem at its line and column.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from typing import Any
+
+from ggc import __version__
+from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
+
+__all__ = ["FORMAT", "to_json", "from_json", "load", "write_atomic"]
+
+FORMAT = "ggc-rules/1"
+
+
+def _dump(value: Any) -> str:
+    return json.dumps(value, ensure_ascii=False, separators=(", ", ": "), allow_nan=False)
+
+
+def _number(x: float | int) -> float | int:
+    if isinstance(x, float) and x.is_integer() and abs(x) < 2**53:
+        return int(x)
+    return x
+
+
+def rule_to_dict(r: Rule) -> dict[str, Any]:
+    d: dict[str, Any] = {
+        "id": r.id,
+        "kind": r.kind.value,
+        "lhs": list(r.lhs),
+        "lhs_connected": r.lhs_connected,
+        "rhs": list(r.rhs),
+        "rhs_connected": r.rhs_connected,
+        "weight": _number(r.weight),
+        "reverse_of": r.reverse_of,
+        "irreversible": r.irreversible,
+        "ports": list(r.ports),
+    }
+    p = r.provenance
+    if p.step is not Step.GIVEN:
+        prov: dict[str, Any] = {"step": p.step.value}
+        if p.edge is not None:
+            prov["edge"] = list(p.edge)
+        if p.span is not None:
+            prov["span"] = p.span.to_json()
+        d["provenance"] = prov
+    return d
+
+
+def to_json(rs: RuleSet, source: str | None = None) -> str:
+    """Serialise a rule set. ``source`` (the .gg path as given) is recorded in the file."""
+    t = rs.target
+    counts = {k.value: 0 for k in RuleKind}
+    for r in rs.rules:
+        counts[r.kind.value] += 1
+    out = ["{", f'  "format": {_dump(FORMAT)},', f'  "generator": {_dump("ggc " + __version__)},']
+    if source is not None:
+        out.append(f'  "source": {_dump(source)},')
+    out.append('  "target": {')
+    out.append(f'    "name": {_dump(t.name)},')
+    out.append(f'    "nodes": {_dump(list(t.nodes))},')
+    out.append(f'    "edges": {_dump([list(e) for e in t.edges])},')
+    if any(p != (None, None) for p in t.edge_ports):
+        out.append(f'    "edge_ports": {_dump([list(p) for p in t.edge_ports])},')
+    if t.final_labels is not None:
+        out.append(f'    "final_labels": {_dump(dict(zip(t.nodes, t.final_labels)))},')
+    out.append(f'    "size": {len(t.nodes)}')
+    out.append("  },")
+    out.append(f'  "free_label": {_dump(rs.free_label)},')
+    settings: dict[str, Any] = {"frr": _number(rs.frr)}
+    if rs.modules is not None:
+        settings["modules"] = rs.modules
+    if rs.start is not None:
+        settings["start"] = rs.start
+    out.append(f'  "settings": {_dump(settings)},')
+    out.append(f'  "counts": {_dump(counts)},')
+    if rs.meta:
+        out.append(f'  "meta": {_dump(dict(rs.meta))},')
+    out.append('  "rules": [')
+    dumps = json.JSONEncoder(ensure_ascii=False, separators=(", ", ": "), allow_nan=False).encode
+    lines = ["    " + dumps(rule_to_dict(r)) for r in rs.rules]
+    out.append(",\n".join(lines))
+    out.append("  ]")
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+def write_atomic(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the whole new one."""
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+# --------------------------------------------------------------------------------------------
+# Reading, with locations.
+
+
+def _locate(text: str, path: list[str | int]) -> tuple[int, int]:
+    """1-based (line, column) of the JSON value at ``path`` in ``text`` (best effort)."""
+    pos = _find(text, 0, path)
+    line = text.count("\n", 0, pos) + 1
+    col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+    return line, col
+
+
+def _skip_ws(text: str, i: int) -> int:
+    n = len(text)
+    while i < n and text[i] in " \t\r\n":
+        i += 1
+    return i
+
+
+def _skip_value(text: str, i: int) -> int:
+    i = _skip_ws(text, i)
+    if i >= len(text):
+        return i
+    c = text[i]
+    if c == '"':
+        i += 1
+        while i < len(text) and text[i] != '"':
+            i += 2 if text[i] == "\\" else 1
+        return i + 1
+    if c in "[{":
+        depth = 0
+        while i < len(text):
+            ch = text[i]
+            if ch == '"':
+                i = _skip_value(text, i)
+                continue
+            if ch in "[{":
+                depth += 1
+            elif ch in "]}":
+                depth -= 1
+                if depth == 0:
+                    return i + 1
+            i += 1
+        return i
+    while i < len(text) and text[i] not in ",]} \t\r\n":
+        i += 1
+    return i
+
+
+def _find(text: str, i: int, path: list[str | int]) -> int:
+    i = _skip_ws(text, i)
+    if not path or i >= len(text):
+        return i
+    key, rest = path[0], path[1:]
+    if text[i] == "{" and isinstance(key, str):
+        i += 1
+        while True:
+            i = _skip_ws(text, i)
+            if i >= len(text) or text[i] == "}":
+                return i
+            kstart = i
+            i = _skip_value(text, i)
+            try:
+                k = json.loads(text[kstart:i])
+            except ValueError:
+                return kstart
+            i = _skip_ws(text, i)
+            i = _skip_ws(text, i + 1)  # the colon
+            if k == key:
+                return _find(text, i, rest) if rest else i
+            i = _skip_ws(text, _skip_value(text, i))
+            if i < len(text) and text[i] == ",":
+                i += 1
+    if text[i] == "[" and isinstance(key, int):
+        i += 1
+        for _ in range(key):
+            i = _skip_ws(text, _skip_value(text, i))
+            if i < len(text) and text[i] == ",":
+                i += 1
+        return _find(text, i, rest) if rest else _skip_ws(text, i)
+    return i
+
+
+class _Reader:
+    def __init__(self, text: str, file: str) -> None:
+        self.text = text
+        self.file = file
+        #: The .gg file that provenance spans refer to (the "source" key), if any.
+        self.source = file
+        self.diags: list[Diagnostic] = []
+
+    def error(self, where: list[str | int], message: str, code: str = "bad-rules",
+              hint: str | None = None) -> None:
+        line, col = _locate(self.text, where)
+        pointer = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in where).lstrip(".")
+        self.diags.append(Diagnostic(f"{pointer}: {message}" if pointer else message, code,
+                                     span=Span(self.file, line, col, line, col + 1), hint=hint))
+
+
+def _is_label(x: Any) -> bool:
+    return isinstance(x, str) and x != ""
+
+
+def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
+    """Read a ggc-rules/1 document.
+
+    Raises
+    ------
+    GgcError
+        ``bad-json`` for text that is not JSON, ``bad-rules`` (located at the offending value)
+        for anything that breaks the format.
+    """
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise GgcError(Diagnostic(f"not valid JSON: {exc.msg}", "bad-json",
+                                  span=Span(file, exc.lineno, exc.colno, exc.lineno, exc.colno + 1))) from None
+    rd = _Reader(text, file)
+    if not isinstance(doc, dict):
+        rd.error([], "a rules file is a JSON object")
+        raise GgcError(rd.diags)
+    if isinstance(doc.get("source"), str):
+        rd.source = doc["source"]
+    if doc.get("format") != FORMAT:
+        rd.error(["format"] if "format" in doc else [],
+                 f"unsupported format {doc.get('format')!r}; expected {FORMAT!r}", "bad-format")
+        raise GgcError(rd.diags)
+    free = doc.get("free_label", FREE_LABEL)
+    if not _is_label(free):
+        rd.error(["free_label"], "free_label must be a non-empty string")
+        free = FREE_LABEL
+    target = _read_target(rd, doc.get("target"))
+    rules_doc = doc.get("rules")
+    rules: list[Rule] = []
+    if not isinstance(rules_doc, list) or not rules_doc:
+        rd.error(["rules"] if "rules" in doc else [], "rules must be a non-empty list")
+    else:
+        for i, rdoc in enumerate(rules_doc):
+            rule = _read_rule(rd, i, rdoc)
+            if rule is not None:
+                rules.append(rule)
+    settings = doc.get("settings", {})
+    if not isinstance(settings, dict):
+        rd.error(["settings"], "settings must be an object")
+        settings = {}
+    frr = settings.get("frr", 1)
+    if isinstance(frr, bool) or not isinstance(frr, (int, float)) or not frr > 0 or not math.isfinite(frr):
+        rd.error(["settings", "frr"], "frr must be a positive number")
+        frr = 1
+    modules = settings.get("modules")
+    if modules is not None and (isinstance(modules, bool) or not isinstance(modules, int) or modules < 1):
+        rd.error(["settings", "modules"], "modules must be a positive whole number")
+        modules = None
+    start = settings.get("start")
+    if start is not None and not isinstance(start, str):
+        rd.error(["settings", "start"], "start must be a module name")
+        start = None
+    meta_doc = doc.get("meta", {})
+    meta = tuple(sorted((str(k), str(v)) for k, v in meta_doc.items())) if isinstance(meta_doc, dict) else ()
+    if rd.diags or target is None:
+        raise GgcError(rd.diags)
+    ids = [r.id for r in rules]
+    if len(set(ids)) != len(ids):
+        seen: set[int] = set()
+        for i, r in enumerate(rules):
+            if r.id in seen:
+                rd.error(["rules", i, "id"], f"rule id {r.id} is used twice")
+            seen.add(r.id)
+    known = set(ids)
+    for i, r in enumerate(rules):
+        if r.reverse_of is not None and r.reverse_of not in known:
+            rd.error(["rules", i, "reverse_of"], f"reverse_of names rule {r.reverse_of}, which does not exist")
+    if sum(1 for r in rules if r.irreversible) != 1:
+        rd.error(["rules"], f"exactly one rule must be irreversible "
+                            f"(found {sum(1 for r in rules if r.irreversible)})")
+    if rd.diags:
+        raise GgcError(rd.diags)
+    rules.sort(key=lambda r: r.id)
+    return RuleSet(target, tuple(rules), free, frr, modules, start, meta)
+
+
+def _read_target(rd: _Reader, t: Any) -> Target | None:
+    if not isinstance(t, dict):
+        rd.error(["target"], "target must be an object with name, nodes and edges")
+        return None
+    name = t.get("name")
+    nodes = t.get("nodes")
+    edges = t.get("edges")
+    ok = True
+    if not isinstance(name, str):
+        rd.error(["target", "name"], "target.name must be a string")
+        ok = False
+    if not isinstance(nodes, list) or not all(isinstance(n, str) for n in nodes) or len(set(nodes)) != len(nodes):
+        rd.error(["target", "nodes"], "target.nodes must be a list of distinct module names")
+        return None
+    if not isinstance(edges, list):
+        rd.error(["target", "edges"], "target.edges must be a list of [u, v] pairs")
+        return None
+    names = set(nodes)
+    pairs: list[tuple[str, str]] = []
+    for i, e in enumerate(edges):
+        if (not isinstance(e, list) or len(e) != 2 or e[0] not in names or e[1] not in names
+                or e[0] == e[1]):
+            rd.error(["target", "edges", i], "an edge is a pair of two different module names of target.nodes")
+            ok = False
+        else:
+            pairs.append((e[0], e[1]))
+    ports_doc = t.get("edge_ports", [])
+    edge_ports: list[tuple[str | None, str | None]] = []
+    if ports_doc:
+        if not isinstance(ports_doc, list) or len(ports_doc) != len(edges):
+            rd.error(["target", "edge_ports"], "edge_ports must list one [port, port] pair per edge")
+            ok = False
+        else:
+            for i, p in enumerate(ports_doc):
+                if not isinstance(p, list) or len(p) != 2 or not all(x is None or isinstance(x, str) for x in p):
+                    rd.error(["target", "edge_ports", i], "a port pair is [port or null, port or null]")
+                    ok = False
+                else:
+                    edge_ports.append((p[0], p[1]))
+    finals_doc = t.get("final_labels")
+    finals: tuple[str, ...] | None = None
+    if finals_doc is not None:
+        if not isinstance(finals_doc, dict) or set(finals_doc) != names or not all(
+                _is_label(v) for v in finals_doc.values()):
+            rd.error(["target", "final_labels"], "final_labels maps every module to its final label")
+            ok = False
+        else:
+            finals = tuple(finals_doc[n] for n in nodes)
+    if not ok:
+        return None
+    return Target(str(name), tuple(nodes), tuple(pairs), tuple(edge_ports), finals)
+
+
+def _read_rule(rd: _Reader, i: int, d: Any) -> Rule | None:
+    where: list[str | int] = ["rules", i]
+    if not isinstance(d, dict):
+        rd.error(where, "a rule is a JSON object")
+        return None
+    ok = True
+    rid = d.get("id")
+    if isinstance(rid, bool) or not isinstance(rid, int) or rid < 1:
+        rd.error(where + ["id"], "id must be a positive whole number")
+        ok = False
+    lhs, rhs = d.get("lhs"), d.get("rhs")
+    for key, side in (("lhs", lhs), ("rhs", rhs)):
+        if not isinstance(side, list) or len(side) != 2 or not all(_is_label(x) for x in side):
+            rd.error(where + [key], f"{key} must be a pair of labels (non-empty strings)")
+            ok = False
+    lc, rc = d.get("lhs_connected"), d.get("rhs_connected")
+    if not isinstance(lc, bool) or not isinstance(rc, bool):
+        rd.error(where + ["lhs_connected" if not isinstance(lc, bool) else "rhs_connected"],
+                 "lhs_connected and rhs_connected must be true or false")
+        return None
+    try:
+        kind = RuleKind(d.get("kind"))
+    except ValueError:
+        rd.error(where + ["kind"], f"kind must be construct, destroy or communicate, not {d.get('kind')!r}")
+        return None
+    if kind.connected != (lc, rc):
+        expected = RuleKind.of(lc, rc)
+        rd.error(where + ["kind"], f"kind '{kind.value}' disagrees with the connection flags "
+                                   f"(lhs_connected={str(lc).lower()}, rhs_connected={str(rc).lower()}"
+                                   + (f" make it '{expected.value}')" if expected else ", which no kind has)"))
+        ok = False
+    weight = d.get("weight", 1)
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight > 0 or not math.isfinite(weight):
+        rd.error(where + ["weight"], "weight must be a positive number")
+        ok = False
+    rev = d.get("reverse_of")
+    if rev is not None and (isinstance(rev, bool) or not isinstance(rev, int)):
+        rd.error(where + ["reverse_of"], "reverse_of must be a rule id or null")
+        ok = False
+    irr = d.get("irreversible", False)
+    if not isinstance(irr, bool):
+        rd.error(where + ["irreversible"], "irreversible must be true or false")
+        ok = False
+    ports_doc = d.get("ports", [None, None])
+    if ports_doc is None:
+        ports_doc = [None, None]
+    if not isinstance(ports_doc, list) or len(ports_doc) != 2 or not all(
+            p is None or isinstance(p, str) for p in ports_doc):
+        rd.error(where + ["ports"], "ports must be [port or null, port or null]")
+        ok = False
+    prov = Provenance(Step.GIVEN)
+    pd = d.get("provenance")
+    if isinstance(pd, dict):
+        try:
+            step = Step(pd.get("step", "given"))
+        except ValueError:
+            step = Step.GIVEN
+        edge = pd.get("edge")
+        span = pd.get("span")
+        prov = Provenance(
+            step,
+            (edge[0], edge[1]) if isinstance(edge, list) and len(edge) == 2 and all(isinstance(x, str) for x in edge) else None,
+            Span(rd.source, *span) if isinstance(span, list) and len(span) == 4 and all(
+                isinstance(x, int) and not isinstance(x, bool) for x in span) else None,
+        )
+    if not ok:
+        return None
+    assert isinstance(lhs, list) and isinstance(rhs, list) and isinstance(rid, int)
+    return Rule(rid, kind, (lhs[0], lhs[1]), (rhs[0], rhs[1]), weight, rev, irr,
+                (ports_doc[0], ports_doc[1]), prov)
+
+
+def load(path: str) -> RuleSet:
+    """Read a rules.json file (located errors for unreadable or malformed files)."""
+    from ggc.dsl.parser import read_source
+
+    source = read_source(path)
+    return from_json(source.text, path)
