@@ -8,55 +8,42 @@ error; 70 an internal error (a bug in ggc).
 from __future__ import annotations
 
 import argparse
-import math
+import importlib
 import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
 
 from ggc import __version__
-from ggc.diagnostics import BUG_REPORT_URL, Diagnostic, GgcError, SourceFile, render
+from ggc.cliutil import (
+    EXIT_INTERNAL,
+    EXIT_OK,
+    EXIT_USAGE,
+    ArgParser,
+    UsageError,
+    add_input_options,
+    compile_input,
+    load_input,
+    write_output,
+)
+from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render
 
-__all__ = ["main", "EXIT_OK", "EXIT_INPUT", "EXIT_USAGE", "EXIT_INTERNAL"]
+__all__ = ["main", "entry"]
 
-EXIT_OK = 0
-EXIT_INPUT = 1
-EXIT_USAGE = 2
-EXIT_INTERNAL = 70
-
-
-class _UsageError(Exception):
-    pass
-
-
-def _positive_number(text: str) -> float | int:
-    try:
-        value: float | int = int(text)
-    except ValueError:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not value > 0 or not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a positive number, not {text}")
-    return value
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        sys.stderr.write(f"{self.prog}: error: {message} [usage]\n")
-        raise SystemExit(EXIT_USAGE)
+#: Modules that add subcommands: each has ``register(subparsers)``, which adds its parser(s)
+#: and sets ``func(args, sources) -> int`` as the parser default.
+_COMMAND_MODULES: tuple[str, ...] = (
+)
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="ggc", description=(
+    p = ArgParser(prog="ggc", description=(
         "ggc compiles a target tree written in the .gg language into a reversible graph grammar "
         "(RSGP) that self-assembling modules run, and draws it."),
         epilog="Documentation: docs/ in the ggc repository. Exit status: 0 ok, 1 input error, "
                "2 usage error, 70 internal error.")
     p.add_argument("--version", action="version", version=f"ggc {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgParser)
 
     c = sub.add_parser("compile", help="compile a .gg target into rules.json (RSGP)",
                        description="Compile a .gg target into a ggc-rules/1 rule set with the "
@@ -64,12 +51,7 @@ def _build_parser() -> argparse.ArgumentParser:
     c.add_argument("file", metavar="FILE.gg", help="the target file")
     c.add_argument("-o", "--output", default="-", metavar="OUT",
                    help="where to write rules.json ('-' for stdout, the default)")
-    c.add_argument("--target", metavar="NAME", help="which target of the file to compile")
-    c.add_argument("--frr", type=_positive_number, metavar="M",
-                   help="Forward Reaction Rate: weight of forward rules (overrides the file; default 6)")
-    c.add_argument("--start", metavar="NODE",
-                   help="the leaf growth starts from (overrides the file; default: an end of a "
-                        "longest path, which needs the fewest communication rules)")
+    add_input_options(c)
     c.add_argument("--forward-only", action="store_true",
                    help="drop the reversal rules (as in Klavins et al.'s grammars; for comparison: "
                         "such a rule set can deadlock when modules are scarce)")
@@ -85,83 +67,11 @@ def _build_parser() -> argparse.ArgumentParser:
     d.add_argument("-o", "--output", required=True, metavar="OUT.dot|.svg|.png")
     d.add_argument("--what", choices=("all", "target", "rules"), default="all",
                    help="what to draw (default: all)")
-    d.add_argument("--target", metavar="NAME", help="which target of a .gg file")
-    d.add_argument("--frr", type=_positive_number, metavar="M")
-    d.add_argument("--start", metavar="NODE")
+    add_input_options(d)
     d.set_defaults(func=_cmd_draw)
+    for name in _COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
     return p
-
-
-def _read(path: str) -> SourceFile:
-    from ggc.dsl.parser import read_source
-
-    return read_source(path)
-
-
-def _compile(args: argparse.Namespace, sources: dict[str, SourceFile]):  # type: ignore[no-untyped-def]
-    """Compile args.file with the CLI's overrides; returns the Compiled result."""
-    from ggc.dsl.lower import lower, select_target, start_error
-    from ggc.dsl.parser import parse_text
-    from ggc.compile.rsgp import compile_tree
-    from ggc.pipeline import Compiled
-
-    source = _read(args.file)
-    sources[args.file] = source
-    file = parse_text(source.text, args.file)
-    tree = lower(file, select_target(file, args.target))
-    if args.start is not None:
-        why = start_error(tree, args.start)
-        if why is not None:
-            raise _UsageError(f"--start {args.start}: {why}")
-    return Compiled(source, tree, compile_tree(tree, frr=args.frr, start=args.start))
-
-
-def _load(args: argparse.Namespace, sources: dict[str, SourceFile]):  # type: ignore[no-untyped-def]
-    from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import from_json
-
-    if is_rules_file(args.file):
-        source = _read(args.file)
-        sources[args.file] = source
-        return from_json(source.text, args.file)
-    return _compile(args, sources).ruleset
-
-
-def _write_output(path: str, data: bytes | str) -> None:
-    from ggc.rules.serial import write_atomic
-
-    if path == "-":
-        if isinstance(data, str):
-            sys.stdout.write(data)
-        else:
-            sys.stdout.buffer.write(data)
-        sys.stdout.flush()
-        return
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise GgcError(Diagnostic(f"cannot write '{path}': no such directory '{directory}'",
-                                  "output-unwritable", path=path))
-    try:
-        if isinstance(data, str):
-            write_atomic(path, data)
-        else:
-            import tempfile
-
-            fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
-            try:
-                with os.fdopen(fd, "wb") as fh:
-                    fh.write(data)
-                os.replace(tmp, path)
-            except BaseException:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
-                raise
-    except PermissionError:
-        raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", "output-unwritable",
-                                  path=path)) from None
-    except IsADirectoryError:
-        raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", "output-unwritable",
-                                  path=path)) from None
 
 
 def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
@@ -169,12 +79,12 @@ def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
     from ggc.rules.serial import to_json
 
     if is_rules_file(args.file):
-        raise _UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
-    compiled = _compile(args, sources)
+        raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
+    compiled = compile_input(args, sources)
     rs = compiled.ruleset
     if args.forward_only:
         rs = rs.without_reversals()
-    _write_output(args.output, to_json(rs, args.file))
+    write_output(args.output, to_json(rs, args.file))
     if not args.quiet and args.output != "-":
         counts: dict[str, int] = {}
         for r in rs.rules:
@@ -186,15 +96,16 @@ def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
 
 
 def _cmd_draw(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
-    from ggc.emit.dot import FORMATS, draw, render as render_graph
+    from ggc.emit.dot import FORMATS, draw
+    from ggc.emit.dot import render as render_graph
 
     ext = os.path.splitext(args.output)[1].lstrip(".").lower()
     if ext not in FORMATS:
-        raise _UsageError(f"-o {args.output}: the drawing format comes from the ending, one of "
+        raise UsageError(f"-o {args.output}: the drawing format comes from the ending, one of "
                           + ", ".join("." + f for f in FORMATS))
-    rs = _load(args, sources)
+    rs = load_input(args, sources)
     data = render_graph(draw(rs, args.what), ext)
-    _write_output(args.output, data)
+    write_output(args.output, data)
     return EXIT_OK
 
 
@@ -223,7 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GgcError as exc:
         _report(exc, sources)
         return exc.exit_code
-    except _UsageError as exc:
+    except UsageError as exc:
         sys.stderr.write(f"ggc: error: {exc} [usage]\n")
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 from ggc.diagnostics import Span
 
@@ -76,7 +75,7 @@ class InstanceRef:
     span: Span
 
 
-Element = Union[ModuleRef, RangeRef, InstanceRef]
+Element = ModuleRef | RangeRef | InstanceRef
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,7 +96,7 @@ class Setting:
     span: Span
 
 
-Statement = Union[Chain, Setting]
+Statement = Chain | Setting
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,7 +121,7 @@ class Part:
     span: Span
 
 
-Definition = Union[Target, Part]
+Definition = Target | Part
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,6 +8,7 @@ error becomes a located :class:`~ggc.diagnostics.GgcError` that says what was ex
 from __future__ import annotations
 
 import functools
+from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
 
@@ -104,7 +105,7 @@ def _describe_terminal(name: str) -> str:
     return name.lower()
 
 
-def _expected(names: set[str] | frozenset[str] | list[str]) -> str:
+def _expected(names: Iterable[str]) -> str:
     words = sorted({_describe_terminal(n) for n in names}, key=lambda w: (w.startswith("a "), w))
     if not words:
         return "something else"
@@ -130,7 +131,8 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         line, column = len(lines), len(lines[-1]) + 1
     assert isinstance(column, int)
     if isinstance(exc, lark.exceptions.UnexpectedCharacters):
-        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else ""
+        pos = exc.pos_in_stream if isinstance(exc.pos_in_stream, int) else -1
+        char = text[pos] if 0 <= pos < len(text) else ""
         message = f"unexpected character {char!r}"
         allowed = exc.allowed or set()
         if allowed:
@@ -146,7 +148,7 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         span = Span(path, line, column, line, column + width)
         return GgcError(Diagnostic(message, "syntax", span=span))
     if isinstance(exc, lark.exceptions.UnexpectedEOF):
-        message = f"unexpected end of the file; expected {_expected(exc.expected)}"
+        message = f"unexpected end of file; expected {_expected([str(t) for t in exc.expected])}"
         return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1)))
     return GgcError(Diagnostic(str(exc).splitlines()[0], "syntax",
                                span=Span(path, line, column, line, column + 1)))
@@ -183,7 +185,7 @@ class _Builder:
     def __init__(self, path: str) -> None:
         self.path = path
 
-    def span(self, node: Tree | Token) -> Span:
+    def span(self, node: Tree[Token] | Token) -> Span:
         if isinstance(node, Token):
             return Span(self.path, node.line or 1, node.column or 1,
                         node.end_line or node.line or 1, node.end_column or node.column or 1)
@@ -196,7 +198,7 @@ class _Builder:
         return ast.Name(str(token), Span(self.path, token.line or 1, token.column or 1,
                                          token.end_line or 1, token.end_column or 1))
 
-    def file(self, tree: Tree) -> ast.File:
+    def file(self, tree: Tree[Token]) -> ast.File:
         defs: list[ast.Definition] = []
         for child in tree.children:
             assert isinstance(child, Tree)
@@ -206,12 +208,12 @@ class _Builder:
                 defs.append(self.part(child))
         return ast.File(self.path, tuple(defs), self.span(tree))
 
-    def target(self, tree: Tree) -> ast.Target:
+    def target(self, tree: Tree[Token]) -> ast.Target:
         name_tok, body = tree.children
         assert isinstance(name_tok, Token) and isinstance(body, Tree)
         return ast.Target(self.name(name_tok), self.body(body), self.span(tree))
 
-    def part(self, tree: Tree) -> ast.Part:
+    def part(self, tree: Tree[Token]) -> ast.Part:
         name_tok = tree.children[0]
         assert isinstance(name_tok, Token)
         params: tuple[ast.Param, ...] = ()
@@ -223,13 +225,13 @@ class _Builder:
         assert isinstance(body, Tree)
         return ast.Part(self.name(name_tok), params, self.body(body), self.span(tree))
 
-    def param(self, tree: Tree) -> ast.Param:
+    def param(self, tree: Tree[Token]) -> ast.Param:
         name_tok = tree.children[0]
         assert isinstance(name_tok, Token)
-        default = int(tree.children[1]) if len(tree.children) > 1 else None
+        default = int(str(tree.children[1])) if len(tree.children) > 1 else None
         return ast.Param(self.name(name_tok), default, self.span(tree))
 
-    def body(self, tree: Tree) -> tuple[ast.Statement, ...]:
+    def body(self, tree: Tree[Token]) -> tuple[ast.Statement, ...]:
         out: list[ast.Statement] = []
         chain = self.chain
         for child in tree.children:
@@ -240,7 +242,7 @@ class _Builder:
                 out.append(self.setting(child))
         return tuple(out)
 
-    def setting(self, tree: Tree) -> ast.Setting:
+    def setting(self, tree: Tree[Token]) -> ast.Setting:
         key_tok, value_tree = tree.children
         assert isinstance(key_tok, Token) and isinstance(value_tree, Tree)
         raw = value_tree.children[0]
@@ -253,11 +255,11 @@ class _Builder:
             value = self.name(raw)
         return ast.Setting(self.name(key_tok), value, self.span(raw), self.span(tree))
 
-    def chain(self, tree: Tree) -> ast.Chain:
+    def chain(self, tree: Tree[Token]) -> ast.Chain:
         elements = tuple(self.element(e) for e in tree.children if isinstance(e, Tree))
         return ast.Chain(elements, self.span(tree))
 
-    def port(self, children: list[Tree | Token]) -> ast.Port | None:
+    def port(self, children: list[Tree[Token] | Token]) -> ast.Port | None:
         last = children[-1] if children else None
         if isinstance(last, Tree) and last.data == "port":
             tok = last.children[0]
@@ -265,14 +267,14 @@ class _Builder:
             return ast.Port(self.name(tok), self.span(last))
         return None
 
-    def bound(self, tree: Tree) -> ast.Bound:
+    def bound(self, tree: Tree[Token]) -> ast.Bound:
         tok = tree.children[0]
         assert isinstance(tok, Token)
         if tree.data == "int_bound":
             return ast.Bound(int(tok), self.span(tok))
         return ast.Bound(self.name(tok), self.span(tok))
 
-    def element(self, tree: Tree) -> ast.Element:
+    def element(self, tree: Tree[Token]) -> ast.Element:
         children = tree.children
         port = self.port(children)
         span = self.span(tree)

@@ -129,8 +129,7 @@ def render(graph: graphviz.Graph, fmt: str) -> bytes:
     if fmt == "dot":
         return graph.source.encode("utf-8")
     try:
-        data: bytes = graph.pipe(format=fmt, quiet=True)
-        return data
+        return bytes(graph.pipe(format=fmt, quiet=True))
     except graphviz.ExecutableNotFound:
         raise GgcError(Diagnostic(
             f"drawing .{fmt} needs Graphviz's 'dot' program, which is not installed",

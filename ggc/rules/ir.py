@@ -43,7 +43,7 @@ class RuleKind(str, enum.Enum):
         return _KIND_FLAGS[self]
 
     @staticmethod
-    def of(lhs_connected: bool, rhs_connected: bool) -> "RuleKind | None":
+    def of(lhs_connected: bool, rhs_connected: bool) -> RuleKind | None:
         """The kind with these connection flags (None: ``X Y => X' Y'``, which is no kind)."""
         for kind, flags in _KIND_FLAGS.items():
             if flags == (lhs_connected, rhs_connected):
@@ -106,7 +106,7 @@ class Rule:
         """Forward rules propel assembly: every rule that is not a reversal."""
         return self.reverse_of is None
 
-    def mirrored(self) -> "Rule":
+    def mirrored(self) -> Rule:
         """The same relation written the other way round."""
         return Rule(self.id, self.kind, (self.lhs[1], self.lhs[0]), (self.rhs[1], self.rhs[0]),
                     self.weight, self.reverse_of, self.irreversible,
@@ -191,7 +191,14 @@ class RuleSet:
         finals = [r for r in self.rules if r.irreversible]
         return finals[0] if len(finals) == 1 else None
 
-    def without_reversals(self) -> "RuleSet":
+    def reweighed(self, frr: float | int) -> RuleSet:
+        """The same rules with FRR = ``frr``: forward rules weigh ``frr``, reversals 1."""
+        rules = tuple(
+            Rule(r.id, r.kind, r.lhs, r.rhs, frr if r.reverse_of is None else 1, r.reverse_of,
+                 r.irreversible, r.ports, r.provenance) for r in self.rules)
+        return RuleSet(self.target, rules, self.free_label, frr, self.modules, self.start, self.meta)
+
+    def without_reversals(self) -> RuleSet:
         """The forward-only variant (reversals dropped, as in Klavins et al.'s grammars)."""
         kept = [r for r in self.rules if r.reverse_of is None]
         renumber = {r.id: i + 1 for i, r in enumerate(kept)}

@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from typing import Any
 
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
-__all__ = ["FORMAT", "to_json", "from_json", "load", "write_atomic"]
+__all__ = ["FORMAT", "to_json", "from_json", "load", "rule_to_dict"]
 
 FORMAT = "ggc-rules/1"
 
@@ -92,22 +90,6 @@ def to_json(rs: RuleSet, source: str | None = None) -> str:
     out.append("  ]")
     out.append("}")
     return "\n".join(out) + "\n"
-
-
-def write_atomic(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one."""
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 # --------------------------------------------------------------------------------------------

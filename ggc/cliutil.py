@@ -1,0 +1,152 @@
+"""What every ggc subcommand shares: exit codes, argument types, reading a .gg or rules.json
+input with the CLI's overrides, and writing an output file atomically.
+
+A subcommand module exposes ``register(subparsers)``; its ``func(args, sources) -> int`` raises
+:class:`~ggc.diagnostics.GgcError` for bad input and :class:`UsageError` for bad usage. ``sources``
+collects every file read, so that ``ggc.cli`` can quote the offending line of a diagnostic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile
+from ggc.pipeline import Compiled
+from ggc.rules.ir import RuleSet
+
+__all__ = [
+    "EXIT_OK",
+    "EXIT_INPUT",
+    "EXIT_USAGE",
+    "EXIT_INTERNAL",
+    "UsageError",
+    "ArgParser",
+    "positive_number",
+    "add_input_options",
+    "compile_input",
+    "load_input",
+    "write_output",
+]
+
+EXIT_OK = 0
+EXIT_INPUT = 1
+EXIT_USAGE = 2
+EXIT_INTERNAL = 70
+
+
+class UsageError(Exception):
+    """The command line is wrong (exit 2). The message says what to do instead."""
+
+
+class ArgParser(argparse.ArgumentParser):
+    """argparse with ggc's usage-error format (``… [usage]``, exit 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"{self.prog}: error: {message} [usage]\n")
+        raise SystemExit(EXIT_USAGE)
+
+
+def positive_number(text: str) -> float | int:
+    """argparse type: a positive finite number, kept an int when written as one."""
+    try:
+        value: float | int = int(text)
+    except ValueError:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not value > 0 or not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text}")
+    return value
+
+
+def add_input_options(p: argparse.ArgumentParser, frr: bool = True) -> None:
+    """The options that pick and adjust a .gg target: --target, --frr, --start."""
+    p.add_argument("--target", metavar="NAME", help="which target of a .gg file (default: its only one)")
+    if frr:
+        p.add_argument("--frr", type=positive_number, metavar="M",
+                       help="Forward Reaction Rate: weight of forward rules (overrides the file; default 6)")
+    p.add_argument("--start", metavar="NODE",
+                   help="the leaf growth starts from (overrides the file; default: an end of a "
+                        "longest path, which needs the fewest communication rules)")
+
+
+def _read(path: str) -> SourceFile:
+    from ggc.dsl.parser import read_source
+
+    return read_source(path)
+
+
+def compile_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> Compiled:
+    """Compile ``args.file`` (a .gg) with ``args.target``/``frr``/``start`` as overrides."""
+    from ggc.compile.rsgp import compile_tree
+    from ggc.dsl.lower import lower, select_target, start_error
+    from ggc.dsl.parser import parse_text
+
+    source = _read(args.file)
+    sources[args.file] = source
+    file = parse_text(source.text, args.file)
+    tree = lower(file, select_target(file, getattr(args, "target", None)))
+    start = getattr(args, "start", None)
+    if start is not None:
+        why = start_error(tree, start)
+        if why is not None:
+            raise UsageError(f"--start {start}: {why}")
+    return Compiled(source, tree, compile_tree(tree, frr=getattr(args, "frr", None), start=start))
+
+
+def load_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> RuleSet:
+    """A rule set from ``args.file``: a .gg is compiled, a rules.json read as it is.
+
+    For a rules.json, ``--frr`` (when the parser has it and it is given) re-weighs the forward
+    rules to M and the reversals to 1, as the compiler would.
+    """
+    from ggc.pipeline import is_rules_file
+    from ggc.rules.serial import from_json
+
+    if is_rules_file(args.file):
+        source = _read(args.file)
+        sources[args.file] = source
+        rs = from_json(source.text, args.file)
+        frr = getattr(args, "frr", None)
+        return rs.reweighed(frr) if frr is not None else rs
+    return compile_input(args, sources).ruleset
+
+
+def write_output(path: str, data: bytes | str) -> None:
+    """Write to ``path`` atomically (``-``: stdout). A failure leaves no partial file."""
+    if path == "-":
+        if isinstance(data, str):
+            sys.stdout.write(data)
+        else:
+            sys.stdout.buffer.write(data)
+        sys.stdout.flush()
+        return
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise GgcError(Diagnostic(f"cannot write '{path}': no such directory '{directory}'",
+                                  "output-unwritable", path=path))
+    if os.path.isdir(path):
+        raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", "output-unwritable",
+                                  path=path))
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
+    except PermissionError:
+        raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", "output-unwritable",
+                                  path=path)) from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
