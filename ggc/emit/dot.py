@@ -127,7 +127,7 @@ def draw(rs: RuleSet, what: str = "all") -> graphviz.Graph:
 def render(graph: graphviz.Graph, fmt: str) -> bytes:
     """DOT text (``fmt='dot'``) or the picture rendered by Graphviz's ``dot`` program."""
     if fmt == "dot":
-        return graph.source.encode("utf-8")
+        return str(graph.source).encode("utf-8")
     try:
         return bytes(graph.pipe(format=fmt, quiet=True))
     except graphviz.ExecutableNotFound:
