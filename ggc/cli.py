@@ -8,6 +8,7 @@ error; 70 an internal error (a bug in ggc).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -76,7 +77,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import to_json
+    from ggc.rules.serial import iter_json
 
     if is_rules_file(args.file):
         raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
@@ -84,7 +85,7 @@ def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
     rs = compiled.ruleset
     if args.forward_only:
         rs = rs.without_reversals()
-    write_output(args.output, to_json(rs, args.file))
+    write_output(args.output, iter_json(rs, args.file))
     if not args.quiet and args.output != "-":
         counts: dict[str, int] = {}
         for r in rs.rules:
@@ -129,6 +130,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     sources: dict[str, SourceFile] = {}
+    # ggc's values are acyclic (frozen dataclasses of tuples): reference counting frees them, and
+    # the cycle collector's repeated scans of millions of young objects only cost time.
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     try:
         return func(args, sources)
     except GgcError as exc:
@@ -163,6 +168,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"Please report it at {BUG_REPORT_URL} with the command line, the input file and "
             f"that file.\n")
         return EXIT_INTERNAL
+    finally:
+        if gc_was_enabled:
+            gc.enable()
 
 
 def entry() -> None:

@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Iterable, Iterator
 
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.pipeline import Compiled
@@ -118,13 +119,22 @@ def load_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> Rule
     return compile_input(args, sources).ruleset
 
 
-def write_output(path: str, data: bytes | str) -> None:
-    """Write to ``path`` atomically (``-``: stdout). A failure leaves no partial file."""
+def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
+    if isinstance(data, bytes):
+        yield data
+    elif isinstance(data, str):
+        yield data.encode("utf-8")
+    else:
+        for piece in data:
+            yield piece.encode("utf-8")
+
+
+def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
+    """Write to ``path`` atomically (``-``: stdout): readers see the old file or the whole new
+    one, and a failure (including one while ``data`` is still being produced) leaves no file."""
     if path == "-":
-        if isinstance(data, str):
-            sys.stdout.write(data)
-        else:
-            sys.stdout.buffer.write(data)
+        for piece in _chunks(data):
+            sys.stdout.buffer.write(piece)
         sys.stdout.flush()
         return
     directory = os.path.dirname(os.path.abspath(path))
@@ -134,7 +144,6 @@ def write_output(path: str, data: bytes | str) -> None:
     if os.path.isdir(path):
         raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", "output-unwritable",
                                   path=path))
-    payload = data.encode("utf-8") if isinstance(data, str) else data
     try:
         fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
     except PermissionError:
@@ -142,7 +151,8 @@ def write_output(path: str, data: bytes | str) -> None:
                                   path=path)) from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(payload)
+            for piece in _chunks(data):
+                fh.write(piece)
         os.replace(tmp, path)
     except BaseException:
         try:

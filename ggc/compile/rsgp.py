@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ggc.diagnostics import Span
 from ggc.dsl.lower import Edge, TargetTree
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
@@ -21,7 +20,8 @@ DEFAULT_FRR = 6
 
 
 def label_of(module: str, k: int) -> str:
-    """The k-th label (k ≥ 1) a module takes during assembly: readable and never ``A``."""
+    """The k-th label (k ≥ 1) a module takes during assembly: readable and never ``A``
+    (compile_tree inlines this format)."""
     return f"{module}:{k}"
 
 
@@ -47,7 +47,8 @@ def _index_adjacency(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> 
     return adj
 
 
-def default_start(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> str:
+def default_start(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
+                  adj: list[list[int]] | None = None) -> str:
     """The start leaf that minimises communication rules: an end of a longest path.
 
     RSGP never walks back along the path from the start to the last attached leaf, so the
@@ -55,7 +56,8 @@ def default_start(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> str
     In a tree ``ecc(v) = max(d(v, a), d(v, b))`` for the ends a, b of any one diameter, which
     finds every diameter end in linear time. Ties go to the module declared first.
     """
-    adj = _index_adjacency(nodes, edges)
+    if adj is None:
+        adj = _index_adjacency(nodes, edges)
     d0 = _bfs(adj, 0)
     a = max(range(len(nodes)), key=lambda i: (d0[i], -i))
     da = _bfs(adj, a)
@@ -68,16 +70,17 @@ def default_start(nodes: Sequence[str], edges: Sequence[tuple[str, str]]) -> str
     raise AssertionError("a tree with two or more modules has a diameter end")  # pragma: no cover
 
 
-def growth_plan(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
-                start: str) -> list[tuple[str, int, int]]:
-    """The RSGP growth order as a list of steps ``(kind, a, b)`` over node indices.
+def growth_plan(nodes: Sequence[str], edges: Sequence[tuple[str, str]], start: str,
+                adj: list[list[int]] | None = None) -> tuple[list[tuple[bool, int, int]], list[int]]:
+    """The RSGP growth order over node indices, and each node's parent (the root's is itself).
 
-    ``("construct", x, y)`` attaches y to the growth point x; ``("walk-back", y, x)`` moves the
-    growth point from y to its parent x. Children are visited by increasing subtree height
-    (ties: declaration order), so the deepest is last and needs no walk back.
+    A step ``(True, x, y)`` attaches y to the growth point x; ``(False, y, x)`` walks the growth
+    point back from y to its parent x. Children are visited by increasing subtree height (ties:
+    declaration order), so the deepest is last and needs no walk back.
     """
     index = {n: i for i, n in enumerate(nodes)}
-    adj = _index_adjacency(nodes, edges)
+    if adj is None:
+        adj = _index_adjacency(nodes, edges)
     root = index[start]
     n = len(nodes)
     parent = [-1] * n
@@ -98,8 +101,8 @@ def growth_plan(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
         children[parent[x]].append(x)
     for ch in children:
         if len(ch) > 1:
-            ch.sort(key=lambda c: height[c])  # stable: declaration order breaks ties
-    # The final path: from the root, always the last (deepest) child.
+            ch.sort(key=height.__getitem__)  # stable: declaration order breaks ties
+    # The final path: from the root, always the last (deepest) child. It is never walked back.
     on_final = [False] * n
     x = root
     on_final[x] = True
@@ -107,22 +110,23 @@ def growth_plan(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
         x = children[x][-1]
         on_final[x] = True
 
-    plan: list[tuple[str, int, int]] = []
-    # Iterative DFS: a stack of (node, next child position).
+    plan: list[tuple[bool, int, int]] = []
+    # Iterative DFS: a stack of (node, position of its next child).
     stack: list[list[int]] = [[root, 0]]
     while stack:
         frame = stack[-1]
         x, i = frame
-        if i < len(children[x]):
+        kids = children[x]
+        if i < len(kids):
             frame[1] = i + 1
-            c = children[x][i]
-            plan.append(("construct", x, c))
+            c = kids[i]
+            plan.append((True, x, c))
             stack.append([c, 0])
             continue
         stack.pop()
         if stack and not on_final[x]:
-            plan.append(("walk-back", x, parent[x]))
-    return plan
+            plan.append((False, x, parent[x]))
+    return plan, parent
 
 
 def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | None = None,
@@ -152,51 +156,57 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
     pairs = [(e.u, e.v) for e in tree.edges]
     weight = frr if frr is not None else tree.settings.frr if tree.settings.frr is not None else DEFAULT_FRR
     if start is None:
-        start = tree.settings.start if tree.settings.start is not None else default_start(nodes, pairs)
+        start = tree.settings.start
     if modules is None:
         modules = tree.settings.modules
 
-    edge_of: dict[tuple[int, int], Edge] = {}
     index = {n: i for i, n in enumerate(nodes)}
+    adj = _index_adjacency(nodes, pairs)
+    if start is None:
+        start = default_start(nodes, pairs, adj)
+    plan, parent = growth_plan(nodes, pairs, start, adj)
+    # Each non-root node's edge to its parent, with the ports as (parent's, child's).
+    up_edge: list[Edge | None] = [None] * len(nodes)
+    up_ports: list[tuple[str | None, str | None]] = [(None, None)] * len(nodes)
     for e in tree.edges:
-        edge_of[(index[e.u], index[e.v])] = e
-        edge_of[(index[e.v], index[e.u])] = e
-
-    def ports_of(a: int, b: int) -> tuple[str | None, str | None]:
-        e = edge_of[(a, b)]
-        return (e.port_u, e.port_v) if e.u == nodes[a] else (e.port_v, e.port_u)
+        iu, iv = index[e.u], index[e.v]
+        if parent[iv] == iu:
+            up_edge[iv], up_ports[iv] = e, (e.port_u, e.port_v)
+        else:
+            up_edge[iu], up_ports[iu] = e, (e.port_v, e.port_u)
 
     counter = [0] * len(nodes)
     current = [FREE_LABEL] * len(nodes)
-
-    def advance(i: int) -> str:
-        counter[i] += 1
-        lab = label_of(nodes[i], counter[i])
-        current[i] = lab
-        return lab
-
     forward: list[Rule] = []
-    plan = growth_plan(nodes, pairs, start)
-    for step, a, b in plan:
-        e = edge_of[(a, b)]
-        span: Span = e.span
+    append = forward.append
+    construct, communicate = RuleKind.CONSTRUCT, RuleKind.COMMUNICATE
+    step_construct, step_walk = Step.CONSTRUCT, Step.WALK_BACK
+    for rid, (attach, a, b) in enumerate(plan, start=1):
+        child = b if attach else a
+        e = up_edge[child]
+        assert e is not None
+        pp, pc = up_ports[child]
         lhs = (current[a], current[b])
-        rhs = (advance(a), advance(b))
-        kind = RuleKind.CONSTRUCT if step == "construct" else RuleKind.COMMUNICATE
-        prov = Provenance(Step.CONSTRUCT if step == "construct" else Step.WALK_BACK,
-                          (nodes[a], nodes[b]), span)
-        forward.append(Rule(len(forward) + 1, kind, lhs, rhs, weight, None, False,
-                            ports_of(a, b), prov))
+        ka = counter[a] = counter[a] + 1
+        kb = counter[b] = counter[b] + 1
+        la = current[a] = f"{nodes[a]}:{ka}"
+        lb = current[b] = f"{nodes[b]}:{kb}"
+        if attach:
+            append(Rule(rid, construct, lhs, (la, lb), weight, None, False, (pp, pc),
+                        Provenance(step_construct, (nodes[a], nodes[b]), e.span)))
+        else:
+            append(Rule(rid, communicate, lhs, (la, lb), weight, None, False, (pc, pp),
+                        Provenance(step_walk, (nodes[a], nodes[b]), e.span)))
     last = forward[-1]
     forward[-1] = Rule(last.id, last.kind, last.lhs, last.rhs, last.weight, None, True,
                        last.ports, last.provenance)
     reversals: list[Rule] = []
     next_id = len(forward) + 1
+    destroy, step_rev = RuleKind.DESTROY, Step.REVERSAL
     for r in forward[:-1]:
-        kind = RuleKind.DESTROY if r.kind is RuleKind.CONSTRUCT else RuleKind.COMMUNICATE
-        assert r.provenance.edge is not None
-        reversals.append(Rule(next_id, kind, r.rhs, r.lhs, 1, r.id, False, r.ports,
-                              Provenance(Step.REVERSAL, r.provenance.edge, r.provenance.span)))
+        p = r.provenance
+        reversals.append(Rule(next_id, destroy if r.kind is construct else communicate, r.rhs,
+                              r.lhs, 1, r.id, False, r.ports, Provenance(step_rev, p.edge, p.span)))
         next_id += 1
     edge_ports = tuple((e.port_u, e.port_v) for e in tree.edges)
     target = Target(tree.name, tuple(nodes), tuple(pairs), edge_ports, tuple(current))

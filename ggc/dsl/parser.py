@@ -256,8 +256,14 @@ class _Builder:
         return ast.Setting(self.name(key_tok), value, self.span(raw), self.span(tree))
 
     def chain(self, tree: Tree[Token]) -> ast.Chain:
-        elements = tuple(self.element(e) for e in tree.children if isinstance(e, Tree))
-        return ast.Chain(elements, self.span(tree))
+        elements: list[ast.Element] = []
+        for e in tree.children:
+            if isinstance(e, Token):  # a plain module name, inlined by the grammar
+                span = self.span(e)
+                elements.append(ast.ModuleRef(ast.Name(str(e), span), None, span))
+            else:
+                elements.append(self.element(e))
+        return ast.Chain(tuple(elements), self.span(tree))
 
     def port(self, children: list[Tree[Token] | Token]) -> ast.Port | None:
         last = children[-1] if children else None

@@ -37,6 +37,9 @@ class RuleKind(str, enum.Enum):
     DESTROY = "destroy"
     COMMUNICATE = "communicate"
 
+    # A member is its value as a string; hashing it as one keeps dict look-ups in C.
+    __hash__ = str.__hash__
+
     @property
     def connected(self) -> tuple[bool, bool]:
         """The (lhs_connected, rhs_connected) flags this kind requires."""
@@ -65,6 +68,8 @@ class Step(str, enum.Enum):
     WALK_BACK = "walk-back"  # moving the growth point back towards a branch node
     REVERSAL = "reversal"  # the exact reversal of a forward rule
     GIVEN = "given"  # read from a rules.json that records no provenance
+
+    __hash__ = str.__hash__
 
 
 @dataclass(frozen=True, slots=True)

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from typing import Any
 
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
-__all__ = ["FORMAT", "to_json", "from_json", "load", "rule_to_dict"]
+__all__ = ["FORMAT", "to_json", "iter_json", "from_json", "load", "rule_to_dict"]
 
 FORMAT = "ggc-rules/1"
 
@@ -54,8 +55,59 @@ def rule_to_dict(r: Rule) -> dict[str, Any]:
     return d
 
 
-def to_json(rs: RuleSet, source: str | None = None) -> str:
-    """Serialise a rule set. ``source`` (the .gg path as given) is recorded in the file."""
+_SAFE_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_:.-+ ")
+
+
+class _Quoter(dict[str | None, str]):
+    """JSON text of a label or port, cached: labels recur in several rules each."""
+
+    def __missing__(self, key: str | None) -> str:
+        if key is None:
+            text = "null"
+        elif _SAFE_CHARS.issuperset(key):
+            text = '"' + key + '"'
+        else:
+            text = json.dumps(key, ensure_ascii=False)
+        self[key] = text
+        return text
+
+
+# Per kind, the fixed text between the id and the left-hand side, and the connection flags.
+_KIND_TEXT = {
+    kind: (f'"kind": "{kind.value}", "lhs": [',
+           f'"lhs_connected": {str(kind.connected[0]).lower()}, "rhs": [',
+           f'"rhs_connected": {str(kind.connected[1]).lower()}, "weight": ')
+    for kind in RuleKind
+}
+_STEP_TEXT = {step: f'"step": "{step.value}"' for step in Step}
+
+
+def _rule_line(r: Rule, q: _Quoter) -> str:
+    # Hot for large targets (four rules per module): plain string building, no dicts.
+    k1, k2, k3 = _KIND_TEXT[r.kind]
+    lhs, rhs, ports = r.lhs, r.rhs, r.ports
+    w = r.weight
+    wt = str(w) if type(w) is int else json.dumps(_number(w))
+    rev = r.reverse_of
+    line = (f'    {{"id": {r.id}, {k1}{q[lhs[0]]}, {q[lhs[1]]}], {k2}{q[rhs[0]]}, {q[rhs[1]]}], '
+            f'{k3}{wt}, "reverse_of": {"null" if rev is None else rev}, '
+            f'"irreversible": {"true" if r.irreversible else "false"}, '
+            f'"ports": [{q[ports[0]]}, {q[ports[1]]}]')
+    p = r.provenance
+    step = p.step
+    if step is Step.GIVEN:
+        return line + "}"
+    prov = _STEP_TEXT[step]
+    edge, sp = p.edge, p.span
+    if edge is not None:
+        prov += f', "edge": [{q[edge[0]]}, {q[edge[1]]}]'
+    if sp is not None:
+        prov += f', "span": [{sp.line}, {sp.column}, {sp.end_line}, {sp.end_column}]'
+    return line + ', "provenance": {' + prov + "}}"
+
+
+def iter_json(rs: RuleSet, source: str | None = None, chunk: int = 4096) -> Iterator[str]:
+    """The text of :func:`to_json` in pieces, so that large rule sets stream to a file."""
     t = rs.target
     counts = {k.value: 0 for k in RuleKind}
     for r in rs.rules:
@@ -83,13 +135,20 @@ def to_json(rs: RuleSet, source: str | None = None) -> str:
     out.append(f'  "counts": {_dump(counts)},')
     if rs.meta:
         out.append(f'  "meta": {_dump(dict(rs.meta))},')
-    out.append('  "rules": [')
-    dumps = json.JSONEncoder(ensure_ascii=False, separators=(", ", ": "), allow_nan=False).encode
-    lines = ["    " + dumps(rule_to_dict(r)) for r in rs.rules]
-    out.append(",\n".join(lines))
-    out.append("  ]")
-    out.append("}")
-    return "\n".join(out) + "\n"
+    out.append('  "rules": [\n')
+    yield "\n".join(out)
+    q = _Quoter()
+    rules = rs.rules
+    last = len(rules) - 1
+    for start in range(0, len(rules), chunk):
+        part = [_rule_line(r, q) for r in rules[start:start + chunk]]
+        yield ",\n".join(part) + ("\n" if start + chunk > last else ",\n")
+    yield "  ]\n}\n"
+
+
+def to_json(rs: RuleSet, source: str | None = None) -> str:
+    """Serialise a rule set (deterministic). ``source`` (the .gg path as given) is recorded."""
+    return "".join(iter_json(rs, source))
 
 
 # --------------------------------------------------------------------------------------------
