@@ -209,5 +209,7 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
                               r.lhs, 1, r.id, False, r.ports, Provenance(step_rev, p.edge, p.span)))
         next_id += 1
     edge_ports = tuple((e.port_u, e.port_v) for e in tree.edges)
+    if all(p == (None, None) for p in edge_ports):
+        edge_ports = ()  # the canonical "no ports given" (rules.json leaves the key out)
     target = Target(tree.name, tuple(nodes), tuple(pairs), edge_ports, tuple(current))
     return RuleSet(target, tuple(forward) + tuple(reversals), FREE_LABEL, weight, modules, start)

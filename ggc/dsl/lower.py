@@ -163,23 +163,28 @@ class _Expander:
         for st in body:
             if isinstance(st, ast.Setting):
                 continue  # handled by the caller (targets) or rejected (parts)
-            ends: list[tuple[str, str, Span, Span | None] | None] = []
+            # Edges in the order they are written: the edge into an element comes before the
+            # edges inside it (a range's links, a part's body).
+            prev: tuple[ast.Element, tuple[str, str, Span, Span | None]] | None = None
             for el in st.elements:
                 if self.count > MAX_MODULES:
                     return root
-                ends.append(self.element(el, prefix, env, stack))
-                if root is None and ends[-1] is not None:
-                    root = ends[-1][0]
-            for left_el, right_el, left, right in zip(st.elements, st.elements[1:], ends, ends[1:]):
-                if left is None or right is None:
-                    continue
-                lport = left_el.port.name.text if left_el.port else None
-                rport = right_el.port.name.text if right_el.port else None
-                span = Span(left_el.span.file, left_el.span.line, left_el.span.column,
-                            right_el.span.end_line, right_el.span.end_column)
-                self.edges.append((left[1], lport, right[0], rport, span,
-                                   left_el.port.span if left_el.port else None,
-                                   right_el.port.span if right_el.port else None))
+                mark = len(self.edges)
+                ends = self.element(el, prefix, env, stack)
+                inner = self.edges[mark:]
+                del self.edges[mark:]
+                if ends is not None and root is None:
+                    root = ends[0]
+                if ends is not None and prev is not None:
+                    left_el, left = prev
+                    span = Span(left_el.span.file, left_el.span.line, left_el.span.column,
+                                el.span.end_line, el.span.end_column)
+                    self.edges.append((left[1], left_el.port.name.text if left_el.port else None,
+                                       ends[0], el.port.name.text if el.port else None, span,
+                                       left_el.port.span if left_el.port else None,
+                                       el.port.span if el.port else None))
+                self.edges.extend(inner)
+                prev = (el, ends) if ends is not None else None
         return root
 
     def element(self, el: ast.Element, prefix: str, env: dict[str, int],
@@ -381,6 +386,14 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
                 bad_port = True
                 continue
             first = port_use.get((idx, port))
+            if first is not None and first == pspan:
+                diags.append(Diagnostic(
+                    f"port {mod}.{port} is on a middle module of a chain, so both of its edges "
+                    "would dock there", "port-reused", span=pspan or span,
+                    hint=f"split the chain so that the port belongs to one edge, e.g. "
+                         f"'… -- {mod}.{port}' and '{mod} -- …'"))
+                bad_port = True
+                continue
             if first is not None:
                 diags.append(Diagnostic(
                     f"port {mod}.{port} is used by two edges", "port-reused", span=pspan or span,
@@ -419,6 +432,10 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
                 hint=f"a module docks at most {len(PORTS)} neighbours ({' '.join(PORTS)}); "
                      "move some of them further down the tree"))
 
+    if exp.diags:
+        # The target is incomplete where an element failed to expand: judging its size or
+        # connectivity now would only add errors that are consequences of those.
+        raise GgcError(_sorted(diags))
     if not nodes:
         diags.append(Diagnostic(f"target '{target.name.text}' has no modules", "empty-target",
                                 span=target.name.span, hint="add edges, e.g. 'a -- b'"))

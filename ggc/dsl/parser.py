@@ -144,6 +144,14 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         token = exc.token
         expected = exc.expected or set()
         message = f"unexpected {_found(token)}; expected {_expected(expected)}"
+        opened = _unclosed_brace(text)
+        if token.type == "$END" and opened is not None:
+            message = (f"unexpected end of file: the '{{' at line {opened[0]}, column {opened[1]} "
+                       "is never closed")
+            return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1),
+                                       notes=(("the block opens here",
+                                               Span(path, opened[0], opened[1], opened[0], opened[1] + 1)),),
+                                       hint="add '}' at the end of the block"))
         width = max(len(str(token)), 1) if token.type not in ("$END", "_NL") else 1
         span = Span(path, line, column, line, column + width)
         return GgcError(Diagnostic(message, "syntax", span=span))
@@ -152,6 +160,18 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1)))
     return GgcError(Diagnostic(str(exc).splitlines()[0], "syntax",
                                span=Span(path, line, column, line, column + 1)))
+
+
+def _unclosed_brace(text: str) -> tuple[int, int] | None:
+    """(line, column) of the last '{' that no '}' closes, ignoring comments."""
+    stack: list[tuple[int, int]] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        for col, ch in enumerate(line.split("#", 1)[0], start=1):
+            if ch == "{":
+                stack.append((number, col))
+            elif ch == "}" and stack:
+                stack.pop()
+    return stack[-1] if stack else None
 
 
 def parse_text(text: str, path: str = "<string>") -> ast.File:

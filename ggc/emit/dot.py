@@ -24,7 +24,7 @@ def _target_into(g: graphviz.Graph, rs: RuleSet, prefix: str = "t_") -> None:
     finals = t.final_labels or tuple("" for _ in t.nodes)
     start = rs.start
     for node, label in zip(t.nodes, finals):
-        text = f"{node}\n{label}" if label else node
+        text = f"{node}\\n{label}" if label else node
         attrs = {"shape": "box", "style": "rounded,filled", "fillcolor": "#fff8e1"}
         if node == start:
             attrs["fillcolor"] = "#ffe082"
@@ -45,63 +45,71 @@ def draw_target(rs: RuleSet) -> graphviz.Graph:
     edges."""
     g = graphviz.Graph(name=rs.target.name, graph_attr={"label": f"target {rs.target.name}",
                                                         "labelloc": "t", "fontname": "Helvetica"},
-                       node_attr={"fontname": "Helvetica", "fontsize": "11"})
+                       node_attr={"fontname": "Helvetica", "fontsize": "11"},
+                       edge_attr={"fontname": "Helvetica", "fontsize": "9"})
     _target_into(g, rs)
     return g
 
 
-def _side(g: graphviz.Graph, rule: Rule, side: str, key: str) -> None:
-    labels = rule.lhs if side == "l" else rule.rhs
-    connected = rule.lhs_connected if side == "l" else rule.rhs_connected
-    a, b = f"{key}{side}0", f"{key}{side}1"
-    g.node(a, labels[0], shape="box", style="rounded")
-    g.node(b, labels[1], shape="box", style="rounded")
-    if connected:
-        g.edge(a, b, taillabel=rule.ports[0] or "", headlabel=rule.ports[1] or "")
-    else:
-        g.edge(a, b, style="invis")
+def _esc(text: object) -> str:
+    return (str(text).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+            .replace('"', "&quot;"))
 
 
-def _rule_cluster(g: graphviz.Graph, rule: Rule) -> None:
-    key = f"r{rule.id}_"
-    title = f"r{rule.id}  {rule.kind.value}  w={rule.weight}"
+def _rule_row(rule: Rule) -> str:
+    """One table row: the rule's name, then its two sides as module boxes; a connection is a
+    line between the boxes, labelled with the docking ports when the target names them."""
+    colour = _KIND_COLOUR[rule.kind]
+    title = f"r{rule.id} {rule.kind.value}  w={rule.weight}"
     if rule.irreversible:
-        title += "  (irreversible)"
+        title += "  irreversible"
     if rule.reverse_of is not None:
-        title += f"  reverses r{rule.reverse_of}"
-    with g.subgraph(name=f"cluster_{key}") as c:
-        c.attr(label=title, color=_KIND_COLOUR[rule.kind], fontcolor=_KIND_COLOUR[rule.kind],
-               style="rounded")
-        _side(c, rule, "l", key)
-        c.node(f"{key}arrow", "⇒", shape="plaintext")
-        _side(c, rule, "r", key)
-        c.edge(f"{key}l1", f"{key}arrow", style="invis")
-        c.edge(f"{key}arrow", f"{key}r0", style="invis")
+        title += f"  (reverses r{rule.reverse_of})"
+
+    def side(labels: tuple[str, str], connected: bool) -> str:
+        link = "—" if connected else "&nbsp;"
+        ports = rule.ports
+        if connected and (ports[0] or ports[1]):
+            link = f"{_esc(ports[0] or '')}—{_esc(ports[1] or '')}"
+        return (f'<TD BORDER="1" STYLE="rounded" CELLPADDING="4">{_esc(labels[0])}</TD>'
+                f'<TD>{link}</TD>'
+                f'<TD BORDER="1" STYLE="rounded" CELLPADDING="4">{_esc(labels[1])}</TD>')
+
+    return (f'<TR><TD ALIGN="LEFT"><FONT COLOR="{colour}">{_esc(title)}</FONT></TD>'
+            f'{side(rule.lhs, rule.lhs_connected)}<TD>&nbsp;⇒&nbsp;</TD>'
+            f'{side(rule.rhs, rule.rhs_connected)}</TR>')
 
 
 def _rules_into(g: graphviz.Graph, rs: RuleSet) -> None:
+    """One node per forward rule: a table with the rule and, under it, its reversal. The nodes
+    are chained by invisible edges so that they read top to bottom in growth order."""
     reversal_of: dict[int, Rule] = {r.reverse_of: r for r in rs.rules if r.reverse_of is not None}
-    for f in rs.forward_rules:
-        with g.subgraph(name=f"cluster_pair{f.id}") as pair:
-            pair.attr(label="", style="dashed", color="#9e9e9e")
-            _rule_cluster(pair, f)
-            rev = reversal_of.get(f.id)
-            if rev is not None:
-                _rule_cluster(pair, rev)
     forward_ids = {f.id for f in rs.forward_rules}
-    for r in rs.rules:  # reversals of rules that are themselves reversals, or of unknown ids
+    groups: list[tuple[str, list[Rule]]] = []
+    for f in rs.forward_rules:
+        rev = reversal_of.get(f.id)
+        groups.append((f"rule{f.id}", [f] + ([rev] if rev is not None else [])))
+    for r in rs.rules:  # reversals of reversals or of unknown rules (hand-written sets)
         if r.reverse_of is not None and r.reverse_of not in forward_ids:
-            _rule_cluster(g, r)
+            groups.append((f"rule{r.id}", [r]))
+    previous = None
+    for name, rules in groups:
+        rows = "".join(_rule_row(r) for r in rules)
+        g.node(name, f'<<TABLE BORDER="1" STYLE="rounded" CELLBORDER="0" CELLSPACING="3" '
+                     f'COLOR="#9e9e9e">{rows}</TABLE>>', shape="plaintext")
+        if previous is not None:
+            g.edge(previous, name, style="invis")
+        previous = name
 
 
 def draw_rules(rs: RuleSet) -> graphviz.Graph:
     """The rule set: each rule a small two-module picture; a forward rule and its reversal are
-    grouped in one dashed box."""
+    grouped in one box, in growth order."""
     g = graphviz.Graph(name=f"{rs.target.name}_rules",
-                       graph_attr={"rankdir": "LR", "label": f"rules of {rs.target.name}",
-                                   "labelloc": "t", "fontname": "Helvetica", "newrank": "true"},
+                       graph_attr={"label": f"rules of {rs.target.name}", "labelloc": "t",
+                                   "fontname": "Helvetica", "ranksep": "0.1"},
                        node_attr={"fontname": "Helvetica", "fontsize": "10"},
-                       edge_attr={"fontsize": "9"})
+                       edge_attr={"fontname": "Helvetica", "fontsize": "9"})
     _rules_into(g, rs)
     return g
 
@@ -112,14 +120,14 @@ def draw(rs: RuleSet, what: str = "all") -> graphviz.Graph:
         return draw_target(rs)
     if what == "rules":
         return draw_rules(rs)
-    g = graphviz.Graph(name=rs.target.name, graph_attr={"fontname": "Helvetica", "compound": "true"},
+    g = graphviz.Graph(name=rs.target.name, graph_attr={"fontname": "Helvetica", "ranksep": "0.1"},
                        node_attr={"fontname": "Helvetica", "fontsize": "10"},
-                       edge_attr={"fontsize": "9"})
+                       edge_attr={"fontname": "Helvetica", "fontsize": "9"})
     with g.subgraph(name="cluster_target") as t:
         t.attr(label=f"target {rs.target.name}", style="rounded")
         _target_into(t, rs)
     with g.subgraph(name="cluster_rules") as r:
-        r.attr(label="rules", style="rounded")
+        r.attr(label="rules (forward rule above its reversal, in growth order)", style="rounded")
         _rules_into(r, rs)
     return g
 

@@ -119,7 +119,7 @@ def iter_json(rs: RuleSet, source: str | None = None, chunk: int = 4096) -> Iter
     out.append(f'    "name": {_dump(t.name)},')
     out.append(f'    "nodes": {_dump(list(t.nodes))},')
     out.append(f'    "edges": {_dump([list(e) for e in t.edges])},')
-    if any(p != (None, None) for p in t.edge_ports):
+    if t.edge_ports:
         out.append(f'    "edge_ports": {_dump([list(p) for p in t.edge_ports])},')
     if t.final_labels is not None:
         out.append(f'    "final_labels": {_dump(dict(zip(t.nodes, t.final_labels)))},')
@@ -382,6 +382,8 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
             finals = tuple(finals_doc[n] for n in nodes)
     if not ok:
         return None
+    if all(p == (None, None) for p in edge_ports):
+        edge_ports = []  # canonical: no ports given
     return Target(str(name), tuple(nodes), tuple(pairs), tuple(edge_ports), finals)
 
 

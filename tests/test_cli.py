@@ -1,0 +1,141 @@
+"""The ggc command line: outputs, exit codes, atomic writes, help and version."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ggc import __version__
+from ggc.cli import main
+from tests.conftest import GRAMMARS, ROOT
+
+HEXAPOD = str(GRAMMARS / "hexapod.gg")
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_compile_writes_rules(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "rules.json"
+    code, stdout, err = run(["compile", HEXAPOD, "-o", str(out)], capsys)
+    assert code == 0 and stdout == ""
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "ggc-rules/1"
+    assert sum(r["kind"] == "construct" for r in doc["rules"]) == 22
+    assert "22 construct" in err and "67 rules" in err
+
+
+def test_compile_to_stdout_is_byte_identical(capsys: pytest.CaptureFixture[str]) -> None:
+    _, a, _ = run(["compile", HEXAPOD, "-o", "-"], capsys)
+    _, b, _ = run(["compile", HEXAPOD], capsys)
+    assert a == b and a.startswith("{")
+
+
+def test_overrides(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "r.json"
+    code, _, _ = run(["compile", HEXAPOD, "-o", str(out), "--frr", "2.5", "--start", "l6_foot", "-q"], capsys)
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert doc["settings"]["frr"] == 2.5 and doc["settings"]["start"] == "l6_foot"
+    assert doc["rules"][0]["rhs"][0] == "l6_foot:1"
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["compile", HEXAPOD, "--frr", "0"], "must be a positive number"),
+    (["compile", HEXAPOD, "--frr", "abc"], "is not a number"),
+    (["compile", HEXAPOD, "--start", "b2"], "--start b2: start module 'b2' is not a leaf"),
+    (["compile", HEXAPOD, "--start", "nobody"], "is not in the target"),
+    (["compile", str(GRAMMARS / "snakes.gg")], "choose one with --target"),
+    (["compile", str(GRAMMARS / "snakes.gg"), "--target", "snake7"], "no target named 'snake7'"),
+    (["compile"], "required"),
+    (["frobnicate"], "invalid choice"),
+    (["draw", HEXAPOD, "-o", "x.pdf"], "the drawing format comes from the ending"),
+    ([], "usage"),
+])
+def test_usage_errors_exit_2(args: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(args, capsys)
+    assert code == 2
+    assert needle in err
+    assert "Traceback" not in err
+
+
+def test_error_leaves_the_old_output_untouched(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "rules.json"
+    out.write_text("precious")
+    bad = tmp_path / "bad.gg"
+    bad.write_text("target t { a -- b -- a }")
+    code, _, err = run(["compile", str(bad), "-o", str(out)], capsys)
+    assert code == 1 and "[duplicate-edge]" in err
+    assert out.read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.gg", "rules.json"]
+
+
+def test_unwritable_output_is_an_input_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(["compile", HEXAPOD, "-o", str(tmp_path / "no" / "such" / "dir.json")], capsys)
+    assert code == 1 and "[output-unwritable]" in err
+    code, _, err = run(["compile", HEXAPOD, "-o", str(tmp_path)], capsys)
+    assert code == 1 and "it is a directory" in err
+
+
+def test_compile_refuses_rules_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(["compile", "rules.json"], capsys)
+    assert code == 2 and "not a rules file" in err
+
+
+def test_forward_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "f.json"
+    assert run(["compile", HEXAPOD, "--forward-only", "-o", str(out)], capsys)[0] == 0
+    doc = json.loads(out.read_text())
+    assert all(r["reverse_of"] is None for r in doc["rules"]) and len(doc["rules"]) == 34
+    assert doc["meta"] == {"variant": "forward-only"}
+
+
+def test_internal_error_is_reported_as_a_bug(monkeypatch: pytest.MonkeyPatch,
+                                             capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    import ggc.compile.rsgp as rsgp
+
+    def boom(*args: object, **kwargs: object) -> None:
+        raise ZeroDivisionError("simulated bug")
+
+    monkeypatch.setattr(rsgp, "compile_tree", boom)
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    code, _, err = run(["compile", HEXAPOD, "-o", str(tmp_path / "r.json")], capsys)
+    assert code == 70
+    assert "internal error: this is a bug in ggc" in err and "report it at" in err
+    assert "Traceback" not in err
+    crash = next(tmp_path.glob("ggc-crash-*.txt"))
+    assert "ZeroDivisionError" in crash.read_text()
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_version_and_help(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["--version"], capsys)
+    assert code == 0 and out.strip() == f"ggc {__version__}"
+    code, out, _ = run(["--help"], capsys)
+    assert code == 0 and "compile" in out and "draw" in out
+    code, out, _ = run(["compile", "--help"], capsys)
+    assert code == 0 and "--frr" in out and "--start" in out and "--target" in out
+
+
+def test_console_script_runs(tmp_path: Path) -> None:
+    exe = shutil.which("ggc")
+    cmd = [exe] if exe else [sys.executable, "-m", "ggc.cli"]
+    out = tmp_path / "rules.json"
+    proc = subprocess.run(cmd + ["compile", HEXAPOD, "-o", str(out)], capture_output=True, text=True,
+                          cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out.read_text())["target"]["name"] == "hexapod"
+    proc = subprocess.run(cmd + ["compile", "missing.gg"], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 1 and "[file-not-found]" in proc.stderr and "Traceback" not in proc.stderr
