@@ -137,27 +137,28 @@ def _dfs_chains(items: list[tuple[tuple[str, str], tuple[str | None, str | None]
         if root in seen_roots:
             continue
         seen_roots.add(root)
-        # Each pending chain: its text so far, the module it ends at, that module's port (None).
-        pending: list[tuple[list[str], str]] = [([root], root)]
+        # Each pending chain: its text so far, the module it ends at, and whether that module
+        # carries a port there (then the chain cannot go on through it).
+        pending: list[tuple[list[str], str, bool]] = [([root], root, False)]
         while pending:
-            parts, last = pending.pop()
+            parts, last, ported = pending.pop()
             while True:
                 kids = children.get(last, [])
                 if not kids:
                     break
+                if ported:  # start afresh at `last`, without its port
+                    if len(parts) > 1:
+                        statements.append(" -- ".join(parts))
+                    parts, ported = [last], False
                 first, rest = kids[0], kids[1:]
                 for v, pu, pv in reversed(rest):
-                    pending.append(([end(last, pu), end(v, pv)], v))
+                    pending.append(([end(last, pu), end(v, pv)], v, pv is not None))
                 v, pu, pv = first
-                if pu is not None:
-                    pending.append(([end(last, pu), end(v, pv)], v))
+                if pu is not None:  # `last` would need its port in the middle of the chain
+                    pending.append(([end(last, pu), end(v, pv)], v, pv is not None))
                     break
                 parts.append(end(v, pv))
-                last = v
-                if pv is not None:  # v's port faces its parent: its own children start afresh
-                    if children.get(v):
-                        pending.append(([v], v))
-                    break
+                last, ported = v, pv is not None
             if len(parts) > 1:
                 statements.append(" -- ".join(parts))
     return statements

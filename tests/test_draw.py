@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -47,7 +48,8 @@ def test_draw_reads_rules_json(tmp_path: Path) -> None:
     assert out.read_text() == draw(compile_source(HEXAPOD).ruleset, "target").source
 
 
-@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot is not installed (.ci/run installs it)")
+@pytest.mark.skipif(shutil.which("dot") is None and not os.environ.get("CI"),
+                    reason="Graphviz's dot is not installed (.ci/run installs it, and CI never skips)")
 @pytest.mark.parametrize("ext, magic", [("svg", b"<?xml"), ("png", b"\x89PNG")])
 def test_rendered_pictures(tmp_path: Path, ext: str, magic: bytes) -> None:
     out = tmp_path / f"hex.{ext}"

@@ -69,8 +69,8 @@ def test_round_trip_is_exact() -> None:
 
 
 def _targets(path: Path) -> list[str]:
-    from ggc.dsl.parser import parse_text
     from ggc.dsl.lower import target_names
+    from ggc.dsl.parser import parse_text
 
     return target_names(parse_text(path.read_text(), str(path)))
 
