@@ -183,8 +183,8 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
     step_construct, step_walk = Step.CONSTRUCT, Step.WALK_BACK
     for rid, (attach, a, b) in enumerate(plan, start=1):
         child = b if attach else a
-        e = up_edge[child]
-        assert e is not None
+        edge = up_edge[child]
+        assert edge is not None
         pp, pc = up_ports[child]
         lhs = (current[a], current[b])
         ka = counter[a] = counter[a] + 1
@@ -193,10 +193,10 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
         lb = current[b] = f"{nodes[b]}:{kb}"
         if attach:
             append(Rule(rid, construct, lhs, (la, lb), weight, None, False, (pp, pc),
-                        Provenance(step_construct, (nodes[a], nodes[b]), e.span)))
+                        Provenance(step_construct, (nodes[a], nodes[b]), edge.span)))
         else:
             append(Rule(rid, communicate, lhs, (la, lb), weight, None, False, (pc, pp),
-                        Provenance(step_walk, (nodes[a], nodes[b]), e.span)))
+                        Provenance(step_walk, (nodes[a], nodes[b]), edge.span)))
     last = forward[-1]
     forward[-1] = Rule(last.id, last.kind, last.lhs, last.rhs, last.weight, None, True,
                        last.ports, last.provenance)
