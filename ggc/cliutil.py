@@ -144,6 +144,12 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
     if os.path.isdir(path):
         raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", "output-unwritable",
                                   path=path))
+    if os.path.exists(path) and not os.path.isfile(path):
+        # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
+        with open(path, "wb") as fh:
+            for piece in _chunks(data):
+                fh.write(piece)
+        return
     try:
         fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
     except PermissionError:

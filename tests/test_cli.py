@@ -139,3 +139,10 @@ def test_console_script_runs(tmp_path: Path) -> None:
     assert json.loads(out.read_text())["target"]["name"] == "hexapod"
     proc = subprocess.run(cmd + ["compile", "missing.gg"], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 1 and "[file-not-found]" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_writing_to_a_device_keeps_the_device(capsys: pytest.CaptureFixture[str]) -> None:
+    import stat
+
+    assert main(["compile", HEXAPOD, "-o", os.devnull, "-q"]) == 0
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode), "os.devnull must stay a character device"
