@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 
 from ggc.dsl.lower import target_names
 from ggc.dsl.parser import parse_text
 from ggc.pipeline import compile_source
 from ggc.rules.check import check_rsgp
-from tests.conftest import GRAMMARS
+from ggc.rules.serial import to_json
+from tests.conftest import GRAMMARS, ROOT
+
+SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
 
 CASES = [(p, t) for p in sorted(GRAMMARS.glob("*.gg")) for t in target_names(parse_text(p.read_text(), str(p)))]
 
@@ -26,6 +31,8 @@ def test_compiles_and_checks(path: Path, target: str) -> None:
     rs = compile_source(str(path), target=target).ruleset
     assert check_rsgp(rs) == []
     assert sum(r.kind.value == "construct" for r in rs.rules) == rs.target.size - 1
+    jsonschema.validate(json.loads(to_json(rs, str(path))), SCHEMA)
+    jsonschema.validate(json.loads(to_json(rs.without_reversals(), str(path))), SCHEMA)
 
 
 def test_hexapod_shape() -> None:

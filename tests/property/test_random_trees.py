@@ -3,6 +3,9 @@ order and formatting): compile never crashes and the rule set keeps RSGP's promi
 
 from __future__ import annotations
 
+import json
+
+import jsonschema
 import networkx as nx
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -11,6 +14,10 @@ from ggc.pipeline import compile_text
 from ggc.randtree import random_ports, random_tree, tree_to_gg
 from ggc.rules.check import check_rsgp
 from ggc.rules.ir import Rule, RuleKind, RuleSet
+from ggc.rules.serial import from_json, to_json
+from tests.conftest import ROOT
+
+SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
 
 
 @st.composite
@@ -71,6 +78,9 @@ class Replay:
 def test_rsgp_promises_on_random_trees(case: tuple[str, list[tuple[str, str]]]) -> None:
     text, edges = case
     rs = compile_text(text, "random.gg").ruleset
+    doc = json.loads(to_json(rs, "random.gg"))
+    jsonschema.validate(doc, SCHEMA)
+    assert from_json(json.dumps(doc), "r.json").rules == rs.rules
     n = rs.target.size
     assert n == len(edges) + 1
     assert check_rsgp(rs) == []
