@@ -8,6 +8,7 @@ error becomes a located :class:`~ggc.diagnostics.GgcError` that says what was ex
 from __future__ import annotations
 
 import functools
+import re
 from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
@@ -26,15 +27,23 @@ def grammar_text() -> str:
     return resources.files("ggc.dsl").joinpath("ggc.lark").read_text(encoding="utf-8")
 
 
-@functools.lru_cache(maxsize=1)
-def _parser() -> Lark:
+@functools.lru_cache(maxsize=2)
+def _parser(simple_chains: bool = True) -> Lark:
+    """The LALR parser. ``simple_chains=False`` drops the one-token fast path for plain chains
+    (the tests compare both: they must build the same AST for every text)."""
+    text = grammar_text()
+    if not simple_chains:
+        text = text.replace("     | SIMPLE_CHAIN                         -> simple_chain\n", "")
     return Lark(
-        grammar_text(),
+        text,
         parser="lalr",
         lexer="contextual",
         propagate_positions=True,
         maybe_placeholders=False,
     )
+
+
+_SIMPLE_ELEMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*))?")
 
 
 def read_source(path: str) -> SourceFile:
@@ -88,7 +97,6 @@ _TERMINAL_WORDS = {
     "NAME": "a name",
     "INT": "a whole number",
     "SIGNED_NUMBER": "a number",
-    "_NL": "a newline",
     "$END": "the end of the file",
 }
 
@@ -106,7 +114,13 @@ def _describe_terminal(name: str) -> str:
 
 
 def _expected(names: Iterable[str]) -> str:
-    words = sorted({_describe_terminal(n) for n in names}, key=lambda w: (w.startswith("a "), w))
+    described: set[str] = set()
+    for n in names:
+        if n == "_SEP":  # one terminal for both statement separators
+            described |= {"';'", "a newline"}
+        else:
+            described.add(_describe_terminal(n))
+    words = sorted(described, key=lambda w: (w.startswith("a "), w))
     if not words:
         return "something else"
     if len(words) == 1:
@@ -117,8 +131,8 @@ def _expected(names: Iterable[str]) -> str:
 def _found(token: Token) -> str:
     if token.type == "$END":
         return "end of file"
-    if token.type == "_NL":
-        return "end of line"
+    if token.type == "_SEP":
+        return "end of line" if "\n" in token else "';'"
     return f"'{token}'"
 
 
@@ -152,7 +166,7 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
                                        notes=(("the block opens here",
                                                Span(path, opened[0], opened[1], opened[0], opened[1] + 1)),),
                                        hint="add '}' at the end of the block"))
-        width = max(len(str(token)), 1) if token.type not in ("$END", "_NL") else 1
+        width = max(len(str(token)), 1) if token.type not in ("$END", "_SEP") else 1
         span = Span(path, line, column, line, column + width)
         return GgcError(Diagnostic(message, "syntax", span=span))
     if isinstance(exc, lark.exceptions.UnexpectedEOF):
@@ -174,7 +188,7 @@ def _unclosed_brace(text: str) -> tuple[int, int] | None:
     return stack[-1] if stack else None
 
 
-def parse_text(text: str, path: str = "<string>") -> ast.File:
+def parse_text(text: str, path: str = "<string>", *, simple_chains: bool = True) -> ast.File:
     """Parse .gg source text.
 
     Raises
@@ -183,7 +197,7 @@ def parse_text(text: str, path: str = "<string>") -> ast.File:
         ``empty-file`` when the text holds no definition, ``syntax`` for malformed text.
     """
     try:
-        tree = _parser().parse(text)
+        tree = _parser(simple_chains).parse(text)
     except lark.exceptions.UnexpectedInput as exc:
         raise _syntax_error(exc, text, path) from None
     builder = _Builder(path)
@@ -254,13 +268,38 @@ class _Builder:
     def body(self, tree: Tree[Token]) -> tuple[ast.Statement, ...]:
         out: list[ast.Statement] = []
         chain = self.chain
+        simple = self.simple_chain
         for child in tree.children:
             assert isinstance(child, Tree)
             if child.data == "chain":
                 out.append(chain(child))
+            elif child.data == "simple_chain":
+                tok = child.children[0]
+                assert isinstance(tok, Token)
+                out.append(simple(tok))
             else:
                 out.append(self.setting(child))
         return tuple(out)
+
+    def simple_chain(self, tok: Token) -> ast.Chain:
+        """Split a SIMPLE_CHAIN token (one line: names, ports, '--') into the chain the
+        general rule builds, with the same spans."""
+        path, line = self.path, tok.line or 1
+        base = (tok.column or 1)
+        elements: list[ast.Element] = []
+        for m in _SIMPLE_ELEMENT.finditer(str(tok)):
+            start = base + m.start()
+            name_span = Span(path, line, start, line, start + len(m.group(1)))
+            name = ast.Name(m.group(1), name_span)
+            if m.group(2) is None:
+                elements.append(ast.ModuleRef(name, None, name_span))
+                continue
+            end = base + m.end()
+            port_span = Span(path, line, start + len(m.group(1)), line, end)
+            port = ast.Port(ast.Name(m.group(2), Span(path, line, end - len(m.group(2)), line, end)),
+                            port_span)
+            elements.append(ast.ModuleRef(name, port, Span(path, line, start, line, end)))
+        return ast.Chain(tuple(elements), self.span(tok))
 
     def setting(self, tree: Tree[Token]) -> ast.Setting:
         key_tok, value_tree = tree.children

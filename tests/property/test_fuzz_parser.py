@@ -9,17 +9,23 @@ from hypothesis import strategies as st
 from hypothesis.extra.lark import from_lark
 
 from ggc.diagnostics import GgcError
-from ggc.dsl.parser import _parser
+from ggc.dsl.parser import _parser, parse_text
 from ggc.pipeline import compile_text
 
 NAMES = st.sampled_from(["a", "b", "c", "d", "hip", "leg", "n", "target", "part", "frr", "modules",
                          "start", "N", "E", "S", "W", "Q", "x1", "_"])
-GRAMMATICAL = from_lark(_parser(), explicit={
+ENDS = st.tuples(NAMES, st.sampled_from(["", ".N", ".E", ".S", ".W", ".Q"])).map("".join)
+SIMPLE_CHAIN = st.lists(ENDS, min_size=2, max_size=5).flatmap(
+    lambda ends: st.sampled_from([" -- ", "--", " --\t"]).map(lambda sep: sep.join(ends)))
+EXPLICIT = {
     "NAME": NAMES,
     "INT": st.integers(0, 12).map(str),
     "SIGNED_NUMBER": st.sampled_from(["0", "1", "6", "-2", "2.5", "1e3", "+4"]),
     "COMMENT": st.just("# c"),
-})
+    "SIMPLE_CHAIN": SIMPLE_CHAIN,
+    "_SEP": st.sampled_from(["\n", ";", "\n\n", "\n  # c\n", " ;\n"]),
+}
+GRAMMATICAL = from_lark(_parser(), explicit=EXPLICIT)
 
 
 def outcome(text: str) -> str:
@@ -59,3 +65,22 @@ def test_arbitrary_text(text: str) -> None:
 
 def test_huge_range_is_refused_not_built() -> None:
     assert outcome("target t { s[1..99999999] }") == "error"
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(GRAMMATICAL, from_lark(_parser(simple_chains=False), explicit={
+    k: v for k, v in EXPLICIT.items() if k != "SIMPLE_CHAIN"})))
+def test_one_token_chains_build_the_same_ast(text: str) -> None:
+    """The SIMPLE_CHAIN fast path and the element-by-element rule agree on every text: the
+    same AST (spans included) or the same error."""
+    def parse(simple: bool) -> object:
+        try:
+            return parse_text(text, "f.gg", simple_chains=simple)
+        except GgcError as exc:
+            return [(d.code, d.span) for d in exc.diagnostics]
+
+    fast, general = parse(True), parse(False)
+    if isinstance(fast, list) and isinstance(general, list):
+        assert [c for c, _ in fast] == [c for c, _ in general]
+    else:
+        assert fast == general

@@ -10,6 +10,7 @@ import networkx as nx
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ggc.dsl.parser import parse_text
 from ggc.pipeline import compile_text
 from ggc.randtree import random_ports, random_tree, tree_to_gg
 from ggc.rules.check import check_rsgp
@@ -77,6 +78,7 @@ class Replay:
 @given(written_trees())
 def test_rsgp_promises_on_random_trees(case: tuple[str, list[tuple[str, str]]]) -> None:
     text, edges = case
+    assert parse_text(text, "random.gg") == parse_text(text, "random.gg", simple_chains=False)
     rs = compile_text(text, "random.gg").ruleset
     doc = json.loads(to_json(rs, "random.gg"))
     jsonschema.validate(doc, SCHEMA)
