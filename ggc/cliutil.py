@@ -85,20 +85,12 @@ def _read(path: str) -> SourceFile:
 
 def compile_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> Compiled:
     """Compile ``args.file`` (a .gg) with ``args.target``/``frr``/``start`` as overrides."""
-    from ggc.compile.rsgp import compile_tree
-    from ggc.dsl.lower import lower, select_target, start_error
-    from ggc.dsl.parser import parse_text
+    from ggc.pipeline import compile_text
 
     source = _read(args.file)
     sources[args.file] = source
-    file = parse_text(source.text, args.file)
-    tree = lower(file, select_target(file, getattr(args, "target", None)))
-    start = getattr(args, "start", None)
-    if start is not None:
-        why = start_error(tree, start)
-        if why is not None:
-            raise UsageError(f"--start {start}: {why}")
-    return Compiled(source, tree, compile_tree(tree, frr=getattr(args, "frr", None), start=start))
+    return compile_text(source.text, args.file, getattr(args, "target", None),
+                        getattr(args, "frr", None), getattr(args, "start", None))
 
 
 def load_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> RuleSet:

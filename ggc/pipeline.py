@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ggc.compile.rsgp import compile_tree
-from ggc.diagnostics import SourceFile
-from ggc.dsl.lower import TargetTree, lower, select_target
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile
+from ggc.dsl.lower import TargetTree, lower, select_target, start_error
 from ggc.dsl.parser import parse_text, read_source
 from ggc.rules.ir import RuleSet
 
@@ -22,10 +22,18 @@ class Compiled:
 
 def compile_text(text: str, path: str = "<string>", target: str | None = None,
                  frr: float | int | None = None, start: str | None = None) -> Compiled:
-    """Parse, check and compile .gg source text (``GgcError`` on any user mistake)."""
+    """Parse, check and compile .gg source text (``GgcError`` on any user mistake).
+
+    ``frr`` and ``start`` override the target's settings, as the command line does; a ``start``
+    that is not a leaf of the target is a usage error (exit code 2).
+    """
     source = SourceFile(path, text)
     file = parse_text(text, path)
     tree = lower(file, select_target(file, target))
+    if start is not None:
+        why = start_error(tree, start)
+        if why is not None:
+            raise GgcError(Diagnostic(f"--start {start}: {why}", "usage"), exit_code=2)
     return Compiled(source, tree, compile_tree(tree, frr=frr, start=start))
 
 

@@ -101,12 +101,12 @@ def test_forward_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_internal_error_is_reported_as_a_bug(monkeypatch: pytest.MonkeyPatch,
                                              capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    import ggc.compile.rsgp as rsgp
+    import ggc.pipeline as pipeline
 
     def boom(*args: object, **kwargs: object) -> None:
         raise ZeroDivisionError("simulated bug")
 
-    monkeypatch.setattr(rsgp, "compile_tree", boom)
+    monkeypatch.setattr(pipeline, "compile_tree", boom)
     monkeypatch.setenv("TMPDIR", str(tmp_path))
     import tempfile
 
