@@ -34,6 +34,10 @@ __all__ = ["main", "entry"]
 #: Modules that add subcommands: each has ``register(subparsers)``, which adds its parser(s)
 #: and sets ``func(args, sources) -> int`` as the parser default.
 _COMMAND_MODULES: tuple[str, ...] = (
+    "ggc.verify.command",
+    "ggc.sim.command",
+    "ggc.layout.command",
+    "ggc.firmware_command",
 )
 
 
@@ -115,6 +119,8 @@ def _report(exc: GgcError, sources: dict[str, SourceFile]) -> None:
         src = None
         if d.span is not None:
             src = sources.get(d.span.file)
+            if src is None and exc.source is not None and exc.source.path == d.span.file:
+                src = exc.source
         sys.stderr.write(render(d, src) + "\n")
 
 

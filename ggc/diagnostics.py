@@ -70,13 +70,16 @@ class SourceFile:
 class GgcError(Exception):
     """Raised for input the user can fix. Carries every diagnostic found, in source order."""
 
-    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int = 1) -> None:
+    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int = 1,
+                 source: SourceFile | None = None) -> None:
         diags = [diagnostics] if isinstance(diagnostics, Diagnostic) else list(diagnostics)
         if not diags:
             raise ValueError("GgcError needs at least one diagnostic")
         super().__init__(diags[0].message)
         self.diagnostics = diags
         self.exit_code = exit_code
+        #: The text to quote from, when the caller could not have it (an undecodable file).
+        self.source = source
 
 
 def _location(span: Span | None, path: str | None) -> str:

@@ -73,7 +73,8 @@ def read_source(path: str) -> SourceFile:
                 "not-utf8",
                 span=Span(path, line, column, line, column + 1),
                 hint="save the file as UTF-8",
-            )
+            ),
+            source=SourceFile(path, data.decode("utf-8", errors="replace")),
         ) from None
     if text.startswith("\ufeff"):
         text = text[1:]
