@@ -151,6 +151,10 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
         with os.fdopen(fd, "wb") as fh:
             for piece in _chunks(data):
                 fh.write(piece)
+        # mkstemp makes the file private (0600); give it the mode a plain open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:

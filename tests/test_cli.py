@@ -146,3 +146,15 @@ def test_writing_to_a_device_keeps_the_device(capsys: pytest.CaptureFixture[str]
 
     assert main(["compile", HEXAPOD, "-o", os.devnull, "-q"]) == 0
     assert stat.S_ISCHR(os.stat(os.devnull).st_mode), "os.devnull must stay a character device"
+
+
+def test_output_gets_the_usual_permissions(tmp_path: Path) -> None:
+    import stat
+
+    umask = os.umask(0o022)
+    try:
+        out = tmp_path / "r.json"
+        assert main(["compile", HEXAPOD, "-o", str(out), "-q"]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o644
+    finally:
+        os.umask(umask)
