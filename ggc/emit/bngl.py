@@ -1,0 +1,262 @@
+"""The counter abstraction of a rule set, written as BioNetGen (BNGL) or Kappa.
+
+One species per reachable structure (a labelled tree, up to renaming modules), one reaction per
+way a rule turns species into species. The rates are those of ggc's ``ssa`` engine: every
+matching module pair (construct) or matching edge (destroy, communicate) fires at the rule's
+weight; a rule whose two left-hand labels are equal matches each module pair once. So a
+reaction's rate constant is the rule's weight times how many matching pairs one reactant
+molecule (pair) offers; for two molecules of the same species the simulators' 1/2 symmetry
+factor on ``S + S`` gives per unordered molecule pair exactly that multiplicity.
+
+Reachable structures are found by closure from N free modules, bounded by ``max_species``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ggc import __version__
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.rules.ir import RuleKind, RuleSet
+
+__all__ = ["Species", "Reaction", "Network", "counter_abstraction", "to_bngl", "to_kappa"]
+
+
+@dataclass(frozen=True, slots=True)
+class Species:
+    """A structure: labels of its modules and its edges (module indices)."""
+
+    labels: tuple[str, ...]
+    edges: tuple[tuple[int, int], ...]
+
+    @property
+    def size(self) -> int:
+        return len(self.labels)
+
+
+@dataclass(frozen=True, slots=True)
+class Reaction:
+    rule_id: int
+    reactants: tuple[int, ...]  # species indices, 1 or 2
+    products: tuple[int, ...]
+    multiplicity: float  # rate constant = rule weight x multiplicity
+
+
+@dataclass(frozen=True, slots=True)
+class Network:
+    species: tuple[Species, ...]
+    reactions: tuple[Reaction, ...]
+    complete: tuple[int, ...]  # species isomorphic to the target
+    free: int
+
+
+def _canonical(sp: Species) -> str:
+    n = sp.size
+    adj: list[list[int]] = [[] for _ in range(n)]
+    for u, v in sp.edges:
+        adj[u].append(v)
+        adj[v].append(u)
+    degree = [len(a) for a in adj]
+    layer = [v for v in range(n) if degree[v] <= 1]
+    remaining = n
+    while remaining > 2:
+        remaining -= len(layer)
+        nxt = []
+        for leaf in layer:
+            for w in adj[leaf]:
+                degree[w] -= 1
+                if degree[w] == 1:
+                    nxt.append(w)
+        layer = nxt
+
+    def enc(root: int) -> str:
+        parent = {root: -1}
+        order = [root]
+        for v in order:
+            for w in adj[v]:
+                if w != parent[v]:
+                    parent[w] = v
+                    order.append(w)
+        codes: dict[int, str] = {}
+        for v in reversed(order):
+            codes[v] = sp.labels[v].replace("(", "\\(").replace(")", "\\)") + "(" + "".join(
+                sorted(codes[w] for w in adj[v] if w != parent[v])) + ")"
+        return codes[root]
+
+    return min(enc(c) for c in (layer or [0]))
+
+
+def _shape(sp: Species) -> str:
+    return _canonical(Species(tuple("" for _ in sp.labels), sp.edges))
+
+
+def _components(labels: list[str], edges: list[tuple[int, int]]) -> list[Species]:
+    n = len(labels)
+    adj: list[list[int]] = [[] for _ in range(n)]
+    for u, v in edges:
+        adj[u].append(v)
+        adj[v].append(u)
+    seen = [-1] * n
+    out = []
+    for s in range(n):
+        if seen[s] >= 0:
+            continue
+        order = [s]
+        seen[s] = s
+        for v in order:
+            for w in adj[v]:
+                if seen[w] < 0:
+                    seen[w] = s
+                    order.append(w)
+        idx = {v: i for i, v in enumerate(order)}
+        es = tuple((idx[u], idx[v]) for u, v in edges if u in idx and v in idx)
+        out.append(Species(tuple(labels[v] for v in order), es))
+    return out
+
+
+def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -> Network:
+    """Species and reactions reachable from ``n_modules`` free modules (GgcError past
+    ``max_species``)."""
+    target_shape = _shape(Species(tuple("" for _ in rs.target.nodes),
+                                  tuple((rs.target.nodes.index(u), rs.target.nodes.index(v))
+                                        for u, v in rs.target.edges)))
+    index: dict[str, int] = {}
+    species: list[Species] = []
+    reactions: dict[tuple[int, tuple[int, ...], tuple[int, ...]], float] = {}
+
+    def intern(sp: Species) -> int:
+        key = _canonical(sp)
+        if key not in index:
+            if len(species) >= max_species:
+                raise GgcError(Diagnostic(
+                    f"the counter abstraction has more than {max_species} species",
+                    "too-many-species", hint="raise --max-species or use fewer --modules"))
+            index[key] = len(species)
+            species.append(sp)
+            queue.append(index[key])
+        return index[key]
+
+    queue: deque[int] = deque()
+    free = intern(Species((rs.free_label,), ()))
+    edge_rules = [r for r in rs.rules if r.kind is not RuleKind.CONSTRUCT]
+    constructs = [r for r in rs.rules if r.kind is RuleKind.CONSTRUCT]
+    done: list[int] = []
+
+    def add(rule_id: int, reac: tuple[int, ...], prods: list[int], mult: float) -> None:
+        key = (rule_id, tuple(sorted(reac)), tuple(sorted(prods)))
+        reactions[key] = reactions.get(key, 0.0) + mult
+
+    while queue:
+        i = queue.popleft()
+        sp = species[i]
+        # Edge rules inside one structure.
+        for r in edge_rules:
+            sym = 2.0 if r.lhs[0] == r.lhs[1] else 1.0
+            for u, v in sp.edges:
+                for x, y in ((u, v), (v, u)):
+                    if sp.labels[x] != r.lhs[0] or sp.labels[y] != r.lhs[1]:
+                        continue
+                    labels = list(sp.labels)
+                    labels[x], labels[y] = r.rhs
+                    edges = list(sp.edges)
+                    if r.kind is RuleKind.DESTROY:
+                        edges.remove((u, v))
+                    prods = [intern(c) for c in _components(labels, edges)]
+                    add(r.id, (i,), prods, 1.0 / sym)
+        # Constructions between this structure and every one found so far (and itself).
+        for j in [*done, i]:
+            other = species[j]
+            if sp.size + other.size > n_modules or (i == j and 2 * sp.size > n_modules):
+                continue
+            for r in constructs:
+                sym = 2.0 if r.lhs[0] == r.lhs[1] else 1.0
+                for first, second in ((sp, other), (other, sp)):
+                    for x in range(first.size):
+                        if first.labels[x] != r.lhs[0]:
+                            continue
+                        for y in range(second.size):
+                            if second.labels[y] != r.lhs[1]:
+                                continue
+                            labels = list(first.labels) + list(second.labels)
+                            off = first.size
+                            labels[x], labels[off + y] = r.rhs
+                            edges = list(first.edges) + [(a + off, b + off) for a, b in second.edges]
+                            edges.append((x, off + y))
+                            prod = intern(Species(tuple(labels), tuple(edges)))
+                            # Per molecule pair: both orientations of the two molecules count.
+                            add(r.id, (i, j), [prod], 1.0 / sym)
+        done.append(i)
+    complete = tuple(k for k, sp in enumerate(species) if sp.size == rs.target.size and _shape(sp) == target_shape)
+    rxns = tuple(Reaction(rid, reac, prods, mult) for (rid, reac, prods), mult in sorted(reactions.items()))
+    return Network(tuple(species), rxns, complete, free)
+
+
+def _num(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(float(x))
+
+
+def _describe(sp: Species) -> str:
+    return " ".join(sp.labels[:6]) + (" ..." if sp.size > 6 else "")
+
+
+def to_bngl(net: Network, rs: RuleSet, n_modules: int, source: str | None = None,
+            t_end: float = 100.0) -> str:
+    """BNGL text: plain molecule types (one per species) and one reaction per line."""
+    out = [f"# Counter abstraction of '{rs.target.name}' written by ggc {__version__}"
+           + (f" from {source}" if source else ""),
+           f"# {len(net.species)} species, {len(net.reactions)} reactions, N = {n_modules}.",
+           "begin model", "begin parameters"]
+    for r in rs.rules:
+        out.append(f"  k{r.id} {_num(float(r.weight))}  # {r}")
+    out.append("end parameters")
+    out.append("begin molecule types")
+    for k, sp in enumerate(net.species):
+        out.append(f"  S{k}()  # size {sp.size}: {_describe(sp)}")
+    out.append("end molecule types")
+    out.append("begin seed species")
+    out.append(f"  S{net.free}() {n_modules}")
+    out.append("end seed species")
+    out.append("begin observables")
+    out.append(f"  Molecules Free S{net.free}()")
+    if net.complete:
+        out.append("  Molecules Complete " + " ".join(f"S{k}()" for k in net.complete))
+    out.append("end observables")
+    out.append("begin reaction rules")
+    for i, rx in enumerate(net.reactions):
+        lhs = " + ".join(f"S{k}()" for k in rx.reactants)
+        rhs = " + ".join(f"S{k}()" for k in rx.products)
+        rate = f"k{rx.rule_id}" if rx.multiplicity == 1.0 else f"k{rx.rule_id}*{_num(rx.multiplicity)}"
+        out.append(f"  R{i + 1}: {lhs} -> {rhs} {rate}")
+    out.append("end reaction rules")
+    out.append("end model")
+    out.append("")
+    out.append("generate_network({overwrite=>1})")
+    out.append(f'simulate({{method=>"ssa",t_end=>{_num(t_end)},n_steps=>100}})')
+    return "\n".join(out) + "\n"
+
+
+def to_kappa(net: Network, rs: RuleSet, n_modules: int, source: str | None = None,
+             t_end: float = 100.0) -> str:
+    """Kappa text with one site-less agent per species (KaSim divides a rule with two equal
+    agents by its automorphisms, matching BNG's 1/2)."""
+    out = [f"// Counter abstraction of '{rs.target.name}' written by ggc {__version__}"
+           + (f" from {source}" if source else "")]
+    for k in range(len(net.species)):
+        out.append(f"%agent: S{k}()")
+    for r in rs.rules:
+        out.append(f"%var: 'k{r.id}' {_num(float(r.weight))}")
+    for i, rx in enumerate(net.reactions):
+        lhs: Sequence[str] = [f"S{k}()" for k in rx.reactants]
+        rhs = [f"S{k}()" for k in rx.products]
+        width = max(len(lhs), len(rhs))
+        lhs = list(lhs) + ["."] * (width - len(lhs))
+        rhs = rhs + ["."] * (width - len(rhs))
+        rate = f"'k{rx.rule_id}'" if rx.multiplicity == 1.0 else f"'k{rx.rule_id}' * {_num(rx.multiplicity)}"
+        out.append(f"'R{i + 1}' {', '.join(lhs)} -> {', '.join(rhs)} @ {rate}")
+    out.append(f"%init: {n_modules} S{net.free}()")
+    if net.complete:
+        out.append("%obs: 'Complete' " + " + ".join(f"|S{k}()|" for k in net.complete))
+    out.append(f"%mod: [T] > {_num(t_end)} do $STOP;")
+    return "\n".join(out) + "\n"

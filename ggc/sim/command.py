@@ -1,0 +1,241 @@
+"""The ``simulate``, ``sweep``, ``experiment`` and ``export`` subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Any
+
+from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, positive_number, write_output
+from ggc.diagnostics import SourceFile
+
+__all__ = ["register"]
+
+
+def _probability(text: str) -> float:
+    try:
+        p = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not 0.0 <= p <= 1.0:
+        raise argparse.ArgumentTypeError(f"a probability is in [0, 1], not {text}")
+    return p
+
+
+def _count(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if k < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {text}")
+    return k
+
+
+def _seed(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, not {text}")
+    return k
+
+
+def _list(kind: Any) -> Any:
+    def parse(text: str) -> list[Any]:
+        return [kind(part) for part in text.split(",") if part.strip()]
+    return parse
+
+
+def _check_engine(name: str) -> None:
+    from ggc.sim.engine import engine_names
+
+    if name not in engine_names():
+        raise UsageError(f"--engine {name}: no such engine; choose one of {', '.join(engine_names())}")
+
+
+def register(sub: Any) -> None:
+    s = sub.add_parser("simulate", help="simulate a rule set (thesis scheduler or CTMC), with ASA",
+                       description="Run K seeded trials of a rule set and write ggc-sim/1 results. "
+                                   "Trial i has seed S+i: --seed S+i --trials 1 re-runs it alone.")
+    s.add_argument("file", metavar="FILE.gg|rules.json")
+    add_input_options(s)
+    s.add_argument("--engine", default="thesis", metavar="NAME",
+                   help="thesis: the Chapter 3 scheduler, time in frames (default); "
+                        "ssa: continuous-time Markov chain (Gillespie), time in rate units; "
+                        "or any engine registered with ggc.sim.register_engine")
+    s.add_argument("--trials", type=_count, default=1, metavar="K")
+    s.add_argument("--seed", type=_seed, default=0, metavar="S")
+    s.add_argument("--modules", type=_count, metavar="N", help="modules in the environment "
+                   "(default: the file's 'modules', else the target's size)")
+    _asa_options(s)
+    s.add_argument("--max-time", type=positive_number, metavar="T",
+                   help="give up a trial at T frames (thesis, default 200000) or time units (ssa, default 20000)")
+    s.add_argument("--jobs", type=_count, default=1, metavar="J", help="worker processes (default 1)")
+    s.add_argument("--out", "-o", required=True, metavar="results.json", help="ggc-sim/1 results ('-': stdout)")
+    s.add_argument("--plot", metavar="out.png", help="draw progress, seeds and the completion-time histogram")
+    s.add_argument("--no-series", action="store_true", help="leave the time series out of the results")
+    s.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    s.set_defaults(func=_cmd_simulate)
+
+    w = sub.add_parser("sweep", help="simulate a grid of FRR / MSI / MPP / Psplit / N",
+                       description="K trials per grid point, on local cores or a Dask cluster; writes a "
+                                   "tidy CSV (one row per trial) and a plot of mean time against the "
+                                   "first varied parameter.")
+    w.add_argument("file", metavar="FILE.gg|rules.json")
+    add_input_options(w, frr=False)
+    w.add_argument("--engine", default="thesis", metavar="NAME", help="as for simulate (default thesis)")
+    w.add_argument("--frr", type=_list(positive_number), metavar="M,...", help="FRR values (default: the file's)")
+    w.add_argument("--modules", type=_list(_count), metavar="N,...")
+    w.add_argument("--msi", type=_list(positive_number), metavar="I,...", help="MSI values (turns ASA on)")
+    w.add_argument("--mpp", type=_list(_probability), metavar="P,...")
+    w.add_argument("--psplit", type=_list(_probability), metavar="Q,...")
+    w.add_argument("--trials", type=_count, default=10, metavar="K")
+    w.add_argument("--seed", type=_seed, default=0, metavar="S")
+    w.add_argument("--max-time", type=positive_number, metavar="T")
+    w.add_argument("--jobs", type=_count, default=1, metavar="J")
+    w.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:port)")
+    w.add_argument("--out", "-o", required=True, metavar="sweep.csv")
+    w.add_argument("--plot", metavar="out.png")
+    w.set_defaults(func=_cmd_sweep)
+
+    from ggc.sim.experiments import EXPERIMENTS
+
+    e = sub.add_parser("experiment", help="reproduce a figure of the thesis (Chapter 5)",
+                       description="Reproduce one of the thesis's Matlab figures on the hexapod: "
+                                   + "; ".join(f"{k}: {v.claim}" for k, v in EXPERIMENTS.items()))
+    e.add_argument("name", choices=(*EXPERIMENTS, "all"))
+    e.add_argument("--out-dir", default=".", metavar="DIR")
+    e.add_argument("--seed", type=_seed, default=1, metavar="S")
+    e.add_argument("--trials", type=_count, metavar="K", help="trials per point (default: the thesis's)")
+    e.add_argument("--jobs", type=_count, default=1, metavar="J")
+    e.add_argument("--max-time", type=positive_number, metavar="T", help="frames (default 200000)")
+    e.set_defaults(func=_cmd_experiment)
+
+    x = sub.add_parser("export", help="export a rule set's counter abstraction (BNGL, Kappa)",
+                       description="Write the counter abstraction of a rule set: one species per "
+                                   "reachable structure, one reaction per rule application.")
+    x.add_argument("file", metavar="FILE.gg|rules.json")
+    add_input_options(x)
+    fmt = x.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--bngl", action="store_true", help="BioNetGen language")
+    fmt.add_argument("--kappa", action="store_true", help="Kappa (KaSim), as plain agents")
+    x.add_argument("--modules", type=_count, metavar="N")
+    x.add_argument("--max-species", type=_count, default=20000, metavar="S")
+    x.add_argument("-o", "--output", default="-", metavar="OUT")
+    x.set_defaults(func=_cmd_export)
+
+
+def _asa_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("ASA (Accelerated Self-Assembly, broadcast)")
+    g.add_argument("--asa", action="store_true", help="turn ASA on")
+    g.add_argument("--msi", type=positive_number, metavar="I",
+                   help="message sending interval, frames or time units (default 50)")
+    g.add_argument("--mpp", type=_probability, metavar="P", help="message propagation probability (default 1)")
+    g.add_argument("--psplit", type=_probability, metavar="Q",
+                   help="probability that a seed of equal size decomposes (default 0)")
+
+
+def _modules(args: argparse.Namespace, rs: Any) -> int:
+    n = args.modules if args.modules is not None else (rs.modules or rs.target.size)
+    if n < 2:
+        raise UsageError("--modules: a simulation needs at least 2 modules")
+    return int(n)
+
+
+def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    from ggc.sim.engine import ASAParams, SimParams, get_engine
+    from ggc.sim.plots import plot_run
+    from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
+
+    _check_engine(args.engine)
+    asa = None
+    if not args.asa and any(v is not None for v in (args.msi, args.mpp, args.psplit)):
+        raise UsageError("--msi, --mpp and --psplit need --asa")
+    if args.asa:
+        asa = ASAParams(msi=float(args.msi if args.msi is not None else 50),
+                        mpp=args.mpp if args.mpp is not None else 1.0,
+                        psplit=args.psplit if args.psplit is not None else 0.0)
+    rs = load_input(args, sources)
+    n = _modules(args, rs)
+    spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
+    results = run_trials(spec, args.jobs, ProgressBar("simulate"))
+    doc = results_document(spec, results, args.file, with_series=not args.no_series)
+    write_output(args.out, dump_results(doc))
+    if args.plot:
+        _check_png(args.plot)
+        unit = get_engine(args.engine).time_unit
+        title = f"{rs.target.name}: {args.engine}, N = {n}, FRR {rs.frr:g}" + (
+            f", ASA MSI {asa.msi:g} MPP {asa.mpp:g}" if asa else "")
+        plot_run(args.plot, results, rs.target.size, unit, title)
+    if not args.quiet:
+        s = doc["summary"]
+        mean = "-" if s["mean"] is None else f"{s['mean']:.6g}"
+        sys.stderr.write(f"ggc: {s['completed']}/{s['trials']} trials completed; mean time {mean} "
+                         f"{get_engine(args.engine).time_unit}\n")
+    return EXIT_OK
+
+
+def _check_png(path: str) -> None:
+    if not path.lower().endswith(".png"):
+        raise UsageError(f"--plot {path}: plots are written as .png")
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise UsageError(f"--plot {path}: no such directory '{d}'")
+
+
+def _cmd_sweep(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    from ggc.sim.engine import get_engine
+    from ggc.sim.plots import plot_sweep
+    from ggc.sim.results import ProgressBar
+    from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+
+    _check_engine(args.engine)
+    if args.msi is None and (args.mpp is not None or args.psplit is not None):
+        raise UsageError("--mpp and --psplit are ASA parameters: give --msi too")
+    rs = load_input(args, sources)
+    grid = Grid(
+        frr=tuple(float(f) for f in (args.frr or [rs.frr])),
+        modules=tuple(args.modules or [rs.modules or rs.target.size]),
+        msi=tuple(float(m) for m in args.msi) if args.msi else (None,),
+        mpp=tuple(args.mpp or [1.0]), psplit=tuple(args.psplit or [0.0]))
+    if min(grid.modules) < 2:
+        raise UsageError("--modules: a simulation needs at least 2 modules")
+    if args.plot:
+        _check_png(args.plot)
+    points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
+                       args.dask, ProgressBar("sweep"))
+    write_output(args.out, tidy_csv(points, args.engine))
+    if args.plot:
+        varied = grid.varied() or ["frr"]
+        plot_sweep(args.plot, summary_rows(points), varied[0], varied[1] if len(varied) > 1 else None,
+                   get_engine(args.engine).time_unit, f"{rs.target.name}: sweep over {', '.join(varied)}")
+    return EXIT_OK
+
+
+def _cmd_experiment(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    from ggc.sim.experiments import EXPERIMENTS, ExperimentOptions, hexapod
+
+    if not os.path.isdir(args.out_dir):
+        raise UsageError(f"--out-dir {args.out_dir}: no such directory")
+    opts = ExperimentOptions(args.out_dir, args.seed, args.trials, args.jobs, args.max_time,
+                             progress=sys.stderr.isatty())
+    rs = hexapod()
+    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+    for name in names:
+        sys.stdout.write(EXPERIMENTS[name].run(rs, opts) + "\n")
+        sys.stdout.flush()
+    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    from ggc.emit.bngl import counter_abstraction, to_bngl, to_kappa
+
+    rs = load_input(args, sources)
+    n = _modules(args, rs)
+    net = counter_abstraction(rs, n, args.max_species)
+    text = to_bngl(net, rs, n, args.file) if args.bngl else to_kappa(net, rs, n, args.file)
+    write_output(args.output, text)
+    return EXIT_OK

@@ -1,0 +1,284 @@
+"""Simulation engines behind one small interface, and a registry by name.
+
+An :class:`Engine` runs one seeded trial of a rule set with ``n_modules`` modules and returns
+a :class:`~ggc.sim.metrics.TrialResult`; the same (rule set, n_modules, params, seed) always
+gives the same result. Two engines are built in:
+
+``thesis``
+    The scheduler of the thesis's Chapter 3 (SEMANTICS.md §4): attempts, a frame is N attempts.
+``ssa``
+    The continuous-time Markov chain in which every matching module pair fires a rule at the
+    rule's weight as rate constant (mass action), simulated network-free with Gillespie's direct
+    method. Time is in the rate constants' time units.
+
+Both apply ASA (§5) when ``params.asa`` is set. Another engine (issue 5's 2D kinematic one)
+plugs in with :func:`register_engine`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ggc.rules.ir import RuleKind, RuleSet
+from ggc.sim import pykernel
+from ggc.sim.metrics import Series, TrialResult
+from ggc.sim.model import SimModel, build_model, is_target_shape
+from ggc.sim.native import Kernel, load
+from ggc.sim.state import KernelState
+
+__all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", "engine_names",
+           "ThesisEngine", "SSAEngine", "DEFAULT_MAX_TIME"]
+
+#: Default time limits: frames for ``thesis``, time units for ``ssa``.
+DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0}
+
+
+@dataclass(frozen=True, slots=True)
+class ASAParams:
+    """Accelerated Self-Assembly (SEMANTICS.md §5).
+
+    ``msi``: message sending interval (frames, or time units for ``ssa``); ``mpp``: message
+    propagation probability; ``psplit``: probability that a receiver of equal size decomposes.
+    """
+
+    msi: float = 50.0
+    mpp: float = 1.0
+    psplit: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.msi > 0 and math.isfinite(self.msi)):
+            raise ValueError(f"MSI must be a positive number, not {self.msi}")
+        for name, p in (("MPP", self.mpp), ("Psplit", self.psplit)):
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{name} is a probability in [0, 1], not {p}")
+
+
+@dataclass(frozen=True, slots=True)
+class SimParams:
+    """What a trial needs besides the rule set, the module count and the seed."""
+
+    max_time: float | None = None  # None: the engine's default (DEFAULT_MAX_TIME)
+    asa: ASAParams | None = None
+    #: Largest number of samples kept per trial (the interval doubles when it would be exceeded).
+    sample_cap: int = 256
+    #: Force the Python kernel (identical results, slower); for tests and machines without cc.
+    python_kernel: bool = False
+
+    def __post_init__(self) -> None:
+        if self.sample_cap < 2:
+            raise ValueError(f"sample_cap must be at least 2, not {self.sample_cap}")
+        if self.max_time is not None and not (self.max_time > 0 and math.isfinite(self.max_time)):
+            raise ValueError(f"max_time must be a positive number, not {self.max_time}")
+
+
+@runtime_checkable
+class Engine(Protocol):
+    """A seeded, reproducible simulator of one rule set."""
+
+    name: str
+    #: What ``TrialResult.time`` counts: "frames" or "time units".
+    time_unit: str
+
+    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
+        """One trial; identical inputs give an identical result."""
+        ...
+
+
+_REGISTRY: dict[str, Callable[[], Engine]] = {}
+
+
+def register_engine(name: str, factory: Callable[[], Engine]) -> None:
+    """Make an engine available by name (``ggc simulate --engine NAME``)."""
+    _REGISTRY[name] = factory
+
+
+def get_engine(name: str) -> Engine:
+    """The engine registered as ``name`` (KeyError if there is none)."""
+    return _REGISTRY[name]()
+
+
+def engine_names() -> tuple[str, ...]:
+    return tuple(sorted(_REGISTRY))
+
+
+@functools.lru_cache(maxsize=16)
+def _model(rs: RuleSet) -> SimModel:
+    return build_model(rs)
+
+
+def _check_inputs(rs: RuleSet, n: int) -> None:
+    if n < 2:
+        raise ValueError(f"a simulation needs at least 2 modules, not {n}")
+    if not rs.rules:
+        raise ValueError("the rule set has no rules")
+
+
+def _complete(st: KernelState, model: SimModel) -> bool:
+    for cid in np.nonzero(st.csize == model.target_size)[0]:
+        members, edges = st.component_members(int(cid))
+        if is_target_shape(model, members, edges):
+            return True
+    return False
+
+
+def _broadcast(st: KernelState, asa: ASAParams) -> tuple[int, int]:
+    """Every live seed broadcasts its size; returns (messages sent, messages received).
+
+    Sizes are those at the broadcast instant. Draws happen only for probabilities strictly
+    between 0 and 1, so that MPP = 0 leaves the trajectory exactly that of plain RSGP.
+    """
+    n = st.n
+    seeds = [c for c in range(n) if st.cseed[c] and st.csize[c] >= 2]
+    sizes = {c: int(st.csize[c]) for c in seeds}
+    sent = received = 0
+    decompose: set[int] = set()
+    for s in seeds:
+        sent += 1
+        for r in seeds:
+            if r == s:
+                continue
+            if asa.mpp < 1.0 and not (asa.mpp > 0.0 and st.next_double() < asa.mpp):
+                continue
+            received += 1
+            if sizes[s] > sizes[r]:
+                decompose.add(r)
+            elif sizes[s] == sizes[r]:
+                if asa.psplit >= 1.0 or (asa.psplit > 0.0 and st.next_double() < asa.psplit):
+                    decompose.add(r)
+    for r in decompose:
+        st.cdecomp[r] = 1
+    return sent, received
+
+
+def _kinds(model: SimModel, st: KernelState) -> dict[str, int]:
+    out = {k.value: 0 for k in RuleKind}
+    out["forward"] = 0
+    out["reversal"] = 0
+    for i, kind in enumerate(model.kinds):
+        c = int(st.applied[i])
+        out[kind.value] += c
+        out["reversal" if model.r_reversal[i] else "forward"] += c
+    return out
+
+
+def _series(st: KernelState, final_time: float) -> Series:
+    k = st.nsamples
+    n1 = st.n + 1
+    times = [float(x) for x in st.s_time[:k]]
+    largest = [int(x) for x in st.s_max[:k]]
+    seeds = [int(x) for x in st.s_seeds[:k]]
+    hist = st.s_hist[: k * n1].reshape(k, n1) if k else np.zeros((0, n1), dtype=np.int32)
+    hists = [tuple((s, int(row[s])) for s in range(1, n1) if row[s]) for row in hist]
+    # The state at the end (completion or time limit), so that plots reach it.
+    if not times or times[-1] < final_time:
+        times.append(final_time)
+        largest.append(int(st.maxsize))
+        seeds.append(int(st.nseeds))
+        hists.append(tuple((s, int(st.nsize[s])) for s in range(1, n1) if st.nsize[s]))
+    return Series(tuple(times), tuple(largest), tuple(seeds), tuple(hists))
+
+
+class ThesisEngine:
+    """The thesis's well-mixed scheduler (SEMANTICS.md §4); time in frames."""
+
+    name = "thesis"
+    time_unit = "frames"
+
+    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
+        _check_inputs(ruleset, n_modules)
+        model = _model(ruleset)
+        n = n_modules
+        st = KernelState(model, n, seed, params.sample_cap)
+        st.sample_every = n
+        kernel: Kernel | None = None if params.python_kernel else load()
+        max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
+        max_att = int(round(max_time * n))
+        asa = params.asa
+        k_b = 1
+        next_b = int(round(asa.msi * n)) if asa is not None else None
+        sent = received = 0
+        completed = False
+        while True:
+            stop = max_att if next_b is None else min(max_att, next_b)
+            rc = kernel.thesis_run(st, stop) if kernel is not None else pykernel.thesis_run(st, stop)
+            if rc == pykernel.RC_BUFFER:
+                st.thin_samples()
+                continue
+            if rc == pykernel.RC_CHECK:
+                if _complete(st, model):
+                    completed = True
+                    break
+                continue
+            if st.t >= max_att:
+                break
+            assert asa is not None and next_b is not None
+            s_, r_ = _broadcast(st, asa)
+            sent += s_
+            received += r_
+            k_b += 1
+            next_b = int(round(k_b * asa.msi * n))
+        end = st.t / n
+        return TrialResult(
+            seed=seed, completed=completed, time=end if completed else None, end_time=end,
+            steps=int(st.t), applications=_kinds(model, st), messages_sent=sent,
+            messages_received=received, series=_series(st, end))
+
+
+class SSAEngine:
+    """Network-free Gillespie simulation of the rule set's CTMC; time in time units."""
+
+    name = "ssa"
+    time_unit = "time units"
+    #: Initial sampling interval (it doubles whenever the sample buffer fills).
+    sample_dt = 2.0 ** -10
+    max_events = 2**62
+
+    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
+        _check_inputs(ruleset, n_modules)
+        model = _model(ruleset)
+        st = KernelState(model, n_modules, seed, params.sample_cap)
+        st.sample_dt = self.sample_dt
+        kernel: Kernel | None = None if params.python_kernel else load()
+        max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
+        asa = params.asa
+        k_b = 1
+        next_b = asa.msi if asa is not None else None
+        sent = received = 0
+        completed = False
+        while True:
+            stop = max_time if next_b is None else min(max_time, next_b)
+            if kernel is not None:
+                rc = kernel.ssa_run(st, stop, self.max_events)
+            else:
+                rc = pykernel.ssa_run(st, stop, self.max_events)
+            if rc == pykernel.RC_BUFFER:
+                st.thin_samples()
+                continue
+            if rc == pykernel.RC_CHECK:
+                if _complete(st, model):
+                    completed = True
+                    break
+                continue
+            if st.time >= max_time or st.t >= self.max_events:
+                break
+            assert asa is not None and next_b is not None
+            s_, r_ = _broadcast(st, asa)
+            sent += s_
+            received += r_
+            k_b += 1
+            next_b = k_b * asa.msi
+        end = float(st.time)
+        return TrialResult(
+            seed=seed, completed=completed, time=end if completed else None, end_time=end,
+            steps=int(st.fired), applications=_kinds(model, st), messages_sent=sent,
+            messages_received=received, series=_series(st, end))
+
+
+register_engine("thesis", ThesisEngine)
+register_engine("ssa", SSAEngine)

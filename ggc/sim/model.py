@@ -1,0 +1,200 @@
+"""A rule set compiled for the simulators: integer-coded labels and per-label rule tables.
+
+Both well-mixed engines (SEMANTICS.md §4 and the CTMC) work on these tables; nothing here
+assumes RSGP structure beyond the ggc-rules/1 format. Completion is "some component is
+isomorphic to the target tree" (module labels immaterial, as the thesis's Fig. 5.1 says); the
+kernels only report components whose size equals the target's, and :func:`is_target_shape`
+decides with a canonical tree encoding.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ggc.rules.ir import RuleKind, RuleSet
+
+__all__ = ["KIND_CODE", "SimModel", "build_model", "tree_canonical", "is_target_shape"]
+
+#: Kind codes used inside the kernels.
+KIND_CODE = {RuleKind.CONSTRUCT: 0, RuleKind.DESTROY: 1, RuleKind.COMMUNICATE: 2}
+
+I32 = npt.NDArray[np.int32]
+F64 = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class SimModel:
+    """Integer tables of one rule set.
+
+    ``cand_*`` lists, for each label, the (rule, side) pairs whose left-hand side holds that
+    label on that side (a rule ``A A`` is listed twice for ``A``: "each side counts", §4), in
+    rule order. Rows ``cand_start[l] : cand_start[l] + cand_count[l]`` belong to label ``l``;
+    the same layout restricted to reversal rules is ``rev_start``/``rev_count`` (a decomposing
+    structure, §5). ``cand_cum`` holds cumulative weights within each label's block.
+    """
+
+    labels: tuple[str, ...]
+    free: int
+    rule_ids: tuple[int, ...]
+    kinds: tuple[RuleKind, ...]
+    target_size: int
+    target_canonical: str
+    # Per rule (index = position in ruleset.rules).
+    r_kind: I32
+    r_lhs0: I32
+    r_lhs1: I32
+    r_rhs0: I32
+    r_rhs1: I32
+    r_reversal: I32
+    r_weight: F64
+    # Per (rule, side) candidate, grouped by label.
+    cand_start: I32
+    cand_count: I32
+    rev_start: I32
+    rev_count: I32
+    cand_rule: I32
+    cand_side: I32
+    cand_cum: F64
+    cand_total: F64
+    rev_total: F64
+    #: Rules whose left-hand side holds label ``l``: ``lab_rules[lab_rule_start[l]:lab_rule_start[l+1]]``.
+    lab_rule_start: I32
+    lab_rules: I32
+
+    @property
+    def n_labels(self) -> int:
+        return len(self.labels)
+
+    @property
+    def n_rules(self) -> int:
+        return len(self.rule_ids)
+
+
+def build_model(rs: RuleSet) -> SimModel:
+    """Compile ``rs`` into :class:`SimModel` tables (deterministic: rule order, label order)."""
+    labels = rs.labels
+    code = {lab: i for i, lab in enumerate(labels)}
+    rules = rs.rules
+    r_kind = np.array([KIND_CODE[r.kind] for r in rules], dtype=np.int32)
+    r_lhs0 = np.array([code[r.lhs[0]] for r in rules], dtype=np.int32)
+    r_lhs1 = np.array([code[r.lhs[1]] for r in rules], dtype=np.int32)
+    r_rhs0 = np.array([code[r.rhs[0]] for r in rules], dtype=np.int32)
+    r_rhs1 = np.array([code[r.rhs[1]] for r in rules], dtype=np.int32)
+    r_rev = np.array([0 if r.reverse_of is None else 1 for r in rules], dtype=np.int32)
+    r_weight = np.array([float(r.weight) for r in rules], dtype=np.float64)
+
+    def table(only_reversals: bool) -> tuple[list[int], list[int], list[int], list[int], list[float], list[float]]:
+        start: list[int] = []
+        count: list[int] = []
+        c_rule: list[int] = []
+        c_side: list[int] = []
+        c_cum: list[float] = []
+        totals: list[float] = []
+        for lab in range(len(labels)):
+            start.append(len(c_rule))
+            acc = 0.0
+            for i, r in enumerate(rules):
+                if only_reversals and r.reverse_of is None:
+                    continue
+                for side in (0, 1):
+                    if code[r.lhs[side]] == lab:
+                        acc += float(r.weight)
+                        c_rule.append(i)
+                        c_side.append(side)
+                        c_cum.append(acc)
+            count.append(len(c_rule) - start[-1])
+            totals.append(acc)
+        return start, count, c_rule, c_side, c_cum, totals
+
+    s1, n1, rule1, side1, cum1, tot1 = table(False)
+    s2, n2, rule2, side2, cum2, tot2 = table(True)
+    offset = len(rule1)
+    i32 = np.int32
+    lab_rule_start = [0]
+    lab_rules: list[int] = []
+    for lab in range(len(labels)):
+        lab_rules.extend(i for i, r in enumerate(rules) if lab in (code[r.lhs[0]], code[r.lhs[1]]))
+        lab_rule_start.append(len(lab_rules))
+    return SimModel(
+        labels=labels,
+        free=code[rs.free_label],
+        rule_ids=tuple(r.id for r in rules),
+        kinds=tuple(r.kind for r in rules),
+        target_size=rs.target.size,
+        target_canonical=tree_canonical(list(range(rs.target.size)), _target_edges(rs)),
+        r_kind=r_kind, r_lhs0=r_lhs0, r_lhs1=r_lhs1, r_rhs0=r_rhs0, r_rhs1=r_rhs1,
+        r_reversal=r_rev, r_weight=r_weight,
+        cand_start=np.array(s1, dtype=i32), cand_count=np.array(n1, dtype=i32),
+        rev_start=np.array([s + offset for s in s2], dtype=i32), rev_count=np.array(n2, dtype=i32),
+        cand_rule=np.array(rule1 + rule2, dtype=i32), cand_side=np.array(side1 + side2, dtype=i32),
+        cand_cum=np.array(cum1 + cum2, dtype=np.float64),
+        cand_total=np.array(tot1, dtype=np.float64), rev_total=np.array(tot2, dtype=np.float64),
+        lab_rule_start=np.array(lab_rule_start, dtype=i32),
+        lab_rules=np.array(lab_rules if lab_rules else [0], dtype=i32),
+    )
+
+
+def _target_edges(rs: RuleSet) -> list[tuple[int, int]]:
+    index = {n: i for i, n in enumerate(rs.target.nodes)}
+    return [(index[u], index[v]) for u, v in rs.target.edges]
+
+
+def tree_canonical(nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> str:
+    """A canonical string of an unlabelled tree (AHU encoding rooted at its centre(s)).
+
+    Two trees get the same string exactly when they are isomorphic. A graph that is not a
+    tree (wrong edge count or disconnected) gets a string no tree has.
+    """
+    n = len(nodes)
+    if n == 0:
+        return ""
+    if len(edges) != n - 1:
+        return f"!not-a-tree:{n}:{len(edges)}"
+    adj: dict[int, list[int]] = {v: [] for v in nodes}
+    for u, v in edges:
+        adj[u].append(v)
+        adj[v].append(u)
+    # Centres: peel leaves layer by layer.
+    degree = {v: len(adj[v]) for v in nodes}
+    layer = [v for v in nodes if degree[v] <= 1]
+    remaining = n
+    while remaining > 2:
+        remaining -= len(layer)
+        nxt: list[int] = []
+        for leaf in layer:
+            for w in adj[leaf]:
+                degree[w] -= 1
+                if degree[w] == 1:
+                    nxt.append(w)
+        layer = nxt
+    centres = layer if layer else list(nodes)[:1]
+
+    def encode(root: int) -> str:
+        # Iterative post-order, so that deep chains (snake100) do not hit the recursion limit.
+        parent = {root: -1}
+        order = [root]
+        for v in order:
+            for w in adj[v]:
+                if w != parent[v]:
+                    parent[w] = v
+                    order.append(w)
+        if len(order) != n:
+            return f"!disconnected:{n}"
+        codes: dict[int, str] = {}
+        for v in reversed(order):
+            kids = sorted(codes[w] for w in adj[v] if w != parent[v])
+            codes[v] = "(" + "".join(kids) + ")"
+        return codes[root]
+
+    return min(encode(c) for c in centres)
+
+
+def is_target_shape(model: SimModel, members: Sequence[int], edges: Sequence[tuple[int, int]]) -> bool:
+    """Whether a component (its modules and edges) is isomorphic to the model's target."""
+    if len(members) != model.target_size:
+        return False
+    return tree_canonical(members, edges) == model.target_canonical

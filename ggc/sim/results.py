@@ -1,0 +1,158 @@
+"""Running K trials (in parallel when asked) and the results file, format ``ggc-sim/1``.
+
+Trial ``i`` of a run with ``--seed S`` has seed ``S + i``, so ``--seed S+i --trials 1``
+re-runs it alone and gives the same result. The file holds no timestamps or host names:
+the same command gives a byte-identical file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+from ggc import __version__
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.rules.ir import RuleSet
+from ggc.sim.engine import DEFAULT_MAX_TIME, SimParams, get_engine
+from ggc.sim.metrics import Summary, TrialResult, summarize
+
+__all__ = ["FORMAT", "RunSpec", "run_trials", "results_document", "dump_results", "load_results"]
+
+FORMAT = "ggc-sim/1"
+
+
+@dataclass(frozen=True, slots=True)
+class RunSpec:
+    """Everything that determines a run's results."""
+
+    ruleset: RuleSet
+    engine: str
+    n_modules: int
+    params: SimParams
+    seed: int
+    trials: int
+
+    @property
+    def max_time(self) -> float | None:
+        """The time limit in force (None: an engine of its own default, unknown here)."""
+        if self.params.max_time is not None:
+            return self.params.max_time
+        return DEFAULT_MAX_TIME.get(self.engine)
+
+
+def _one(args: tuple[RuleSet, str, int, SimParams, int]) -> TrialResult:
+    rs, engine, n, params, seed = args
+    return get_engine(engine).run(rs, n, params, seed)
+
+
+def run_trials(spec: RunSpec, jobs: int = 1,
+               progress: Callable[[int, int], None] | None = None) -> list[TrialResult]:
+    """The trials of ``spec`` in seed order; ``jobs`` > 1 runs them in worker processes
+    (the results do not depend on ``jobs``)."""
+    work = [(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i)
+            for i in range(spec.trials)]
+    out: list[TrialResult] = []
+    if jobs <= 1 or spec.trials <= 1:
+        for i, w in enumerate(work):
+            out.append(_one(w))
+            if progress is not None:
+                progress(i + 1, spec.trials)
+        return out
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        for i, r in enumerate(pool.map(_one, work, chunksize=1)):
+            out.append(r)
+            if progress is not None:
+                progress(i + 1, spec.trials)
+    return out
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr, shown only on a terminal."""
+
+    def __init__(self, label: str, enabled: bool | None = None) -> None:
+        self.label = label
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = width * done // max(total, 1)
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _number(x: float) -> float | int:
+    return int(x) if float(x).is_integer() and abs(x) < 2**53 else x
+
+
+def results_document(spec: RunSpec, results: Sequence[TrialResult], source: str | None = None,
+                     with_series: bool = True) -> dict[str, Any]:
+    engine = get_engine(spec.engine)
+    asa = spec.params.asa
+    params: dict[str, Any] = {
+        "engine": spec.engine, "time_unit": engine.time_unit, "modules": spec.n_modules,
+        "frr": _number(float(spec.ruleset.frr)), "trials": spec.trials, "seed": spec.seed,
+        "max_time": None if spec.max_time is None else _number(spec.max_time),
+        "asa": None if asa is None else {"msi": _number(asa.msi), "mpp": _number(asa.mpp),
+                                         "psplit": _number(asa.psplit)},
+    }
+    doc: dict[str, Any] = {"format": FORMAT, "generator": f"ggc {__version__}"}
+    if source is not None:
+        doc["source"] = source
+    doc["target"] = {"name": spec.ruleset.target.name, "size": spec.ruleset.target.size}
+    doc["rules"] = len(spec.ruleset.rules)
+    doc["parameters"] = params
+    doc["summary"] = summarize(results).to_json()
+    doc["trials"] = [r.to_json(with_series) for r in results]
+    return doc
+
+
+def dump_results(doc: dict[str, Any]) -> str:
+    """Deterministic text: fixed key order, one trial per line."""
+    head = {k: v for k, v in doc.items() if k != "trials"}
+    enc = json.JSONEncoder(ensure_ascii=False, separators=(", ", ": "), allow_nan=False).encode
+    lines = ["{"]
+    for k, v in head.items():
+        lines.append(f"  {enc(k)}: {enc(v)},")
+    lines.append('  "trials": [')
+    lines.append(",\n".join("    " + enc(t) for t in doc["trials"]))
+    lines.append("  ]")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def load_results(path: str) -> dict[str, Any]:
+    """Read a ggc-sim/1 file (GgcError if it is not one)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except FileNotFoundError:
+        raise GgcError(Diagnostic(f"cannot read '{path}': no such file", "file-not-found", path=path)) from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", "bad-json", path=path)) from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", "bad-format", path=path))
+    return doc
+
+
+def trial_results(doc: dict[str, Any]) -> list[TrialResult]:
+    return [TrialResult.from_json(t) for t in doc["trials"]]
+
+
+def summary_of(doc: dict[str, Any]) -> Summary:
+    return summarize(trial_results(doc))
+
+
+def default_jobs() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
