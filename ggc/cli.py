@@ -34,6 +34,7 @@ __all__ = ["main", "entry"]
 #: Modules that add subcommands: each has ``register(subparsers)``, which adds its parser(s)
 #: and sets ``func(args, sources) -> int`` as the parser default.
 _COMMAND_MODULES: tuple[str, ...] = (
+    "ggc.verify.command",
     "ggc.sim.command",
 )
 

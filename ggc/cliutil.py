@@ -125,8 +125,12 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
     """Write to ``path`` atomically (``-``: stdout): readers see the old file or the whole new
     one, and a failure (including one while ``data`` is still being produced) leaves no file."""
     if path == "-":
+        buffer = getattr(sys.stdout, "buffer", None)  # absent when stdout is redirected to a StringIO
         for piece in _chunks(data):
-            sys.stdout.buffer.write(piece)
+            if buffer is not None:
+                buffer.write(piece)
+            else:
+                sys.stdout.write(piece.decode("utf-8"))
         sys.stdout.flush()
         return
     directory = os.path.dirname(os.path.abspath(path))

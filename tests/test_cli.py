@@ -158,3 +158,13 @@ def test_output_gets_the_usual_permissions(tmp_path: Path) -> None:
         assert stat.S_IMODE(out.stat().st_mode) == 0o644
     finally:
         os.umask(umask)
+
+
+def test_stdout_redirected_to_a_string(capsys: pytest.CaptureFixture[str]) -> None:
+    import contextlib
+    import io
+
+    sink = io.StringIO()
+    with capsys.disabled(), contextlib.redirect_stdout(sink):
+        assert main(["compile", HEXAPOD, "-o", "-"]) == 0
+    assert json.loads(sink.getvalue())["target"]["name"] == "hexapod"

@@ -1,15 +1,32 @@
 """Simulation of rule sets: the thesis's scheduler, a CTMC (Gillespie) engine, ASA broadcast,
-metrics, results (``ggc-sim/1``), plots, sweeps and the thesis's experiments."""
+metrics, results (``ggc-sim/1``), plots, sweeps and the thesis's experiments.
 
-from ggc.sim.engine import (
-    ASAParams,
-    Engine,
-    SimParams,
-    engine_names,
-    get_engine,
-    register_engine,
-)
-from ggc.sim.metrics import Series, Summary, TrialResult, summarize
+The names below are loaded on first use, so that commands which do not simulate (every ``ggc``
+command builds the whole argument parser) do not pay for numpy and the kernels.
+"""
 
-__all__ = ["ASAParams", "Engine", "SimParams", "engine_names", "get_engine", "register_engine",
-           "Series", "Summary", "TrialResult", "summarize"]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "ASAParams": "ggc.sim.engine",
+    "Engine": "ggc.sim.engine",
+    "SimParams": "ggc.sim.engine",
+    "engine_names": "ggc.sim.engine",
+    "get_engine": "ggc.sim.engine",
+    "register_engine": "ggc.sim.engine",
+    "Series": "ggc.sim.metrics",
+    "Summary": "ggc.sim.metrics",
+    "TrialResult": "ggc.sim.metrics",
+    "summarize": "ggc.sim.metrics",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'ggc.sim' has no attribute {name!r}")

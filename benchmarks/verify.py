@@ -1,0 +1,107 @@
+"""Benchmark of ``ggc verify``: states, seconds, states/s and peak memory, side by side.
+
+    python benchmarks/verify.py              # hexapod N = 23…26, random trees of 30, 40, 50 modules
+    python benchmarks/verify.py --quick      # skip the 50-module trees
+    python benchmarks/verify.py --seeds 1 2 3 --repeats 5
+
+Each case runs in a fresh interpreter, so its peak resident memory (ru_maxrss) is its own. The
+time is the verification only (model, exploration and every property), not compiling or
+starting Python; for cases under a second it is the median of ``--repeats`` runs. ``seconds``
+is wall-clock time (states/s is computed from it), ``cpu s`` the process's CPU time, which
+stays meaningful when other jobs share the cores. Random trees
+come from a seeded generator: each new module docks at a uniformly chosen module that still
+has a free port (at most 4), and the RSGP rule set is verified at N = |V|.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def random_tree_source(n: int, seed: int) -> str:
+    rng = random.Random(seed)
+    deg = [0] * n
+    lines = []
+    for v in range(1, n):
+        u = rng.choice([u for u in range(v) if deg[u] < 4])
+        deg[u] += 1
+        deg[v] += 1
+        lines.append(f"    n{u} -- n{v}")
+    return f"target random{n}s{seed} {{\n" + "\n".join(lines) + "\n}\n"
+
+
+def run_case(kind: str, size: int, seed: int, modules: int, repeats: int) -> dict[str, object]:
+    from ggc.pipeline import compile_source, compile_text
+    from ggc.verify.model import Model
+    from ggc.verify.properties import verify_run
+
+    if kind == "hexapod":
+        rs = compile_source(os.path.join(ROOT, "grammars", "hexapod.gg")).ruleset
+    else:
+        rs = compile_text(random_tree_source(size, seed)).ruleset
+    times = []
+    cpu = []
+    res = None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = verify_run(Model(rs), modules)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+        if times[-1] > 1.0:
+            break
+    assert res is not None
+    seconds = statistics.median(times)
+    return {"case": kind if kind == "hexapod" else f"tree{size} seed {seed}", "modules": modules,
+            "states": res.states, "transitions": res.transitions, "types": res.types,
+            "seconds": seconds, "cpu_seconds": statistics.median(cpu), "runs": len(times), "verdicts": [f.verdict for f in res.findings],
+            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="skip the 50-module trees")
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--json", metavar="OUT", help="also write the rows as JSON")
+    p.add_argument("--case", nargs=4, metavar=("KIND", "SIZE", "SEED", "N"), help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.case:
+        kind, size, seed, n = args.case
+        print(json.dumps(run_case(kind, int(size), int(seed), int(n), args.repeats)))
+        return 0
+    cases = [("hexapod", 23, 0, n) for n in range(23, 27)]
+    for size in (30, 40) + (() if args.quick else (50,)):
+        cases += [("tree", size, s, size) for s in args.seeds]
+    rows = []
+    print(f"{'case':<18}{'N':>4}{'states':>12}{'transitions':>14}{'seconds':>10}{'cpu s':>9}{'states/s':>12}"
+          f"{'peak MB':>10}  verdicts")
+    for kind, size, seed, n in cases:
+        out = subprocess.run([sys.executable, __file__, "--repeats", str(args.repeats), "--case", kind,
+                              str(size), str(seed), str(n)], check=True, capture_output=True, text=True)
+        row = json.loads(out.stdout)
+        rows.append(row)
+        rate = row["states"] / row["seconds"]
+        verdicts = "all pass" if set(row["verdicts"]) == {"pass"} else ",".join(row["verdicts"])
+        print(f"{row['case']:<18}{row['modules']:>4}{row['states']:>12,}{row['transitions']:>14,}"
+              f"{row['seconds']:>10.3f}{row['cpu_seconds']:>9.3f}{rate:>12,.0f}{row['peak_mb']:>10.0f}  {verdicts}",
+              flush=True)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(rows, fh, indent=2)
+            fh.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,288 @@
+"""The three report formats of ``ggc verify`` (text, json, junit) and the --trace-dot files.
+
+Reports are deterministic: they hold no timings (``--timing`` adds them to the text report
+only), and everything is listed in a fixed order.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+from xml.sax.saxutils import escape, quoteattr
+
+from ggc.rules.ir import RuleSet
+from ggc.verify.alln import AllN
+from ggc.verify.model import Model
+from ggc.verify.properties import RunResult
+from ggc.verify.trace import render_state, state_dot, state_json
+
+__all__ = ["Report", "text_report", "json_report", "junit_report", "dot_files", "FORMAT", "JSON_SCHEMA"]
+
+FORMAT = "ggc-verify/1"
+
+
+@dataclass(slots=True)
+class Report:
+    """Everything one ``ggc verify`` invocation found."""
+
+    input: str
+    ruleset: RuleSet
+    model: Model
+    runs: list[RunResult]
+    all_n: AllN | None
+    strict: bool
+    max_states: int | None
+
+    @property
+    def verdict(self) -> str:
+        if any(r.failed for r in self.runs) or (self.all_n is not None and self.all_n.failed):
+            return "fail"
+        if any(r.undecided for r in self.runs):
+            return "limit"
+        return "pass"
+
+    @property
+    def exit_code(self) -> int:
+        return {"pass": 0, "fail": 1, "limit": 3}[self.verdict]
+
+
+def _status(r: RunResult) -> str:
+    return "fail" if r.failed else "limit" if r.undecided else "pass"
+
+
+def _header(rep: Report) -> str:
+    rs = rep.ruleset
+    nf = len(rs.forward_rules)
+    return (f"ggc verify {rep.input}: target {rs.target.name} ({rs.target.size} modules), "
+            f"{len(rs.rules)} rules ({nf} forward, {len(rs.rules) - nf} reversals), frr {rs.frr}")
+
+
+def text_report(rep: Report, timing: bool = False) -> str:
+    out = [_header(rep)]
+    for r in rep.runs:
+        head = (f"N = {r.modules}: {r.states:,} states, {r.transitions:,} transitions, "
+                f"{r.types} component types")
+        if r.truncated:
+            head += f" (stopped by the state limit: {r.expanded:,} expanded, {r.frontier:,} in the frontier)"
+        if timing:
+            rate = r.states / r.seconds if r.seconds > 0 else 0.0
+            head += f"; {r.seconds:.3f} s, {rate:,.0f} states/s"
+        out.append(head)
+        for f in r.findings:
+            out.append(f"  {f.verdict.upper():<7} {f.name:<20} {f.figure}")
+            for d in f.details:
+                out.append(f"            {d}")
+            if f.trace is not None and f.verdict in ("fail", "warn"):
+                steps = f.trace.steps
+                out.append(f"            shortest trace from all-free ({len(steps)} step{'s' * (len(steps) != 1)}):")
+                for k, st in enumerate(steps, 1):
+                    out.append(f"              {k:>3}. {st.text()}")
+                out.append("            offending state:")
+                for line in render_state(rep.model, f.trace.state):
+                    out.append(f"              {line}")
+        if r.truncated:
+            undecided = [f.name for f in r.findings if f.verdict == "unknown"]
+            out.append(f"  state limit {rep.max_states:,} reached at depth {r.depth}: not decided: "
+                       f"{', '.join(undecided)}. Rerun with a larger --max-states (or fewer --modules) "
+                       f"to decide them.")
+    if rep.all_n is not None:
+        out.extend(rep.all_n.text_lines())
+    verdict = rep.verdict
+    ns = ", ".join(str(r.modules) for r in rep.runs)
+    if verdict == "pass":
+        out.append(f"result: PASS (every property holds for N = {ns})")
+    elif verdict == "fail":
+        out.append("result: FAIL")
+    else:
+        out.append("result: UNDECIDED (state limit)")
+    return "\n".join(out) + "\n"
+
+
+def _run_json(rep: Report, r: RunResult) -> dict[str, Any]:
+    props = []
+    for f in r.findings:
+        d: dict[str, Any] = {"name": f.name, "verdict": f.verdict, "figure": f.figure,
+                             "details": list(f.details), "numbers": f.numbers, "trace": None}
+        if f.trace is not None:
+            d["trace"] = {"steps": [s.to_json() for s in f.trace.steps],
+                          "state": state_json(rep.model, f.trace.state)}
+        props.append(d)
+    return {"modules": r.modules, "status": _status(r), "states": r.states, "transitions": r.transitions,
+            "component_types": r.types, "truncated": r.truncated, "expanded": r.expanded,
+            "frontier": r.frontier, "properties": props}
+
+
+def json_report(rep: Report) -> str:
+    rs = rep.ruleset
+    doc = {
+        "format": FORMAT,
+        "input": rep.input,
+        "target": {"name": rs.target.name, "modules": rs.target.size},
+        "rules": len(rs.rules),
+        "frr": rs.frr,
+        "strict": rep.strict,
+        "max_states": rep.max_states,
+        "runs": [_run_json(rep, r) for r in rep.runs],
+        "all_n": rep.all_n.to_json() if rep.all_n is not None else None,
+        "verdict": rep.verdict,
+        "exit_code": rep.exit_code,
+    }
+    return json.dumps(doc, indent=2, sort_keys=False) + "\n"
+
+
+def junit_report(rep: Report) -> str:
+    name = rep.ruleset.target.name
+    suites = []
+    total = fails = errors = 0
+    for r in rep.runs:
+        cases = []
+        nf = ne = 0
+        for f in r.findings:
+            body = ""
+            text = "\n".join(f.details)
+            if f.trace is not None:
+                text += "\n" + "\n".join(s.text() for s in f.trace.steps)
+                text += "\n" + "\n".join(render_state(rep.model, f.trace.state))
+            if f.verdict == "fail":
+                nf += 1
+                body = f"<failure message={quoteattr(f.figure)}>{escape(text.strip())}</failure>"
+            elif f.verdict == "unknown":
+                ne += 1
+                body = f"<error message={quoteattr(f.figure)}/>"
+            elif f.verdict == "warn":
+                body = f"<system-out>{escape(f.figure + chr(10) + text.strip())}</system-out>"
+            cases.append(f'    <testcase classname="ggc.verify.{escape(name)}.N{r.modules}" '
+                         f'name="{f.name}">{body}</testcase>')
+        total += len(r.findings)
+        fails += nf
+        errors += ne
+        suites.append(f'  <testsuite name="{escape(name)} N={r.modules}" tests="{len(r.findings)}" '
+                      f'failures="{nf}" errors="{ne}">\n' + "\n".join(cases) + "\n  </testsuite>")
+    if rep.all_n is not None:
+        cases = []
+        nf = 0
+        for claim in rep.all_n.claims:
+            body = ""
+            if claim.verdict == "fail":
+                nf += 1
+                body = f"<failure message={quoteattr(claim.text)}/>"
+            elif claim.verdict == "unproved":
+                body = f"<skipped message={quoteattr(claim.text)}/>"
+            cases.append(f'    <testcase classname="ggc.verify.{escape(name)}.all_n" '
+                         f'name="{claim.name}">{body}</testcase>')
+        total += len(cases)
+        fails += nf
+        suites.append(f'  <testsuite name="{escape(name)} all N" tests="{len(cases)}" failures="{nf}" '
+                      f'errors="0">\n' + "\n".join(cases) + "\n  </testsuite>")
+    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<testsuites name="ggc verify" tests="{total}" '
+            f'failures="{fails}" errors="{errors}">\n' + "\n".join(suites) + "\n</testsuites>\n")
+
+
+def dot_files(rep: Report) -> dict[str, str]:
+    """``--trace-dot``: one Graphviz file per offending state, named ``N<modules>-<property>.dot``."""
+    out: dict[str, str] = {}
+    for r in rep.runs:
+        for f in r.findings:
+            if f.trace is None or f.verdict not in ("fail", "warn"):
+                continue
+            title = f"{rep.ruleset.target.name}, N = {r.modules}: {f.name} {f.verdict.upper()}: {f.figure}"
+            out[f"N{r.modules}-{f.name}.dot"] = state_dot(rep.model, f.trace.state, title, f.trace.steps)
+    return out
+
+
+_STEP = {
+    "type": "object",
+    "required": ["rule", "kind", "before", "after", "connected_before", "connected_after"],
+    "properties": {
+        "rule": {"type": "integer"},
+        "kind": {"enum": ["construct", "destroy", "communicate"]},
+        "before": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2},
+        "after": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2},
+        "connected_before": {"type": "boolean"},
+        "connected_after": {"type": "boolean"},
+    },
+}
+_STATE = {
+    "type": "object",
+    "required": ["free", "components"],
+    "properties": {
+        "free": {"type": "integer", "minimum": 0},
+        "components": {"type": "array", "items": {
+            "type": "object",
+            "required": ["count", "size", "complete", "subtree_of_target", "tree", "labels", "edges"],
+            "properties": {
+                "count": {"type": "integer", "minimum": 1},
+                "size": {"type": "integer", "minimum": 1},
+                "complete": {"type": "boolean"},
+                "subtree_of_target": {"type": "boolean"},
+                "tree": {"type": "string"},
+                "labels": {"type": "array", "items": {"type": "string"}},
+                "edges": {"type": "array", "items": {"type": "array", "items": {"type": "integer"},
+                                                     "minItems": 2, "maxItems": 2}},
+            }}},
+    },
+}
+#: The JSON Schema of ``ggc verify --format json`` (documented in docs/verify.md).
+JSON_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "ggc-verify/1",
+    "type": "object",
+    "required": ["format", "input", "target", "rules", "frr", "strict", "max_states", "runs", "all_n",
+                 "verdict", "exit_code"],
+    "properties": {
+        "format": {"const": FORMAT},
+        "input": {"type": "string"},
+        "target": {"type": "object", "required": ["name", "modules"],
+                   "properties": {"name": {"type": "string"}, "modules": {"type": "integer"}}},
+        "rules": {"type": "integer"},
+        "frr": {"type": "number"},
+        "strict": {"type": "boolean"},
+        "max_states": {"type": ["integer", "null"]},
+        "runs": {"type": "array", "items": {
+            "type": "object",
+            "required": ["modules", "status", "states", "transitions", "component_types", "truncated",
+                         "expanded", "frontier", "properties"],
+            "properties": {
+                "modules": {"type": "integer"},
+                "status": {"enum": ["pass", "fail", "limit"]},
+                "states": {"type": "integer"},
+                "transitions": {"type": "integer"},
+                "component_types": {"type": "integer"},
+                "truncated": {"type": "boolean"},
+                "expanded": {"type": "integer"},
+                "frontier": {"type": "integer"},
+                "properties": {"type": "array", "items": {
+                    "type": "object",
+                    "required": ["name", "verdict", "figure", "details", "numbers", "trace"],
+                    "properties": {
+                        "name": {"enum": ["safety", "completion", "stability", "single-irreversible",
+                                          "reversibility", "lint"]},
+                        "verdict": {"enum": ["pass", "fail", "unknown", "warn"]},
+                        "figure": {"type": "string"},
+                        "details": {"type": "array", "items": {"type": "string"}},
+                        "numbers": {"type": "object"},
+                        "trace": {"oneOf": [{"type": "null"}, {
+                            "type": "object", "required": ["steps", "state"],
+                            "properties": {"steps": {"type": "array", "items": _STEP}, "state": _STATE}}]},
+                    }}},
+            }}},
+        "all_n": {"oneOf": [{"type": "null"}, {
+            "type": "object", "required": ["places", "transitions", "claims", "deadlock_witness"],
+            "properties": {
+                "places": {"type": "integer"},
+                "transitions": {"type": "integer"},
+                "claims": {"type": "array", "items": {
+                    "type": "object", "required": ["name", "verdict", "text"],
+                    "properties": {"name": {"type": "string"},
+                                   "verdict": {"enum": ["proved", "fail", "unproved"]},
+                                   "text": {"type": "string"}}}},
+                "deadlock_witness": {"oneOf": [{"type": "null"}, {
+                    "type": "object", "required": ["modules", "marking"],
+                    "properties": {"modules": {"type": "integer"},
+                                   "marking": {"type": "array", "items": {"type": "array"}}}}]},
+            }}]},
+        "verdict": {"enum": ["pass", "fail", "limit"]},
+        "exit_code": {"enum": [0, 1, 3]},
+    },
+}
