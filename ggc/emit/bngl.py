@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleKind, RuleSet
+from ggc.verify.canon import Canon
 
 __all__ = ["Species", "Reaction", "Network", "counter_abstraction", "to_bngl", "to_kappa"]
 
@@ -52,44 +53,12 @@ class Network:
     free: int
 
 
-def _canonical(sp: Species) -> str:
-    n = sp.size
-    adj: list[list[int]] = [[] for _ in range(n)]
+def _adjacency(sp: Species) -> list[list[int]]:
+    adj: list[list[int]] = [[] for _ in range(sp.size)]
     for u, v in sp.edges:
         adj[u].append(v)
         adj[v].append(u)
-    degree = [len(a) for a in adj]
-    layer = [v for v in range(n) if degree[v] <= 1]
-    remaining = n
-    while remaining > 2:
-        remaining -= len(layer)
-        nxt = []
-        for leaf in layer:
-            for w in adj[leaf]:
-                degree[w] -= 1
-                if degree[w] == 1:
-                    nxt.append(w)
-        layer = nxt
-
-    def enc(root: int) -> str:
-        parent = {root: -1}
-        order = [root]
-        for v in order:
-            for w in adj[v]:
-                if w != parent[v]:
-                    parent[w] = v
-                    order.append(w)
-        codes: dict[int, str] = {}
-        for v in reversed(order):
-            codes[v] = sp.labels[v].replace("(", "\\(").replace(")", "\\)") + "(" + "".join(
-                sorted(codes[w] for w in adj[v] if w != parent[v])) + ")"
-        return codes[root]
-
-    return min(enc(c) for c in (layer or [0]))
-
-
-def _shape(sp: Species) -> str:
-    return _canonical(Species(tuple("" for _ in sp.labels), sp.edges))
+    return adj
 
 
 def _components(labels: list[str], edges: list[tuple[int, int]]) -> list[Species]:
@@ -119,15 +88,25 @@ def _components(labels: list[str], edges: list[tuple[int, int]]) -> list[Species
 def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -> Network:
     """Species and reactions reachable from ``n_modules`` free modules (GgcError past
     ``max_species``)."""
-    target_shape = _shape(Species(tuple("" for _ in rs.target.nodes),
-                                  tuple((rs.target.nodes.index(u), rs.target.nodes.index(v))
-                                        for u, v in rs.target.edges)))
-    index: dict[str, int] = {}
+    # Species are labelled trees up to isomorphism: one intern table (ggc.verify.canon) per call.
+    canon = Canon()
+    label_ids: dict[str, int] = {}
+
+    def canonical(sp: Species) -> int:
+        return canon.key([label_ids.setdefault(lab, len(label_ids)) for lab in sp.labels], _adjacency(sp))
+
+    def shape(sp: Species) -> int:
+        return canon.shape(_adjacency(sp))
+
+    target_shape = shape(Species(tuple("" for _ in rs.target.nodes),
+                                 tuple((rs.target.nodes.index(u), rs.target.nodes.index(v))
+                                       for u, v in rs.target.edges)))
+    index: dict[int, int] = {}
     species: list[Species] = []
     reactions: dict[tuple[int, tuple[int, ...], tuple[int, ...]], float] = {}
 
     def intern(sp: Species) -> int:
-        key = _canonical(sp)
+        key = canonical(sp)
         if key not in index:
             if len(species) >= max_species:
                 raise GgcError(Diagnostic(
@@ -188,7 +167,7 @@ def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -
                             # Per molecule pair: both orientations of the two molecules count.
                             add(r.id, (i, j), [prod], 1.0 / sym)
         done.append(i)
-    complete = tuple(k for k, sp in enumerate(species) if sp.size == rs.target.size and _shape(sp) == target_shape)
+    complete = tuple(k for k, sp in enumerate(species) if sp.size == rs.target.size and shape(sp) == target_shape)
     rxns = tuple(Reaction(rid, reac, prods, mult) for (rid, reac, prods), mult in sorted(reactions.items()))
     return Network(tuple(species), rxns, complete, free)
 

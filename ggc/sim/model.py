@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ggc.rules.ir import RuleKind, RuleSet
+from ggc.verify.canon import Canon
 
 __all__ = ["KIND_CODE", "SimModel", "build_model", "tree_canonical", "is_target_shape"]
 
@@ -42,7 +43,7 @@ class SimModel:
     rule_ids: tuple[int, ...]
     kinds: tuple[RuleKind, ...]
     target_size: int
-    target_canonical: str
+    target_canonical: int
     # Per rule (index = position in ruleset.rules).
     r_kind: I32
     r_lhs0: I32
@@ -143,54 +144,35 @@ def _target_edges(rs: RuleSet) -> list[tuple[int, int]]:
     return [(index[u], index[v]) for u, v in rs.target.edges]
 
 
-def tree_canonical(nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> str:
-    """A canonical string of an unlabelled tree (AHU encoding rooted at its centre(s)).
+#: Shapes seen by this process, interned once (the sizes checked are the targets' only).
+_SHAPES = Canon()
 
-    Two trees get the same string exactly when they are isomorphic. A graph that is not a
-    tree (wrong edge count or disconnected) gets a string no tree has.
+
+def tree_canonical(nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> int:
+    """The canonical id of an unlabelled tree (AHU rooted at its centre(s), ggc.verify.canon).
+
+    Two trees get the same id exactly when they are isomorphic. A graph that is not a tree
+    (wrong edge count or disconnected) gets -1, which no tree has.
     """
     n = len(nodes)
-    if n == 0:
-        return ""
-    if len(edges) != n - 1:
-        return f"!not-a-tree:{n}:{len(edges)}"
-    adj: dict[int, list[int]] = {v: [] for v in nodes}
+    if n == 0 or len(edges) != n - 1:
+        return -1
+    index = {v: i for i, v in enumerate(nodes)}
+    adj: list[list[int]] = [[] for _ in range(n)]
     for u, v in edges:
-        adj[u].append(v)
-        adj[v].append(u)
-    # Centres: peel leaves layer by layer.
-    degree = {v: len(adj[v]) for v in nodes}
-    layer = [v for v in nodes if degree[v] <= 1]
-    remaining = n
-    while remaining > 2:
-        remaining -= len(layer)
-        nxt: list[int] = []
-        for leaf in layer:
-            for w in adj[leaf]:
-                degree[w] -= 1
-                if degree[w] == 1:
-                    nxt.append(w)
-        layer = nxt
-    centres = layer if layer else list(nodes)[:1]
-
-    def encode(root: int) -> str:
-        # Iterative post-order, so that deep chains (snake100) do not hit the recursion limit.
-        parent = {root: -1}
-        order = [root]
-        for v in order:
-            for w in adj[v]:
-                if w != parent[v]:
-                    parent[w] = v
-                    order.append(w)
-        if len(order) != n:
-            return f"!disconnected:{n}"
-        codes: dict[int, str] = {}
-        for v in reversed(order):
-            kids = sorted(codes[w] for w in adj[v] if w != parent[v])
-            codes[v] = "(" + "".join(kids) + ")"
-        return codes[root]
-
-    return min(encode(c) for c in centres)
+        adj[index[u]].append(index[v])
+        adj[index[v]].append(index[u])
+    seen = [False] * n
+    seen[0] = True
+    todo = [0]
+    for x in todo:
+        for y in adj[x]:
+            if not seen[y]:
+                seen[y] = True
+                todo.append(y)
+    if len(todo) != n:
+        return -1
+    return _SHAPES.shape(adj)
 
 
 def is_target_shape(model: SimModel, members: Sequence[int], edges: Sequence[tuple[int, int]]) -> bool:

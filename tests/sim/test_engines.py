@@ -143,7 +143,8 @@ def test_tree_canonical() -> None:
     path = tree_canonical([0, 1, 2, 3], [(0, 1), (1, 2), (2, 3)])
     assert tree_canonical([5, 6, 7, 8], [(7, 5), (8, 6), (5, 6)]) == path
     assert tree_canonical([0, 1, 2, 3], [(0, 1), (0, 2), (0, 3)]) != path
-    assert tree_canonical([0, 1, 2], [(0, 1)]).startswith("!")
+    assert tree_canonical([0, 1, 2], [(0, 1)]) == -1  # not a tree: too few edges
+    assert tree_canonical([0, 1, 2, 3], [(0, 1), (1, 0), (2, 3)]) == -1  # disconnected
 
 
 def test_each_side_counts_in_the_rule_tables() -> None:
