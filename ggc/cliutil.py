@@ -27,6 +27,9 @@ __all__ = [
     "UsageError",
     "ArgParser",
     "positive_number",
+    "positive_int",
+    "seed_int",
+    "probability",
     "add_input_options",
     "compile_input",
     "load_input",
@@ -64,6 +67,40 @@ def positive_number(text: str) -> float | int:
     if not value > 0 or not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a positive number, not {text}")
     return value
+
+
+def _whole(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+
+
+def positive_int(text: str) -> int:
+    """argparse type: a whole number ≥ 1 (counts: trials, modules, states)."""
+    value = _whole(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {text}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    """argparse type: a random seed, a whole number ≥ 0."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, not {text}")
+    return value
+
+
+def probability(text: str) -> float:
+    """argparse type: a probability in [0, 1]."""
+    try:
+        p = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not 0.0 <= p <= 1.0:
+        raise argparse.ArgumentTypeError(f"a probability is in [0, 1], not {text}")
+    return p
 
 
 def add_input_options(p: argparse.ArgumentParser, frr: bool = True) -> None:

@@ -11,7 +11,7 @@ import os
 import sys
 import time
 
-from ggc.cliutil import EXIT_USAGE, UsageError, add_input_options, load_input, write_output
+from ggc.cliutil import EXIT_USAGE, UsageError, add_input_options, load_input, positive_int, write_output
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
@@ -40,16 +40,6 @@ def parse_modules(text: str) -> tuple[int, int]:
     return lo, hi
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {v}")
-    return v
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = subparsers.add_parser(
         "verify", help="prove that a rule set assembles its target (exhaustive model checking)",
@@ -65,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     add_input_options(p)
     p.add_argument("--forward-only", action="store_true",
                    help="drop the reversal rules first (as ggc compile --forward-only does)")
-    p.add_argument("--max-states", type=_positive_int, default=DEFAULT_MAX_STATES, metavar="K",
+    p.add_argument("--max-states", type=positive_int, default=DEFAULT_MAX_STATES, metavar="K",
                    help=f"stop exploring after K states (default {DEFAULT_MAX_STATES:,}); exit 3 if that "
                         f"leaves a property undecided")
     p.add_argument("--format", choices=("text", "json", "junit"), default="text",
