@@ -36,6 +36,8 @@ __all__ = ["main", "entry"]
 _COMMAND_MODULES: tuple[str, ...] = (
     "ggc.verify.command",
     "ggc.sim.command",
+    "ggc.layout.command",
+    "ggc.firmware_command",
 )
 
 
@@ -58,6 +60,9 @@ def _build_parser() -> argparse.ArgumentParser:
     c.add_argument("--forward-only", action="store_true",
                    help="drop the reversal rules (as in Klavins et al.'s grammars; for comparison: "
                         "such a rule set can deadlock when modules are scarce)")
+    c.add_argument("--layout", action="store_true",
+                   help="fill in the docking ports the target leaves open from a grid layout "
+                        "(ggc layout, z3), so that every rule carries both modules' ports")
     c.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     c.set_defaults(func=_cmd_compile)
 
@@ -85,6 +90,17 @@ def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
         raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
     compiled = compile_input(args, sources)
     rs = compiled.ruleset
+    if args.layout:
+        from ggc.layout.model import problem_from_tree
+        from ggc.layout.solver import solve
+        from ggc.layout.validate import validate
+
+        problem = problem_from_tree(compiled.tree)
+        layout = solve(problem)
+        errors = validate(problem, layout)
+        if errors:  # the solver's answer is checked independently; a bad one is our bug
+            raise RuntimeError("the layout solver produced an invalid layout: " + "; ".join(errors[:5]))
+        rs = rs.with_edge_ports(layout.edge_ports())
     if args.forward_only:
         rs = rs.without_reversals()
     write_output(args.output, iter_json(rs, args.file))

@@ -168,3 +168,17 @@ def test_stdout_redirected_to_a_string(capsys: pytest.CaptureFixture[str]) -> No
     with capsys.disabled(), contextlib.redirect_stdout(sink):
         assert main(["compile", HEXAPOD, "-o", "-"]) == 0
     assert json.loads(sink.getvalue())["target"]["name"] == "hexapod"
+
+
+def test_compile_with_layout_fills_every_port(tmp_path: Path) -> None:
+    out = tmp_path / "r.json"
+    assert main(["compile", HEXAPOD, "--layout", "-o", str(out), "-q"]) == 0
+    doc = json.loads(out.read_text())
+    facing = {"N": "S", "S": "N", "E": "W", "W": "E"}
+    ports = doc["target"]["edge_ports"]
+    assert len(ports) == 22 and all(facing[a] == b for a, b in ports)
+    # The annotations of the source are kept.
+    spine = dict(zip(map(tuple, doc["target"]["edges"]), map(tuple, ports)))
+    assert spine[("b1", "m1")] == ("E", "W")
+    for r in doc["rules"]:
+        assert None not in r["ports"] and facing[r["ports"][0]] == r["ports"][1]

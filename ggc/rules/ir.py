@@ -14,6 +14,7 @@ mirror (both sides swapped) are the same relation on module pairs.
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from ggc.diagnostics import Span
@@ -202,6 +203,19 @@ class RuleSet:
             Rule(r.id, r.kind, r.lhs, r.rhs, frr if r.reverse_of is None else 1, r.reverse_of,
                  r.irreversible, r.ports, r.provenance) for r in self.rules)
         return RuleSet(self.target, rules, self.free_label, frr, self.modules, self.start, self.meta)
+
+    def with_edge_ports(self, ports: Mapping[tuple[str, str], tuple[str | None, str | None]]) -> RuleSet:
+        """The same rules with docking ports from a layout: ``ports[(u, v)]`` is (port of u,
+        port of v) for every target edge, both ways round. Each rule takes the ports of the
+        target edge its provenance names (a rule without one keeps its own)."""
+        t = self.target
+        edge_ports = tuple(ports[e] for e in t.edges)
+        rules = tuple(
+            Rule(r.id, r.kind, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible,
+                 ports[r.provenance.edge] if r.provenance.edge in ports else r.ports, r.provenance)
+            for r in self.rules)
+        target = Target(t.name, t.nodes, t.edges, edge_ports, t.final_labels)
+        return RuleSet(target, rules, self.free_label, self.frr, self.modules, self.start, self.meta)
 
     def without_reversals(self) -> RuleSet:
         """The forward-only variant (reversals dropped, as in Klavins et al.'s grammars)."""
