@@ -210,12 +210,15 @@ class RuleSet:
         target edge its provenance names (a rule without one keeps its own)."""
         t = self.target
         edge_ports = tuple(ports[e] for e in t.edges)
-        rules = tuple(
-            Rule(r.id, r.kind, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible,
-                 ports[r.provenance.edge] if r.provenance.edge in ports else r.ports, r.provenance)
-            for r in self.rules)
+        rules = []
+        for r in self.rules:
+            edge = r.provenance.edge
+            new = ports[edge] if edge is not None and edge in ports else r.ports
+            rules.append(Rule(r.id, r.kind, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible,
+                              new, r.provenance))
         target = Target(t.name, t.nodes, t.edges, edge_ports, t.final_labels)
-        return RuleSet(target, rules, self.free_label, self.frr, self.modules, self.start, self.meta)
+        return RuleSet(target, tuple(rules), self.free_label, self.frr, self.modules, self.start,
+                       self.meta)
 
     def without_reversals(self) -> RuleSet:
         """The forward-only variant (reversals dropped, as in Klavins et al.'s grammars)."""
