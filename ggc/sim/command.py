@@ -50,6 +50,7 @@ def _list(kind: Any) -> Any:
 
 
 def _check_engine(name: str) -> None:
+    import ggc.sim.kinematic  # noqa: F401  (registers the kinematic engine, issue 5)
     from ggc.sim.engine import engine_names
 
     if name not in engine_names():
@@ -78,6 +79,9 @@ def register(sub: Any) -> None:
     s.add_argument("--plot", metavar="out.png", help="draw progress, seeds and the completion-time histogram")
     s.add_argument("--no-series", action="store_true", help="leave the time series out of the results")
     s.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    # Issue 5 (kinematic engine).
+    s.add_argument("--animate", metavar="out.html|out.gif",
+                   help="kinematic engine: animate the first trial (self-contained HTML page or GIF)")
     s.set_defaults(func=_cmd_simulate)
 
     w = sub.add_parser("sweep", help="simulate a grid of FRR / MSI / MPP / Psplit / N",
@@ -101,6 +105,7 @@ def register(sub: Any) -> None:
     w.add_argument("--plot", metavar="out.png")
     w.set_defaults(func=_cmd_sweep)
 
+    import ggc.sim.kinematic.experiments  # noqa: F401  (adds the Player/Stage experiments, issue 5)
     from ggc.sim.experiments import EXPERIMENTS
 
     e = sub.add_parser("experiment", help="reproduce a figure of the thesis (Chapter 5)",
@@ -158,12 +163,22 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
         asa = ASAParams(msi=float(args.msi if args.msi is not None else 50),
                         mpp=args.mpp if args.mpp is not None else 1.0,
                         psplit=args.psplit if args.psplit is not None else 0.0)
+    if args.animate and args.engine != "kinematic":
+        raise UsageError("--animate needs --engine kinematic")
     rs = load_input(args, sources)
     n = _modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
+    if args.animate:  # checked before the trials run, so that a bad path costs nothing
+        from ggc.sim.kinematic.animation import check_animation_path
+
+        check_animation_path(args.animate)
     results = run_trials(spec, args.jobs, ProgressBar("simulate"))
     doc = results_document(spec, results, args.file, with_series=not args.no_series)
     write_output(args.out, dump_results(doc))
+    if args.animate:
+        from ggc.sim.kinematic.animation import write_animation
+
+        write_animation(args.animate, rs, n, spec.params, args.seed)
     if args.plot:
         _check_png(args.plot)
         unit = get_engine(args.engine).time_unit

@@ -98,12 +98,28 @@ def register_engine(name: str, factory: Callable[[], Engine]) -> None:
     _REGISTRY[name] = factory
 
 
+#: Engines that live in their own packages and register themselves when imported.
+_BUILTIN_PACKAGES = ("ggc.sim.kinematic",)
+
+
+def _load_builtins() -> None:
+    # Imported on demand, in every process that asks (worker processes started by "spawn"
+    # know only what they import themselves).
+    import importlib
+
+    for name in _BUILTIN_PACKAGES:
+        importlib.import_module(name)
+
+
 def get_engine(name: str) -> Engine:
     """The engine registered as ``name`` (KeyError if there is none)."""
+    if name not in _REGISTRY:
+        _load_builtins()
     return _REGISTRY[name]()
 
 
 def engine_names() -> tuple[str, ...]:
+    _load_builtins()
     return tuple(sorted(_REGISTRY))
 
 

@@ -1,0 +1,242 @@
+"""Animations of a kinematic trial: a self-contained HTML page (canvas + inline script, no
+network) or a GIF (matplotlib + Pillow).
+
+Modules are drawn as squares (turned by their heading while free), coloured by state: free
+wandering, free stationary, approaching a port, sliding in, leaving; docked modules take their
+structure's colour (a decomposing structure is drawn red) and docked pairs are joined by a line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ggc.cliutil import UsageError
+from ggc.rules.ir import RuleSet
+from ggc.sim.engine import SimParams
+from ggc.sim.kinematic.engine import KinematicTrialResult, run_world
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.world import BEHAVIOUR_NAMES, DOCKED, World
+
+__all__ = ["Recording", "record_trial", "write_animation", "check_animation_path", "to_html", "to_gif", "draw_frame", "STATE_COLOURS"]
+
+#: Colours of the free behaviours (indexed as world.X, W, APPROACH, DOCKIN, LEAVE).
+STATE_COLOURS = ("#9e9e9e", "#d0d0d0", "#ff9800", "#ffd54f", "#e53935")
+STRUCTURE_COLOURS = ("#3949ab", "#00897b", "#8e24aa", "#43a047", "#1e88e5", "#6d4c41", "#c0ca33",
+                     "#5e35b1", "#00acc1", "#f4511e")
+DECOMPOSING = "#b71c1c"
+
+
+@dataclass(slots=True)
+class Recording:
+    """Frames of a trial: per frame the time, per module (x, y, heading, colour index) and the
+    docked pairs. Colour indices 0-4 are free states, 5+ structures, -1 decomposing."""
+
+    side: float
+    n: int
+    every: int = 1
+    cap: int = 600
+    times: list[float] = field(default_factory=list)
+    frames: list[list[float]] = field(default_factory=list)
+    edges: list[list[int]] = field(default_factory=list)
+    title: str = ""
+
+    def __call__(self, w: World) -> None:
+        if w.steps % self.every:
+            return
+        if len(self.times) >= self.cap:
+            del self.times[1::2]
+            del self.frames[1::2]
+            del self.edges[1::2]
+            self.every *= 2
+            if w.steps % self.every:
+                return
+        self.capture(w)
+
+    def capture(self, w: World) -> None:
+        """Record the world now (whatever the spacing)."""
+        colour = np.where(w.sid >= 0, DOCKED, w.beh).astype(np.int64)
+        for s in w.structures.values():
+            colour[s.members] = -1 if s.decomposing else 5 + s.sid % len(STRUCTURE_COLOURS)
+        row: list[float] = []
+        for i in range(w.n):
+            row.extend((round(float(w.pos[i, 0]), 3), round(float(w.pos[i, 1]), 3),
+                        round(float(w.th[i]) if w.sid[i] < 0 else math.pi / 2, 3), int(colour[i])))
+        e: list[int] = []
+        for s in w.structures.values():
+            for a, b in sorted(s.edges):
+                e.extend((a, b))
+        self.times.append(round(w.time, 3))
+        self.frames.append(row)
+        self.edges.append(e)
+
+
+def record_trial(rs: RuleSet, n: int, params: SimParams, seed: int, cap: int = 600,
+                 kparams: KinematicParams | None = None) -> tuple[KinematicTrialResult, Recording]:
+    """Re-run one trial (identical to the unrecorded run) and keep at most ``cap`` frames."""
+    kp = kparams if kparams is not None else KinematicParams()
+    rec = Recording(side=kp.arena_side(n), n=n, cap=cap)
+    res, w = run_world(rs, n, params, seed, kp, on_step=rec)
+    if not rec.times or rec.times[-1] < round(w.time, 3):
+        rec.capture(w)  # the final state (the completed target) is always the last frame
+    outcome = f"completed at {res.time:g} s" if res.completed else f"not completed by {res.end_time:g} s"
+    rec.title = f"{rs.target.name}: {n} modules, seed {seed}, {outcome}"
+    return res, rec
+
+
+def _legend() -> list[tuple[str, str]]:
+    names = [BEHAVIOUR_NAMES[k] for k in range(5)]
+    return [(STATE_COLOURS[k], names[k]) for k in range(5)] + [(STRUCTURE_COLOURS[0], "docked"),
+                                                                 (DECOMPOSING, "decomposing")]
+
+
+def to_html(rec: Recording) -> str:
+    """A self-contained page that plays the recording (no external resources)."""
+    data = {"side": rec.side, "n": rec.n, "times": rec.times, "frames": rec.frames, "edges": rec.edges,
+            "free": list(STATE_COLOURS), "structures": list(STRUCTURE_COLOURS), "decomposing": DECOMPOSING,
+            "title": rec.title, "legend": _legend()}
+    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    title = rec.title.replace("&", "&amp;").replace("<", "&lt;")
+    return _HTML.replace("__TITLE__", title).replace("__DATA__", payload)
+
+
+_HTML = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>__TITLE__</title>
+<style>body{font-family:sans-serif;margin:1em}canvas{border:1px solid #444;background:#fafafa}
+#bar{margin:.5em 0}span.k{display:inline-block;width:1em;height:1em;margin:0 .3em 0 1em;vertical-align:middle}</style>
+</head><body>
+<h3>__TITLE__</h3>
+<canvas id="c" width="640" height="640"></canvas>
+<div id="bar"><button id="play">pause</button>
+<input id="seek" type="range" min="0" value="0" style="width:420px">
+<select id="speed"><option value="1">1x</option><option value="2" selected>2x</option><option value="5">5x</option><option value="20">20x</option></select>
+<span id="t"></span></div><div id="legend"></div>
+<script id="data" type="application/json">__DATA__</script>
+<script>
+"use strict";
+const D = JSON.parse(document.getElementById("data").textContent);
+const cv = document.getElementById("c"), g = cv.getContext("2d");
+const seek = document.getElementById("seek"), tl = document.getElementById("t");
+const S = cv.width / D.side;
+seek.max = D.frames.length - 1;
+let k = 0, playing = true, acc = 0, last = null;
+document.getElementById("legend").innerHTML = D.legend.map(
+  ([c, n]) => '<span class="k" style="background:' + c + '"></span>' + n).join("");
+function colour(c) { return c < 0 ? D.decomposing : c < 5 ? D.free[c] : D.structures[c - 5]; }
+function draw() {
+  const f = D.frames[k], e = D.edges[k];
+  g.clearRect(0, 0, cv.width, cv.height);
+  g.lineWidth = 3; g.strokeStyle = "#222";
+  for (let i = 0; i < e.length; i += 2) {
+    const a = e[i] * 4, b = e[i + 1] * 4;
+    g.beginPath(); g.moveTo(f[a] * S, cv.height - f[a + 1] * S);
+    g.lineTo(f[b] * S, cv.height - f[b + 1] * S); g.stroke();
+  }
+  g.lineWidth = 1;
+  for (let i = 0; i < D.n; i++) {
+    const x = f[4 * i] * S, y = cv.height - f[4 * i + 1] * S, th = f[4 * i + 2], c = f[4 * i + 3];
+    g.save(); g.translate(x, y); g.rotate(-th);
+    g.fillStyle = colour(c); g.strokeStyle = "#333";
+    g.fillRect(-0.45 * S, -0.45 * S, 0.9 * S, 0.9 * S); g.strokeRect(-0.45 * S, -0.45 * S, 0.9 * S, 0.9 * S);
+    if (c < 5) { g.beginPath(); g.moveTo(0.1 * S, -0.2 * S); g.lineTo(0.45 * S, 0); g.lineTo(0.1 * S, 0.2 * S); g.fillStyle = "#333"; g.fill(); }
+    g.restore();
+  }
+  tl.textContent = "t = " + D.times[k].toFixed(1) + " s";
+  seek.value = k;
+}
+function tick(ts) {
+  // 20 frames a second at 1x; the recording is evenly spaced in simulated time.
+  if (last !== null && playing) {
+    acc += (ts - last) / 50 * Number(document.getElementById("speed").value);
+    const steps = Math.floor(acc); acc -= steps;
+    k = Math.min(D.frames.length - 1, k + steps);
+    if (k >= D.frames.length - 1) { playing = false; document.getElementById("play").textContent = "play"; }
+    draw();
+  }
+  last = ts; requestAnimationFrame(tick);
+}
+document.getElementById("play").onclick = function () {
+  if (!playing && k >= D.frames.length - 1) { k = 0; }
+  playing = !playing; this.textContent = playing ? "pause" : "play";
+};
+seek.oninput = function () { k = Number(seek.value); playing = false;
+  document.getElementById("play").textContent = "play"; draw(); };
+draw(); requestAnimationFrame(tick);
+</script></body></html>
+"""
+
+
+def draw_frame(ax: Any, rec: Recording, k: int) -> None:
+    """Draw frame ``k`` of ``rec`` on matplotlib axes ``ax``."""
+    from matplotlib.patches import Rectangle
+    from matplotlib.transforms import Affine2D
+
+    ax.clear()
+    ax.set_xlim(0, rec.side)
+    ax.set_ylim(0, rec.side)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    f = np.array(rec.frames[k]).reshape(-1, 4)
+    e = rec.edges[k]
+    for a, b in zip(e[0::2], e[1::2]):
+        ax.plot([f[a, 0], f[b, 0]], [f[a, 1], f[b, 1]], color="#222", lw=1.5, zorder=3)
+    for x, y, th, c in f:
+        c = int(c)
+        col = DECOMPOSING if c < 0 else STATE_COLOURS[c] if c < 5 else STRUCTURE_COLOURS[c - 5]
+        r = Rectangle((x - 0.45, y - 0.45), 0.9, 0.9, facecolor=col, edgecolor="#333", lw=0.5, zorder=2)
+        r.set_transform(Affine2D().rotate_around(x, y, th - math.pi / 2) + ax.transData)
+        ax.add_patch(r)
+    ax.set_title(f"{rec.title}\nt = {rec.times[k]:.0f} s", fontsize=7)
+
+
+def to_gif(rec: Recording, path: str, max_frames: int = 150, fps: int = 10) -> None:
+    """Write the recording as a GIF (at most ``max_frames`` frames, evenly spread)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import PillowWriter
+
+    picks = np.unique(np.linspace(0, len(rec.frames) - 1, min(max_frames, len(rec.frames))).round().astype(int))
+    fig, ax = plt.subplots(figsize=(3.6, 3.9), dpi=72)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, path, dpi=72):
+        for k in picks:
+            draw_frame(ax, rec, int(k))
+            writer.grab_frame()
+    plt.close(fig)
+
+
+def check_animation_path(path: str) -> None:
+    """UsageError unless ``path`` ends in .html or .gif and its directory exists."""
+    low = path.lower()
+    if not (low.endswith(".html") or low.endswith(".gif")):
+        raise UsageError(f"--animate {path}: animations are written as .html or .gif")
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise UsageError(f"--animate {path}: no such directory '{d}'")
+
+
+def write_animation(path: str, rs: RuleSet, n: int, params: SimParams, seed: int,
+                    kparams: KinematicParams | None = None) -> KinematicTrialResult:
+    """``--animate``: re-run trial ``seed`` and write ``path`` (.html or .gif)."""
+    check_animation_path(path)
+    low = path.lower()
+    res, rec = record_trial(rs, n, params, seed, cap=600 if low.endswith(".html") else 300, kparams=kparams)
+    if low.endswith(".html"):
+        from ggc.cliutil import write_output
+
+        write_output(path, to_html(rec))
+    else:
+        to_gif(rec, path)
+    return res
+
+
+def recording_json(rec: Recording) -> dict[str, Any]:
+    return {"side": rec.side, "n": rec.n, "times": rec.times, "frames": rec.frames, "edges": rec.edges}

@@ -1,0 +1,127 @@
+"""The ``kinematic`` engine: :class:`KinematicEngine` behind ggc.sim's Engine interface.
+
+A trial is a pure function of (rule set, N, SimParams, seed, KinematicParams): one numpy
+generator seeded with ``seed`` drives everything. Time is in seconds of simulated time;
+``TrialResult.steps`` counts time steps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ggc.rules.ir import RuleKind, RuleSet
+from ggc.sim.engine import SimParams
+from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
+from ggc.sim.kinematic.world import World
+from ggc.sim.metrics import Series, TrialResult
+
+__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
+
+
+@dataclass(frozen=True, slots=True)
+class KinematicTrialResult(TrialResult):
+    """A trial's result plus what only a spatial simulation measures."""
+
+    distance: float = 0.0
+    failed_dockings: int = 0
+    dockings: int = 0
+    arena: float = 0.0
+    embedding: str = ""
+
+    def to_json(self, with_series: bool = True) -> dict[str, Any]:
+        d = TrialResult.to_json(self, with_series)
+        d["kinematic"] = {"distance": round(self.distance, 6), "failed_dockings": self.failed_dockings,
+                          "dockings": self.dockings, "arena": self.arena, "embedding": self.embedding}
+        return d
+
+
+class _Sampler:
+    """Evenly spaced samples, at most ``cap`` (the spacing doubles when the buffer fills)."""
+
+    def __init__(self, cap: int) -> None:
+        self.cap = cap
+        self.every = 1
+        self.time: list[float] = []
+        self.largest: list[int] = []
+        self.seeds: list[int] = []
+        self.hist: list[tuple[tuple[int, int], ...]] = []
+
+    def take(self, w: World) -> None:
+        if w.steps % self.every:
+            return
+        if len(self.time) >= self.cap:
+            for lst in (self.time, self.largest, self.seeds, self.hist):
+                del lst[1::2]
+            self.every *= 2
+            if w.steps % self.every:
+                return
+        self.time.append(round(w.time, 9))
+        self.largest.append(w.largest())
+        self.seeds.append(w.live_seeds())
+        self.hist.append(tuple(sorted(w.histogram().items())))
+
+    def series(self, w: World) -> Series:
+        if not self.time or self.time[-1] < round(w.time, 9):
+            self.time.append(round(w.time, 9))
+            self.largest.append(w.largest())
+            self.seeds.append(w.live_seeds())
+            self.hist.append(tuple(sorted(w.histogram().items())))
+        return Series(tuple(self.time), tuple(self.largest), tuple(self.seeds), tuple(self.hist))
+
+
+def _kinds(w: World) -> dict[str, int]:
+    out = {k.value: 0 for k in RuleKind}
+    out["forward"] = 0
+    out["reversal"] = 0
+    for i, r in enumerate(w.rs.rules):
+        c = int(w.applied[i])
+        out[r.kind.value] += c
+        out["reversal" if r.reverse_of is not None else "forward"] += c
+    return out
+
+
+def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
+              kparams: KinematicParams | None = None,
+              on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
+    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step."""
+    if n_modules < 2:
+        raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
+    if not ruleset.rules:
+        raise ValueError("the rule set has no rules")
+    kp = kparams if kparams is not None else KinematicParams()
+    w = World(ruleset, n_modules, kp, seed, params.asa)
+    max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
+    max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
+    sampler = _Sampler(params.sample_cap)
+    sampler.take(w)
+    if on_step is not None:
+        on_step(w)
+    while w.steps < max_steps and not w.completed:
+        w.step()
+        sampler.take(w)
+        if on_step is not None:
+            on_step(w)
+    end = round(w.time, 9)
+    res = KinematicTrialResult(
+        seed=seed, completed=w.completed, time=end if w.completed else None, end_time=end,
+        steps=w.steps, applications=_kinds(w), messages_sent=w.messages_sent,
+        messages_received=w.messages_received, series=sampler.series(w),
+        distance=float(w.distance.sum()), failed_dockings=w.failed_dockings, dockings=w.dockings,
+        arena=w.side, embedding=w.emb.source)
+    return res, w
+
+
+class KinematicEngine:
+    """2D kinematic simulation (no physics engine); time in seconds."""
+
+    name = "kinematic"
+    time_unit = "seconds"
+
+    def __init__(self, kparams: KinematicParams | None = None) -> None:
+        self.kparams = kparams if kparams is not None else KinematicParams()
+
+    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
+        return run_world(ruleset, n_modules, params, seed, self.kparams)[0]

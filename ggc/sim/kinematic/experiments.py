@@ -1,0 +1,160 @@
+"""The thesis's Player/Stage experiments (section 5.1.2.2, Figs. 5.8-5.10) with the kinematic
+engine, and the hexapod runs Player/Stage could not do. Registered into
+``ggc.sim.experiments.EXPERIMENTS`` so that ``ggc experiment NAME`` runs them.
+
+The scenario: the 5-module snake, 8 robots, ASA with MSI 60 s vs 180 s (Psplit varied).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ggc.cliutil import write_output
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.rules.ir import RuleSet
+from ggc.sim.engine import ASAParams, SimParams
+from ggc.sim.experiments import EXPERIMENTS, Experiment, ExperimentOptions
+from ggc.sim.metrics import summarize
+from ggc.sim.plots import _pyplot, _save, plot_sweep
+from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
+from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+
+__all__ = ["PLAYER_STAGE", "snake5", "register"]
+
+N_ROBOTS = 8
+UNIT = "seconds"
+#: Default time limit of the Player/Stage scenario (s).
+PS_MAX_TIME = 3600.0
+
+
+def _grammar(name: str) -> RuleSet:
+    from ggc.pipeline import compile_source
+
+    here = Path(__file__).resolve().parents[3] / "grammars" / f"{name}.gg"
+    if not here.exists():
+        raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", "file-not-found",
+                                  path=str(here), hint="run ggc experiment from a ggc source checkout"))
+    return compile_source(str(here)).ruleset
+
+
+def snake5() -> RuleSet:
+    return _grammar("snake5")
+
+
+def _path(o: ExperimentOptions, name: str) -> str:
+    return os.path.join(o.out_dir, name)
+
+
+def fig58(_: RuleSet, o: ExperimentOptions) -> str:
+    """Assembly time against MSI, one line per Psplit."""
+    rs = snake5()
+    grid = Grid(frr=(float(rs.frr),), modules=(N_ROBOTS,), msi=(30.0, 60.0, 120.0, 180.0),
+                mpp=(1.0,), psplit=(0.0, 1.0))
+    bar = ProgressBar("ps5.8", None if o.progress else False)
+    pts = run_sweep(rs, "kinematic", grid, o.trials or 8, o.seed, o.max_time or PS_MAX_TIME, o.jobs,
+                    progress=bar)
+    write_output(_path(o, "ps5.8.csv"), tidy_csv(pts, "kinematic"))
+    rows = summary_rows(pts)
+    plot_sweep(_path(o, "ps5.8.png"), rows, "msi", "psplit", UNIT,
+               "Fig. 5.8 (kinematic): snake5, 8 robots: assembly time vs MSI")
+    lines = ["ps5.8:"]
+    for r in rows:
+        mean = "-" if r["mean"] is None else f"{r['mean']:.0f}"
+        std = "-" if r["std"] is None else f"{r['std']:.0f}"
+        lines.append(f"  msi={r['msi']}, psplit={r['psplit']}: mean {mean} ± {std} s, "
+                     f"yield {100 * r['yield']:.0f}%")
+    return "\n".join(lines)
+
+
+def fig59(_: RuleSet, o: ExperimentOptions) -> str:
+    """Seeds over time, MSI 60 (left) and 180 (right)."""
+    rs = snake5()
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
+    lines = ["ps5.9:"]
+    for ax, msi in zip(axes, (60.0, 180.0)):
+        spec = RunSpec(rs, "kinematic", N_ROBOTS, SimParams(max_time=o.max_time or PS_MAX_TIME,
+                                                            asa=ASAParams(msi=msi), sample_cap=1024),
+                       o.seed, o.trials or 8)
+        res = run_trials(spec, o.jobs)
+        write_output(_path(o, f"ps5.9-msi{msi:g}.json"), dump_results(results_document(spec, res, "snake5")))
+        for i, r in enumerate(res):
+            ax.plot(r.series.time, r.series.seeds, drawstyle="steps-post", lw=1.2 if i == 0 else 0.6,
+                    color="C1" if i == 0 else "0.5", alpha=1.0 if i == 0 else 0.4)
+        ax.set_title(f"MSI {msi:g} s")
+        ax.set_xlabel("time (s)")
+        peaks = [max(r.series.seeds) for r in res]
+        s = summarize(res)
+        mean = "-" if s.mean is None else f"{s.mean:.0f}"
+        lines.append(f"  MSI {msi:g}: peak seeds mean {sum(peaks) / len(peaks):.2f} (max {max(peaks)}), "
+                     f"completed {s.completed}/{s.trials}, mean time {mean} s")
+    axes[0].set_ylabel("number of seeds")
+    axes[0].yaxis.get_major_locator().set_params(integer=True)
+    fig.suptitle("Fig. 5.9 (kinematic): seeds over time, snake5, 8 robots")
+    _save(fig, _path(o, "ps5.9.png"))
+    plt.close(fig)
+    return "\n".join(lines)
+
+
+def fig510(_: RuleSet, o: ExperimentOptions) -> str:
+    """A still of the arena at the moment of most parallel structures, MSI 180."""
+    from ggc.sim.kinematic.animation import draw_frame, record_trial
+
+    rs = snake5()
+    params = SimParams(max_time=o.max_time or PS_MAX_TIME, asa=ASAParams(msi=180.0))
+    best = None
+    for seed in range(o.seed, o.seed + (o.trials or 10)):
+        res, rec = record_trial(rs, N_ROBOTS, params, seed, cap=2000)
+        counts = [sum(1 for c in set(int(f[4 * i + 3]) for i in range(rec.n)) if c >= 5) for f in rec.frames]
+        k = max(range(len(counts)), key=lambda j: counts[j])
+        if best is None or counts[k] > best[0]:
+            best = (counts[k], seed, k, rec, res)
+    assert best is not None
+    count, seed, k, rec, res = best
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 5.3))
+    draw_frame(ax, rec, k)
+    _save(fig, _path(o, "ps5.10.png"))
+    plt.close(fig)
+    outcome = f"completed at {res.time:g} s" if res.time is not None else "not completed"
+    return f"ps5.10: seed {seed}: {count} structures at once at t = {rec.times[k]:.0f} s (MSI 180); trial {outcome}"
+
+
+
+def _hexapod(o: ExperimentOptions, name: str, n: int, default_trials: int) -> str:
+    rs = _grammar("hexapod")
+    spec = RunSpec(rs, "kinematic", n, SimParams(max_time=o.max_time or 7200.0, asa=ASAParams(msi=60.0)),
+                   o.seed, o.trials or default_trials)
+    res = run_trials(spec, o.jobs, ProgressBar(name, None if o.progress else False))
+    write_output(_path(o, f"{name}.json"), dump_results(results_document(spec, res, "hexapod")))
+    s = summarize(res)
+    mean = "-" if s.mean is None else f"{s.mean:.0f}"
+    fails = sum(getattr(r, "failed_dockings", 0) for r in res)
+    return (f"{name}: {n} modules, ASA MSI 60 s: {s.completed}/{s.trials} completed a hexapod; "
+            f"mean time {mean} s; failed docking attempts {fails}")
+
+
+def hexapod23(_: RuleSet, o: ExperimentOptions) -> str:
+    return _hexapod(o, "kin-hexapod23", 23, 4)
+
+
+def hexapod115(_: RuleSet, o: ExperimentOptions) -> str:
+    return _hexapod(o, "kin-hexapod115", 115, 2)
+
+
+PLAYER_STAGE: tuple[Experiment, ...] = (
+    Experiment("ps5.8", "Player/Stage Fig. 5.8: low MSI assembles the snake faster than high MSI", fig58),
+    Experiment("ps5.9", "Player/Stage Fig. 5.9: MSI 60 keeps seeds in check; with 180 they grow to ~3", fig59),
+    Experiment("ps5.10", "Player/Stage Fig. 5.10: parallel structures with MSI 180 s", fig510),
+    Experiment("kin-hexapod23", "kinematic: the 23-module hexapod with 23 modules (ASA MSI 60 s)", hexapod23),
+    Experiment("kin-hexapod115", "kinematic: a hexapod among 115 modules (5 hexapods' worth)", hexapod115),
+)
+
+
+def register() -> None:
+    for e in PLAYER_STAGE:
+        EXPERIMENTS.setdefault(e.name, e)
+
+
+register()

@@ -1,0 +1,79 @@
+"""Physical parameters of the kinematic engine, with their defaults (docs/kinematic.md).
+
+Lengths are in module side lengths (a module is a unit square; read "m" for a one-metre
+module), times in seconds, angles in radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS"]
+
+#: Default time limit of a trial (seconds of simulated time).
+DEFAULT_MAX_SECONDS = 3600.0
+
+
+@dataclass(frozen=True, slots=True)
+class KinematicParams:
+    """Everything physical about a kinematic trial besides the rule set, N and the seed."""
+
+    #: Time step (s).
+    dt: float = 0.1
+    #: Forward speed of a driving module (units/s).
+    speed: float = 1.0
+    #: Largest turn rate of the differential drive when steering to a docking pose (rad/s).
+    turn_rate: float = 1.5
+    #: Heading random walk of a wandering module: standard deviation per square-root second.
+    turn_noise: float = 0.6
+    #: Camera range, from the module's front face to the seen module's centre (units).
+    sensor_range: float = 1.2
+    #: Camera field of view (rad), centred on the heading.
+    fov: float = math.pi / 3
+    #: Free modules alternate wandering (W) and stationary (X) for durations drawn uniformly
+    #: from these ranges (s).
+    wander_time: tuple[float, float] = (5.0, 20.0)
+    stationary_time: tuple[float, float] = (5.0, 20.0)
+    #: Square arena side (units); None: ``max(min_arena, ceil(sqrt(N / density)))``.
+    arena: float | None = None
+    density: float = 0.08
+    min_arena: float = 8.0
+    #: Rate (1/s) per unit rule weight at which an enabled communication rule fires on a
+    #: structure edge (messages along a docked connection are quick).
+    rule_rate: float = 0.05
+    #: Rate (1/s) per unit rule weight at which an enabled destroy rule (a reversal that
+    #: detaches a module) fires; slower than docking, or nothing larger than a few modules
+    #: would survive long enough to grow.
+    detach_rate: float = 0.002
+    #: Rate (1/s) at which a decomposing structure (ASA) pops its next reversal.
+    decompose_rate: float = 0.5
+    #: A docking attempt that has not reached its pose after this long is abandoned (s).
+    approach_timeout: float = 60.0
+    #: Which grid embedding to build: "auto" (ggc.layout's z3 layout when it imports and
+    #: solves the target, else backtracking) or "backtracking".
+    embedding: str = "auto"
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "speed", "turn_rate", "sensor_range", "fov", "density", "min_arena",
+                     "approach_timeout"):
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name} must be a positive number, not {v}")
+        for name in ("turn_noise", "rule_rate", "detach_rate", "decompose_rate"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"{name} must be a number >= 0, not {v}")
+        for name in ("wander_time", "stationary_time"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"{name} must be a range 0 < low <= high, not {(lo, hi)}")
+        if self.arena is not None and not self.arena > 2:
+            raise ValueError(f"arena must be larger than 2, not {self.arena}")
+        if self.embedding not in ("auto", "backtracking"):
+            raise ValueError(f"embedding is 'auto' or 'backtracking', not {self.embedding!r}")
+
+    def arena_side(self, n_modules: int) -> float:
+        if self.arena is not None:
+            return float(self.arena)
+        return float(max(self.min_arena, math.ceil(math.sqrt(n_modules / self.density))))

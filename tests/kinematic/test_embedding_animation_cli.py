@@ -1,0 +1,145 @@
+"""Grid embeddings, animation files and the ``--engine kinematic`` command line."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from ggc.cli import main
+from ggc.diagnostics import GgcError
+from ggc.rules.ir import Target
+from ggc.sim.engine import SimParams
+from ggc.sim.kinematic.animation import record_trial, to_gif, to_html
+from ggc.sim.kinematic.embedding import check_embedding, embed_backtracking, embedding_from_layout
+from tests.sim.helpers import GRAMMARS, grammar
+
+SNAKE = str(GRAMMARS / "snake5.gg")
+
+
+@pytest.mark.parametrize("name", ["snake5", "hexapod", "star", "comb", "deeptree"])
+def test_backtracking_embedding_is_valid(name: str) -> None:
+    t = grammar(name).target
+    emb = embed_backtracking(t)
+    assert check_embedding(t, emb) is None
+    assert len(set(emb.cells)) == t.size
+
+
+def test_hexapod_embedding_honours_ports() -> None:
+    t = grammar("hexapod").target
+    emb = embed_backtracking(t)
+    b1, m1, l1 = emb.cell_of("b1"), emb.cell_of("m1"), emb.cell_of("l1_hip")
+    assert (m1[0] - b1[0], m1[1] - b1[1]) == (1, 0)  # b1.E -- m1.W
+    assert (l1[0] - b1[0], l1[1] - b1[1]) == (0, 1)  # b1.N -- l1.S
+
+
+def test_layout_embedding_when_available() -> None:
+    t = grammar("hexapod").target
+    emb = embedding_from_layout(t)
+    if emb is None:
+        pytest.skip("ggc.layout is not available or did not solve the target")
+    assert emb.source == "layout" and check_embedding(t, emb) is None
+
+
+def test_check_embedding_rejects_a_bad_one() -> None:
+    t = grammar("snake5").target
+    emb = embed_backtracking(t)
+    broken = type(emb)(emb.nodes, (emb.cells[1],) + emb.cells[1:], "test")
+    assert check_embedding(t, broken) is not None
+
+
+def test_no_embedding_is_reported() -> None:
+    five = Target("star5", ("c", "a", "b", "d", "e", "f"),
+                  (("c", "a"), ("c", "b"), ("c", "d"), ("c", "e"), ("c", "f")))
+    with pytest.raises(GgcError, match="neighbours"):
+        embed_backtracking(five)
+    clash = Target("clash", ("u", "v", "w"), (("u", "v"), ("u", "w")), (("N", None), ("N", None)))
+    with pytest.raises(GgcError, match="one port"):
+        embed_backtracking(clash)
+    facing = Target("facing", ("u", "v"), (("u", "v"),), (("N", "N"),))
+    with pytest.raises(GgcError, match="face"):
+        embed_backtracking(facing)
+
+
+def test_html_is_self_contained_and_plays_the_trial() -> None:
+    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4)
+    page = to_html(rec)
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    assert not re.search(r"https?://|src=|href=|@import", page)
+    data = json.loads(re.search(r'<script id="data" type="application/json">(.*?)</script>', page, re.S).group(1))  # type: ignore[union-attr]
+    assert data["n"] == 5 and len(data["frames"]) == len(data["times"]) >= 2
+    assert all(len(f) == 4 * 5 for f in data["frames"])
+    assert data["times"][-1] == pytest.approx(res.end_time)
+
+
+def test_gif_is_readable(tmp_path: Path) -> None:
+    from PIL import Image
+
+    _, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=60.0), 4, cap=40)
+    path = tmp_path / "a.gif"
+    to_gif(rec, str(path), max_frames=12)
+    with Image.open(path) as im:
+        assert im.format == "GIF" and getattr(im, "n_frames", 1) >= 10
+
+
+def test_cli_kinematic_with_animation(tmp_path: Path) -> None:
+    out, page = tmp_path / "r.json", tmp_path / "a.html"
+    assert main(["simulate", SNAKE, "--engine", "kinematic", "--seed", "4", "--modules", "5",
+                 "--max-time", "300", "--animate", str(page), "-o", str(out), "-q"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["parameters"]["engine"] == "kinematic" and doc["parameters"]["time_unit"] == "seconds"
+    assert "kinematic" in doc["trials"][0] and page.read_text().startswith("<!DOCTYPE html>")
+
+
+@pytest.mark.parametrize("argv", [
+    ["--animate", "a.html"],                          # not the kinematic engine
+    ["--engine", "kinematic", "--animate", "a.mp4"],  # not a format we write
+    ["--engine", "kinematic", "--animate", "nodir/a.gif"],
+])
+def test_animation_usage_errors(tmp_path: Path, argv: list[str], capsys: pytest.CaptureFixture[str],
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", SNAKE, "--out", str(tmp_path / "r.json"), *argv]) == 2
+    assert "[usage]" in capsys.readouterr().err
+
+
+#: Runs the page's script under node with a stub DOM and canvas, 50 ms per animation frame.
+_NODE_HARNESS = r"""const fs = require("fs");
+const html = fs.readFileSync(process.argv[2], "utf8");
+const data = html.match(/<script id="data" type="application\/json">([\s\S]*?)<\/script>/)[1];
+const code = html.match(/<script>([\s\S]*?)<\/script>/)[1];
+const ctx = new Proxy({}, { get: (t, k) => (k in t ? t[k] : () => {}), set: (t, k, v) => { t[k] = v; return true; } });
+const els = {};
+function el(id) {
+  if (!els[id]) els[id] = { id, width: 640, height: 640, value: id === "speed" ? "20" : "0", textContent: "", innerHTML: "",
+    getContext: () => ctx, set onclick(f) { this._click = f; }, set oninput(f) { this._input = f; } };
+  if (id === "data") els[id].textContent = data;
+  return els[id];
+}
+global.document = { getElementById: el };
+let queue = [], now = 0;
+global.requestAnimationFrame = (f) => queue.push(f);
+new Function(code)();
+for (let i = 0; i < 2000 && queue.length; i++) { const f = queue.shift(); now += 50; f(now); }
+console.log(JSON.stringify({ last: el("t").textContent, seek: el("seek").value, max: el("seek").max, play: el("play").textContent }));
+"""
+
+
+def test_html_page_plays_to_the_end(tmp_path: Path) -> None:
+    import shutil
+    import subprocess
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not installed")
+    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4, cap=50)
+    page = tmp_path / "a.html"
+    page.write_text(to_html(rec))
+    js = tmp_path / "run.js"
+    js.write_text(_NODE_HARNESS)
+    out = subprocess.run([node, str(js), str(page)], capture_output=True, text=True, timeout=60, check=True)
+    state = json.loads(out.stdout)
+    assert state["seek"] == state["max"] == len(rec.frames) - 1
+    assert state["last"] == f"t = {res.end_time:.1f} s" and state["play"] == "play"
