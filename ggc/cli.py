@@ -38,6 +38,7 @@ _COMMAND_MODULES: tuple[str, ...] = (
     "ggc.sim.command",
     "ggc.layout.command",
     "ggc.firmware_command",
+    "ggc.analyze.command",
 )
 
 

@@ -127,6 +127,11 @@ def register(sub: Any) -> None:
     fmt = x.add_mutually_exclusive_group(required=True)
     fmt.add_argument("--bngl", action="store_true", help="BioNetGen language")
     fmt.add_argument("--kappa", action="store_true", help="Kappa (KaSim), as plain agents")
+    fmt.add_argument("--prism", action="store_true",
+                     help="PRISM CTMC (counter abstraction with a completion label and a time "
+                          "reward; see docs/analyze.md)")
+    x.add_argument("--semantics", choices=("ctmc", "thesis"), default="ctmc",
+                   help="with --prism: mass action (ctmc) or the thesis scheduler at N attempts per frame")
     x.add_argument("--modules", type=_count, metavar="N")
     x.add_argument("--max-species", type=_count, default=20000, metavar="S")
     x.add_argument("-o", "--output", default="-", metavar="OUT")
@@ -250,6 +255,11 @@ def _cmd_export(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int
 
     rs = load_input(args, sources)
     n = _modules(args, rs)
+    if args.prism:  # issue 7: the writer lives in ggc/emit/prism.py
+        from ggc.emit.prism import export_prism
+
+        write_output(args.output, export_prism(rs, n, args.semantics, None, args.file))
+        return EXIT_OK
     net = counter_abstraction(rs, n, args.max_species)
     text = to_bngl(net, rs, n, args.file) if args.bngl else to_kappa(net, rs, n, args.file)
     write_output(args.output, text)

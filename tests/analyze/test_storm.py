@@ -1,0 +1,80 @@
+"""ggc's exact numbers against Storm on the PRISM export (1e-6 relative): expected times,
+time-bounded completion probabilities, and the state space itself."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from ggc.analyze import analyse, build_chain
+from ggc.analyze.solve import completion_curve
+from ggc.emit.prism import to_prism
+from tests.analyze.helpers import grammar, random_tree_rules, trimer
+
+stormpy = pytest.importorskip("stormpy")
+
+from ggc.analyze.storm import storm_check  # noqa: E402
+
+TIME = 'R{"time"}=? [ F "complete" ]'
+
+
+def _write(tmp_path: Path, text: str, name: str = "m.prism") -> str:
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+@pytest.mark.parametrize("semantics", ["ctmc", "thesis"])
+def test_hexapod_expected_time_and_states_agree_with_storm(tmp_path: Path, semantics: str) -> None:
+    ch = build_chain(grammar("hexapod"), 23, semantics)
+    ours = analyse(ch, frr=6)
+    st = storm_check(_write(tmp_path, to_prism(ch, 6)), TIME)
+    assert st.states == ch.n_states
+    assert st.value == pytest.approx(ours.expected, rel=1e-6)
+    # the twin: a different FRR is told apart
+    assert st.value != pytest.approx(analyse(ch, frr=6.01).expected, rel=1e-6)
+
+
+@pytest.mark.parametrize(("size", "seed", "extra"), [(5, 1, 1), (6, 2, 0), (7, 4, 1)])
+@pytest.mark.parametrize("semantics", ["ctmc", "thesis"])
+def test_random_trees_agree_with_storm(tmp_path: Path, size: int, seed: int, extra: int,
+                                       semantics: str) -> None:
+    ch = build_chain(random_tree_rules(size, seed), size + extra, semantics)
+    ours = analyse(ch, frr=3)
+    st = storm_check(_write(tmp_path, to_prism(ch, 3)), TIME)
+    assert st.states == ch.n_states
+    assert st.value == pytest.approx(ours.expected, rel=1e-6)
+
+
+def test_trimer_exact_fraction(tmp_path: Path) -> None:
+    # Storm's exact mode gives a fraction; the ctmc closed form at m = 2 is 1/6 + 1/2 + 1/12
+    ch = build_chain(trimer(2.0), 3, "ctmc")
+    st = storm_check(_write(tmp_path, to_prism(ch)), TIME, exact=True)
+    assert Fraction(st.value).limit_denominator(1000) == Fraction(1, 6) + Fraction(1, 2) + Fraction(1, 12)
+    assert analyse(ch).expected == pytest.approx(st.value, rel=1e-12)
+
+
+@pytest.mark.parametrize("t", [0.5, 2.0, 6.0])
+def test_time_bounded_completion_agrees_with_storm(tmp_path: Path, t: float) -> None:
+    ch = build_chain(random_tree_rules(6, 2), 7, "ctmc")
+    w = ch.weights(2)
+    path = _write(tmp_path, to_prism(ch, 2))
+    st = storm_check(path, f'P=? [ F<={t} "complete" ]')
+    _grid, probs = completion_curve(ch, w, t, 2)
+    assert st.value > 1e-3
+    assert probs[-1] == pytest.approx(st.value, rel=1e-6)
+
+
+def test_export_prism_cli_is_deterministic(tmp_path: Path) -> None:
+    from ggc.cli import main
+
+    a, b = tmp_path / "a.prism", tmp_path / "b.prism"
+    hexapod = str(Path(__file__).resolve().parents[2] / "grammars" / "hexapod.gg")
+    assert main(["export", "--prism", hexapod, "--frr", "6", "-o", str(a)]) == 0
+    assert main(["export", "--prism", hexapod, "--frr", "6", "-o", str(b)]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    st = storm_check(str(a), TIME)
+    assert st.value == pytest.approx(analyse(build_chain(grammar("hexapod"), 23, "ctmc"), frr=6).expected,
+                                     rel=1e-6)
