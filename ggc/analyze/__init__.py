@@ -1,7 +1,28 @@
 """Exact analysis of a rule set's reachable Markov chain: expected assembly time, its standard
-deviation, the completion-time distribution, rule applications by kind, and the optimal FRR."""
+deviation, the completion-time distribution, rule applications by kind, and the optimal FRR.
 
-from ggc.analyze.chain import Chain, ChainTooLarge, build_chain
-from ggc.analyze.solve import Analysis, analyse, completion_curve
+The names below load on first use (scipy is slow to import, and every ggc command builds the
+parser of ``ggc analyze``).
+"""
 
-__all__ = ["Chain", "ChainTooLarge", "build_chain", "Analysis", "analyse", "completion_curve"]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "Chain": "ggc.analyze.chain",
+    "ChainTooLarge": "ggc.analyze.chain",
+    "build_chain": "ggc.analyze.chain",
+    "Analysis": "ggc.analyze.solve",
+    "analyse": "ggc.analyze.solve",
+    "completion_curve": "ggc.analyze.solve",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'ggc.analyze' has no attribute {name!r}")

@@ -7,40 +7,25 @@ import os
 import sys
 from typing import Any
 
-from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, positive_number, write_output
+from ggc.cliutil import (
+    EXIT_OK,
+    UsageError,
+    add_input_options,
+    load_input,
+    positive_int,
+    positive_number,
+    probability,
+    seed_int,
+    write_output,
+)
 from ggc.diagnostics import SourceFile
 
-__all__ = ["register"]
+__all__ = ["register", "EXPERIMENT_NAMES"]
 
-
-def _probability(text: str) -> float:
-    try:
-        p = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not 0.0 <= p <= 1.0:
-        raise argparse.ArgumentTypeError(f"a probability is in [0, 1], not {text}")
-    return p
-
-
-def _count(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if k < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {text}")
-    return k
-
-
-def _seed(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if k < 0:
-        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, not {text}")
-    return k
+#: The experiments of ggc.sim.experiments and ggc.sim.kinematic.experiments, named here so that
+#: building the parser imports neither (a test keeps the two in step).
+EXPERIMENT_NAMES = ("fig5.2", "fig5.3", "fig5.4", "fig5.5", "fig5.5-ssa", "fig5.6", "fig5.7",
+                    "ps5.8", "ps5.9", "ps5.10", "kin-hexapod23", "kin-hexapod115")
 
 
 def _list(kind: Any) -> Any:
@@ -67,14 +52,14 @@ def register(sub: Any) -> None:
                    help="thesis: the Chapter 3 scheduler, time in frames (default); "
                         "ssa: continuous-time Markov chain (Gillespie), time in rate units; "
                         "or any engine registered with ggc.sim.register_engine")
-    s.add_argument("--trials", type=_count, default=1, metavar="K")
-    s.add_argument("--seed", type=_seed, default=0, metavar="S")
-    s.add_argument("--modules", type=_count, metavar="N", help="modules in the environment "
+    s.add_argument("--trials", type=positive_int, default=1, metavar="K")
+    s.add_argument("--seed", type=seed_int, default=0, metavar="S")
+    s.add_argument("--modules", type=positive_int, metavar="N", help="modules in the environment "
                    "(default: the file's 'modules', else the target's size)")
     _asa_options(s)
     s.add_argument("--max-time", type=positive_number, metavar="T",
                    help="give up a trial at T frames (thesis, default 200000) or time units (ssa, default 20000)")
-    s.add_argument("--jobs", type=_count, default=1, metavar="J", help="worker processes (default 1)")
+    s.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
     s.add_argument("--out", "-o", required=True, metavar="results.json", help="ggc-sim/1 results ('-': stdout)")
     s.add_argument("--plot", metavar="out.png", help="draw progress, seeds and the completion-time histogram")
     s.add_argument("--no-series", action="store_true", help="leave the time series out of the results")
@@ -92,30 +77,31 @@ def register(sub: Any) -> None:
     add_input_options(w, frr=False)
     w.add_argument("--engine", default="thesis", metavar="NAME", help="as for simulate (default thesis)")
     w.add_argument("--frr", type=_list(positive_number), metavar="M,...", help="FRR values (default: the file's)")
-    w.add_argument("--modules", type=_list(_count), metavar="N,...")
+    w.add_argument("--modules", type=_list(positive_int), metavar="N,...")
     w.add_argument("--msi", type=_list(positive_number), metavar="I,...", help="MSI values (turns ASA on)")
-    w.add_argument("--mpp", type=_list(_probability), metavar="P,...")
-    w.add_argument("--psplit", type=_list(_probability), metavar="Q,...")
-    w.add_argument("--trials", type=_count, default=10, metavar="K")
-    w.add_argument("--seed", type=_seed, default=0, metavar="S")
+    w.add_argument("--mpp", type=_list(probability), metavar="P,...")
+    w.add_argument("--psplit", type=_list(probability), metavar="Q,...")
+    w.add_argument("--trials", type=positive_int, default=10, metavar="K")
+    w.add_argument("--seed", type=seed_int, default=0, metavar="S")
     w.add_argument("--max-time", type=positive_number, metavar="T")
-    w.add_argument("--jobs", type=_count, default=1, metavar="J")
+    w.add_argument("--jobs", type=positive_int, default=1, metavar="J")
     w.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:port)")
     w.add_argument("--out", "-o", required=True, metavar="sweep.csv")
     w.add_argument("--plot", metavar="out.png")
     w.set_defaults(func=_cmd_sweep)
 
-    import ggc.sim.kinematic.experiments  # noqa: F401  (adds the Player/Stage experiments, issue 5)
-    from ggc.sim.experiments import EXPERIMENTS
-
+    # The experiments (and the engines they import) load only when one is run: every ggc
+    # command builds this parser, and most of them never simulate.
     e = sub.add_parser("experiment", help="reproduce a figure of the thesis (Chapter 5)",
-                       description="Reproduce one of the thesis's Matlab figures on the hexapod: "
-                                   + "; ".join(f"{k}: {v.claim}" for k, v in EXPERIMENTS.items()))
-    e.add_argument("name", choices=(*EXPERIMENTS, "all"))
+                       description="Reproduce one of the thesis's figures: the Matlab experiments "
+                                   "on the hexapod and the Player/Stage ones with the kinematic "
+                                   "engine. Each prints the thesis's claim beside ours; "
+                                   "docs/simulate.md and docs/kinematic.md compare them.")
+    e.add_argument("name", metavar="NAME", help="one of " + ", ".join(EXPERIMENT_NAMES) + ", or all")
     e.add_argument("--out-dir", default=".", metavar="DIR")
-    e.add_argument("--seed", type=_seed, default=1, metavar="S")
-    e.add_argument("--trials", type=_count, metavar="K", help="trials per point (default: the thesis's)")
-    e.add_argument("--jobs", type=_count, default=1, metavar="J")
+    e.add_argument("--seed", type=seed_int, default=1, metavar="S")
+    e.add_argument("--trials", type=positive_int, metavar="K", help="trials per point (default: the thesis's)")
+    e.add_argument("--jobs", type=positive_int, default=1, metavar="J")
     e.add_argument("--max-time", type=positive_number, metavar="T", help="frames (default 200000)")
     e.set_defaults(func=_cmd_experiment)
 
@@ -132,8 +118,8 @@ def register(sub: Any) -> None:
                           "reward; see docs/analyze.md)")
     x.add_argument("--semantics", choices=("ctmc", "thesis"), default="ctmc",
                    help="with --prism: mass action (ctmc) or the thesis scheduler at N attempts per frame")
-    x.add_argument("--modules", type=_count, metavar="N")
-    x.add_argument("--max-species", type=_count, default=20000, metavar="S")
+    x.add_argument("--modules", type=positive_int, metavar="N")
+    x.add_argument("--max-species", type=positive_int, default=20000, metavar="S")
     x.add_argument("-o", "--output", default="-", metavar="OUT")
     x.set_defaults(func=_cmd_export)
 
@@ -143,8 +129,8 @@ def _asa_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--asa", action="store_true", help="turn ASA on")
     g.add_argument("--msi", type=positive_number, metavar="I",
                    help="message sending interval, frames or time units (default 50)")
-    g.add_argument("--mpp", type=_probability, metavar="P", help="message propagation probability (default 1)")
-    g.add_argument("--psplit", type=_probability, metavar="Q",
+    g.add_argument("--mpp", type=probability, metavar="P", help="message propagation probability (default 1)")
+    g.add_argument("--psplit", type=probability, metavar="Q",
                    help="probability that a seed of equal size decomposes (default 0)")
 
 
@@ -236,7 +222,11 @@ def _cmd_sweep(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
 
 
 def _cmd_experiment(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    import ggc.sim.kinematic.experiments  # noqa: F401  (adds the Player/Stage experiments, issue 5)
     from ggc.sim.experiments import EXPERIMENTS, ExperimentOptions, hexapod
+
+    if args.name != "all" and args.name not in EXPERIMENTS:
+        raise UsageError(f"no experiment '{args.name}'; choose one of {', '.join(EXPERIMENTS)}, or all")
 
     if not os.path.isdir(args.out_dir):
         raise UsageError(f"--out-dir {args.out_dir}: no such directory")

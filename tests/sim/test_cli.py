@@ -158,3 +158,11 @@ def test_results_follow_the_published_schema(tmp_path: Path) -> None:
     bad["trials"][0]["completed"] = "yes"
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(bad, schema)
+
+
+def test_experiment_names_match_the_registry() -> None:
+    import ggc.sim.kinematic.experiments  # noqa: F401
+    from ggc.sim.command import EXPERIMENT_NAMES
+    from ggc.sim.experiments import EXPERIMENTS
+
+    assert tuple(EXPERIMENTS) == EXPERIMENT_NAMES
