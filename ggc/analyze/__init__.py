@@ -7,8 +7,7 @@ parser of ``ggc analyze``).
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from ggc._lazy import lazy_getattr
 
 _EXPORTS = {
     "Chain": "ggc.analyze.chain",
@@ -22,7 +21,4 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'ggc.analyze' has no attribute {name!r}")
+__getattr__ = lazy_getattr("ggc.analyze", _EXPORTS)

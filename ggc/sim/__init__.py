@@ -7,8 +7,7 @@ command builds the whole argument parser) do not pay for numpy and the kernels.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from ggc._lazy import lazy_getattr
 
 _EXPORTS = {
     "ASAParams": "ggc.sim.engine",
@@ -26,7 +25,4 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'ggc.sim' has no attribute {name!r}")
+__getattr__ = lazy_getattr("ggc.sim", _EXPORTS)
