@@ -45,7 +45,8 @@ _COMMAND_MODULES: tuple[str, ...] = (
 def _build_parser() -> argparse.ArgumentParser:
     p = ArgParser(prog="ggc", description=(
         "ggc compiles a target tree written in the .gg language into a reversible graph grammar "
-        "(RSGP) that self-assembling modules run, and draws it."),
+        "(RSGP) that self-assembling modules run; it draws, verifies, simulates and analyses such "
+        "rule sets, lays the target out on the grid and writes per-module firmware tables."),
         epilog="Documentation: docs/ in the ggc repository. Exit status: 0 ok, 1 input error, "
                "2 usage error, 70 internal error.")
     p.add_argument("--version", action="version", version=f"ggc {__version__}")
