@@ -37,7 +37,7 @@ import numpy.typing as npt
 import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.verify.model import FREE, Model, _split
+from ggc.verify.model import FREE, Model
 
 __all__ = ["Chain", "Semantics", "SEMANTICS", "build_chain", "ChainTooLarge", "KIND_NAMES"]
 
@@ -186,15 +186,7 @@ class _Tables:
                 for ri, _side, want, nm, no, keep in self.edge[labels[m]]:
                     if labels[o] != want:
                         continue
-                    new = list(labels)
-                    new[m], new[o] = nm, no
-                    prod: tuple[int, ...]
-                    if keep:
-                        free, prod = 0, (model.intern(tuple(new), adj),)
-                    else:
-                        parts = [model.intern(*sub) for sub in _split(new, adj, m, o)]
-                        free = parts.count(FREE)
-                        prod = tuple(sorted(p for p in parts if p != FREE))
+                    free, prod = model.applied_on_edge(t, m, o, nm, no, keep)
                     key = (ri, labels[m], free, prod)
                     acc[key] = acc.get(key, 0.0) + self._coef_edge(ri, deg)
         out = [(ri, lab, c, free, prod) for (ri, lab, free, prod), c in acc.items()]
@@ -209,7 +201,6 @@ class _Tables:
             return got
         model = self.model
         lt, lu = model.labels[t], model.labels[u]
-        at, au = model.adj[t], model.adj[u]
         nt = len(lt)
         acc: dict[tuple[int, int, int], float] = {}
         has_u = model.has_mask[u]
@@ -220,12 +211,7 @@ class _Tables:
                 for ri, _side, want, na, nb in self.cons[lt[a]]:
                     if lu[b] != want:
                         continue
-                    labels = list(lt) + list(lu)
-                    labels[a], labels[nt + b] = na, nb
-                    adj = [list(x) for x in at] + [[w + nt for w in x] for x in au]
-                    adj[a].append(nt + b)
-                    adj[nt + b].append(a)
-                    tid = model.intern(tuple(labels), tuple(tuple(x) for x in adj))
+                    tid = model.joined(t, u, a, b, na, nb)
                     k = (ri, lt[a], tid)
                     acc[k] = acc.get(k, 0.0) + self._coef_cons(ri)
         out = [(ri, lab, c, tid) for (ri, lab, tid), c in acc.items()]

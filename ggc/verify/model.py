@@ -137,6 +137,32 @@ class Model:
 
     # -- transitions ---------------------------------------------------------------------
 
+    def applied_on_edge(self, t: int, u: int, v: int, nu: int, nv: int,
+                        keep: bool) -> tuple[int, tuple[int, ...]]:
+        """An edge rule applied to modules u - v of a component of type t: they take labels nu
+        and nv, and the edge stays (communicate, ``keep``) or goes (destroy). Returns the free
+        modules it leaves and the sorted types of the other resulting components."""
+        labels, adj = self.labels[t], self.adj[t]
+        new = list(labels)
+        new[u], new[v] = nu, nv
+        if keep:
+            return 0, (self.intern(tuple(new), adj),)
+        parts = [self.intern(*sub) for sub in _split(new, adj, u, v)]
+        return parts.count(FREE), tuple(sorted(p for p in parts if p != FREE))
+
+    def joined(self, t: int, u: int, a: int, b: int, na: int, nb: int) -> int:
+        """The type of a component of type t joined to one of type u by a new edge between
+        module a of the first and module b of the second, which take labels na and nb."""
+        lt, lu = self.labels[t], self.labels[u]
+        at, au = self.adj[t], self.adj[u]
+        nt = len(lt)
+        labels = list(lt) + list(lu)
+        labels[a], labels[nt + b] = na, nb
+        adj = [list(x) for x in at] + [[w + nt for w in x] for x in au]
+        adj[a].append(nt + b)
+        adj[nt + b].append(a)
+        return self.intern(tuple(labels), tuple(tuple(x) for x in adj))
+
     def unary_of(self, t: int) -> list[Transition]:
         got = self.unary[t]
         if got is not None:
@@ -150,15 +176,7 @@ class Model:
                 if v < u:
                     continue
                 for rid, nu, nv, keep in self._edge_rules.get((labels[u], labels[v]), ()):
-                    new = list(labels)
-                    new[u], new[v] = nu, nv
-                    if keep:
-                        prod: tuple[int, ...] = (self.intern(tuple(new), adj),)
-                        free = 0
-                    else:
-                        parts = [self.intern(*sub) for sub in _split(new, adj, u, v)]
-                        free = parts.count(FREE)
-                        prod = tuple(sorted(p for p in parts if p != FREE))
+                    free, prod = self.applied_on_edge(t, u, v, nu, nv, keep)
                     tr = (rid, free, prod)
                     if tr not in seen:
                         seen.add(tr)
@@ -180,18 +198,11 @@ class Model:
         wit: list[Witness] = []
         seen: set[Transition] = set()
         lt, lu = self.labels[t], self.labels[u]
-        at, au = self.adj[t], self.adj[u]
         nt = len(lt)
         for a in range(nt):
             for b in range(len(lu)):
                 for rid, na, nb in self._cons_rules.get((lt[a], lu[b]), ()):
-                    labels = list(lt) + list(lu)
-                    labels[a], labels[nt + b] = na, nb
-                    adj = [list(x) for x in at] + [[w + nt for w in x] for x in au]
-                    adj[a].append(nt + b)
-                    adj[nt + b].append(a)
-                    tid = self.intern(tuple(labels), tuple(tuple(x) for x in adj))
-                    tr = (rid, 0, (tid,))
+                    tr = (rid, 0, (self.joined(t, u, a, b, na, nb),))
                     if tr not in seen:
                         seen.add(tr)
                         out.append(tr)
