@@ -200,6 +200,34 @@ def _series(st: KernelState, final_time: float) -> Series:
     return Series(tuple(times), tuple(largest), tuple(seeds), tuple(hists))
 
 
+def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: float,
+           advance: Callable[[float], int], finished: Callable[[], bool],
+           broadcast_at: Callable[[int], float]) -> tuple[bool, int, int]:
+    """Run a kernel (``advance(stop)``) to ``horizon``, pausing at the k-th ASA broadcast
+    (``broadcast_at(k)``, k = 1, 2, …) and whenever the kernel asks for a completion check or
+    a larger sample buffer. Returns (completed, messages sent, messages received)."""
+    k = 1
+    next_b = broadcast_at(1) if asa is not None else None
+    sent = received = 0
+    while True:
+        rc = advance(horizon if next_b is None else min(horizon, next_b))
+        if rc == pykernel.RC_BUFFER:
+            st.thin_samples()
+            continue
+        if rc == pykernel.RC_CHECK:
+            if _complete(st, model):
+                return True, sent, received
+            continue
+        if finished():
+            return False, sent, received
+        assert asa is not None
+        s_, r_ = _broadcast(st, asa)
+        sent += s_
+        received += r_
+        k += 1
+        next_b = broadcast_at(k)
+
+
 class ThesisEngine:
     """The thesis's well-mixed scheduler (SEMANTICS.md §4); time in frames."""
 
@@ -215,30 +243,15 @@ class ThesisEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_att = int(round(max_time * n))
-        asa = params.asa
-        k_b = 1
-        next_b = int(round(asa.msi * n)) if asa is not None else None
-        sent = received = 0
-        completed = False
-        while True:
-            stop = max_att if next_b is None else min(max_att, next_b)
-            rc = kernel.thesis_run(st, stop) if kernel is not None else pykernel.thesis_run(st, stop)
-            if rc == pykernel.RC_BUFFER:
-                st.thin_samples()
-                continue
-            if rc == pykernel.RC_CHECK:
-                if _complete(st, model):
-                    completed = True
-                    break
-                continue
-            if st.t >= max_att:
-                break
-            assert asa is not None and next_b is not None
-            s_, r_ = _broadcast(st, asa)
-            sent += s_
-            received += r_
-            k_b += 1
-            next_b = int(round(k_b * asa.msi * n))
+
+        def advance(stop: float) -> int:
+            stop_att = int(stop)
+            return kernel.thesis_run(st, stop_att) if kernel is not None else pykernel.thesis_run(st, stop_att)
+
+        # The broadcasts fall on whole attempts: frame k·MSI is attempt round(k·MSI·N).
+        completed, sent, received = _drive(
+            st, model, params.asa, max_att, advance, lambda: st.t >= max_att,
+            lambda k: float(round(k * params.asa.msi * n)) if params.asa is not None else 0.0)
         end = st.t / n
         return TrialResult(
             seed=seed, completed=completed, time=end if completed else None, end_time=end,
@@ -262,33 +275,17 @@ class SSAEngine:
         st.sample_dt = self.sample_dt
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
-        asa = params.asa
-        k_b = 1
-        next_b = asa.msi if asa is not None else None
-        sent = received = 0
-        completed = False
-        while True:
-            stop = max_time if next_b is None else min(max_time, next_b)
+        max_events = self.max_events
+
+        def advance(stop: float) -> int:
             if kernel is not None:
-                rc = kernel.ssa_run(st, stop, self.max_events)
-            else:
-                rc = pykernel.ssa_run(st, stop, self.max_events)
-            if rc == pykernel.RC_BUFFER:
-                st.thin_samples()
-                continue
-            if rc == pykernel.RC_CHECK:
-                if _complete(st, model):
-                    completed = True
-                    break
-                continue
-            if st.time >= max_time or st.t >= self.max_events:
-                break
-            assert asa is not None and next_b is not None
-            s_, r_ = _broadcast(st, asa)
-            sent += s_
-            received += r_
-            k_b += 1
-            next_b = k_b * asa.msi
+                return kernel.ssa_run(st, stop, max_events)
+            return pykernel.ssa_run(st, stop, max_events)
+
+        completed, sent, received = _drive(
+            st, model, params.asa, max_time, advance,
+            lambda: st.time >= max_time or st.t >= max_events,
+            lambda k: k * params.asa.msi if params.asa is not None else 0.0)
         end = float(st.time)
         return TrialResult(
             seed=seed, completed=completed, time=end if completed else None, end_time=end,
