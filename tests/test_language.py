@@ -9,6 +9,7 @@ from ggc.dsl import ast
 from ggc.dsl.lower import lower, select_target
 from ggc.dsl.parser import grammar_text, parse_text
 from ggc.pipeline import compile_text
+from tests.conftest import ROOT
 
 CONTRACT = """# comment
 target snake5 {
@@ -121,7 +122,13 @@ def test_keywords_are_not_reserved_inside_bodies() -> None:
 
 
 def test_grammar_is_package_data() -> None:
-    assert "target" in grammar_text() and "propagate" not in grammar_text()
+    """The grammar is read from the installed package, not from a path next to the sources."""
+    from importlib import resources
+
+    shipped = resources.files("ggc.dsl").joinpath("ggc.lark").read_text(encoding="utf-8")
+    assert grammar_text() == shipped and "target:" in shipped
+    # Python 3.10 has no tomllib: the package-data line is checked as text.
+    assert '"ggc.dsl" = ["*.lark"]' in (ROOT / "pyproject.toml").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize("text", ["target t { a -- b", "target t a -- b }", "tar get t { }", "target t { a -- -- b }"])

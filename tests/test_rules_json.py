@@ -119,10 +119,13 @@ def test_read_errors_are_located(mutate, where) -> None:  # type: ignore[no-unty
     d = exc.value.diagnostics[0]
     assert d.message.startswith(where), d.message
     assert d.span is not None and d.span.file == "bad.json"
-    # The location points into the text at (or inside) the offending value.
-    line = text.splitlines()[d.span.line - 1]
+    # The location is the first character of the offending value, whose key is written on
+    # that line or (for an element of a list) the line above.
+    lines = text.splitlines()
+    line = lines[d.span.line - 1]
+    assert line[d.span.column - 1] in '[{"-0123456789tfn', (line, d.span.column)
     key = where.rsplit(".", 1)[-1].split("[")[0]
-    assert key in line or line.strip().startswith(("{", "[", '"', "-", "t", "9", "{")), line
+    assert f'"{key}"' in line or f'"{key}"' in lines[d.span.line - 2], (where, line)
 
 
 def test_byte_identical_across_runs() -> None:
@@ -131,8 +134,15 @@ def test_byte_identical_across_runs() -> None:
     assert a == b
 
 
-def test_statement_order_changes_nothing_but_provenance() -> None:
-    a = compile_text("target t { a -- b; b -- c; b -- d }").ruleset
-    b = compile_text("target t { b -- d\n b -- c\n a -- b }").ruleset
-    strip = [(r.kind, r.lhs, r.rhs) for r in a.rules]
-    assert len(strip) == len(b.rules)
+def test_formatting_changes_nothing_but_provenance() -> None:
+    """Separators, spacing, comments and chain splitting move the source spans and nothing else."""
+    a = compile_text("target t { a -- b -- c; b -- d }").ruleset
+    b = compile_text("# the same tree\ntarget t\n{\n    a--b   # first\n\n    b -- c ; b--d\n}\n").ruleset
+
+    def strip(rs):  # type: ignore[no-untyped-def]
+        return [(r.id, r.kind, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible, r.ports,
+                 r.provenance.step, r.provenance.edge) for r in rs.rules]
+
+    assert strip(a) == strip(b)
+    assert a.target == b.target
+    assert [r.provenance.span for r in a.rules] != [r.provenance.span for r in b.rules]
