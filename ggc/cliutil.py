@@ -136,16 +136,12 @@ def load_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> Rule
     For a rules.json, ``--frr`` (when the parser has it and it is given) re-weighs the forward
     rules to M and the reversals to 1, as the compiler would.
     """
-    from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import from_json
+    from ggc.pipeline import load_text
 
-    if is_rules_file(args.file):
-        source = _read(args.file)
-        sources[args.file] = source
-        rs = from_json(source.text, args.file)
-        frr = getattr(args, "frr", None)
-        return rs.reweighed(frr) if frr is not None else rs
-    return compile_input(args, sources).ruleset
+    source = _read(args.file)
+    sources[args.file] = source
+    return load_text(source.text, args.file, getattr(args, "target", None), getattr(args, "frr", None),
+                     getattr(args, "start", None))
 
 
 def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:

@@ -10,7 +10,7 @@ from ggc.dsl.lower import TargetTree, lower, select_target, start_error
 from ggc.dsl.parser import parse_text, read_source
 from ggc.rules.ir import RuleSet
 
-__all__ = ["Compiled", "compile_source", "compile_text", "load_ruleset", "is_rules_file"]
+__all__ = ["Compiled", "compile_source", "compile_text", "load_ruleset", "load_text", "is_rules_file"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,11 +49,19 @@ def is_rules_file(path: str) -> bool:
     return path.endswith(".json")
 
 
+def load_text(text: str, path: str, target: str | None = None, frr: float | int | None = None,
+              start: str | None = None) -> RuleSet:
+    """A rule set from the text of a .gg file (compiled) or of a ggc-rules/1 file (read as it
+    is; ``frr`` re-weighs it as the compiler would: forward rules ``frr``, reversals 1)."""
+    if is_rules_file(path):
+        from ggc.rules.serial import from_json
+
+        rs = from_json(text, path)
+        return rs.reweighed(frr) if frr is not None else rs
+    return compile_text(text, path, target, frr, start).ruleset
+
+
 def load_ruleset(path: str, target: str | None = None, frr: float | int | None = None,
                  start: str | None = None) -> RuleSet:
-    """A rule set from a .gg file (compiled) or a ggc-rules/1 file (read as it is)."""
-    if is_rules_file(path):
-        from ggc.rules.serial import load
-
-        return load(path)
-    return compile_source(path, target, frr, start).ruleset
+    """A rule set from a .gg file or a rules.json (see :func:`load_text`)."""
+    return load_text(read_source(path).text, path, target, frr, start)

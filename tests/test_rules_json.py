@@ -146,3 +146,16 @@ def test_formatting_changes_nothing_but_provenance() -> None:
     assert strip(a) == strip(b)
     assert a.target == b.target
     assert [r.provenance.span for r in a.rules] != [r.provenance.span for r in b.rules]
+
+
+def test_load_ruleset_reads_both_inputs(tmp_path: Path) -> None:
+    from ggc.pipeline import load_ruleset
+
+    gg = str(GRAMMARS / "hexapod.gg")
+    rs = load_ruleset(gg)
+    path = tmp_path / "r.json"
+    path.write_text(to_json(rs, gg))
+    assert load_ruleset(str(path)) == rs
+    reweighed = load_ruleset(str(path), frr=2)
+    assert [r.weight for r in reweighed.rules] == [2 if r.reverse_of is None else 1 for r in rs.rules]
+    assert reweighed == load_ruleset(gg, frr=2)

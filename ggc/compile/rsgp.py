@@ -13,16 +13,10 @@ from collections.abc import Sequence
 from ggc.dsl.lower import Edge, TargetTree
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
-__all__ = ["DEFAULT_FRR", "compile_tree", "default_start", "growth_plan", "label_of"]
+__all__ = ["DEFAULT_FRR", "compile_tree", "default_start", "growth_plan"]
 
 #: The thesis's sample run (Fig. 5.2) uses FRR 6; so does ggc unless told otherwise.
 DEFAULT_FRR = 6
-
-
-def label_of(module: str, k: int) -> str:
-    """The k-th label (k ≥ 1) a module takes during assembly: readable and never ``A``
-    (compile_tree inlines this format)."""
-    return f"{module}:{k}"
 
 
 def _bfs(adj: Sequence[Sequence[int]], src: int) -> list[int]:
@@ -189,6 +183,7 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
         lhs = (current[a], current[b])
         ka = counter[a] = counter[a] + 1
         kb = counter[b] = counter[b] + 1
+        # A module's k-th label is "MODULE:k": readable, unique to it, never the free label.
         la = current[a] = f"{nodes[a]}:{ka}"
         lb = current[b] = f"{nodes[b]}:{kb}"
         if attach:
