@@ -8,10 +8,14 @@ import json
 import math
 import re
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, positive_number, write_output
 from ggc.diagnostics import SourceFile
+
+if TYPE_CHECKING:
+    from ggc.analyze.chain import Chain
+    from ggc.analyze.optimise import FrrOptimum
 
 __all__ = ["register", "parse_frr"]
 
@@ -63,6 +67,9 @@ def register(sub: Any) -> None:
     a.add_argument("--horizon", type=positive_number, metavar="T",
                    help="the curve spans [0, T] (default: mean + 5 standard deviations)")
     a.add_argument("--max-states", type=_modules, default=2_000_000, metavar="K")
+    a.add_argument("--solver", choices=("auto", "direct", "iterative"), default="auto",
+                   help="linear solver: sparse LU (direct), or BiCGSTAB preconditioned by multigrid "
+                        "on reversible chains (iterative); auto: direct up to 2,000 states (default)")
     a.add_argument("--format", choices=("text", "json"), default="text")
     a.add_argument("--plot", metavar="FILE.png",
                    help="the completion curve (with --optimise: expected time against FRR)")
@@ -91,8 +98,7 @@ def _quantile(times: tuple[float, ...], probs: tuple[float, ...], p: float) -> f
 
 def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.analyze.chain import ChainTooLarge, build_chain
-    from ggc.analyze.optimise import frr_scan, optimise_frr
-    from ggc.analyze.solve import CurveTooLong, analyse
+    from ggc.analyze.solve import analyse
 
     if args.curve_points < 0:
         raise UsageError("--curve-points: must be >= 0")
@@ -125,39 +131,18 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
     }
     lines = [f"ggc analyze {args.file}: target {rs.target.name} ({rs.target.size} modules), "
              f"{len(rs.rules)} rules, semantics {args.semantics}, N = {chain.modules}"]
-    optimum = None
-    if args.optimise:
-        lo_hi = frr_range or (1, 40)
-        optimum = optimise_frr(chain, *lo_hi)
-        doc["optimise"] = {
-            "range": list(lo_hi), "integer_frr": optimum.integer, "integer_time": _num(optimum.integer_time),
-            "real_frr": optimum.real, "real_time": _num(optimum.real_time),
-            "scan": [[f, _num(t)] for f, t in optimum.scan]}
-        if optimum.real is None:
-            lines.append(f"optimal FRR: none in {lo_hi[0]}..{lo_hi[1]}: completion is not certain at any")
-        else:
-            lines.append(f"optimal FRR (integer, {lo_hi[0]}..{lo_hi[1]}): {optimum.integer}  "
-                         f"expected time {_fmt(optimum.integer_time, unit)}")
-            lines.append(f"optimal FRR (real):    {optimum.real:.4f}  expected time {_fmt(optimum.real_time, unit)}")
-            frr = optimum.real
-    elif frr_range is not None:
-        scan = frr_scan(chain, list(range(frr_range[0], frr_range[1] + 1)))
-        doc["scan"] = [[f, _num(t)] for f, t in scan]
-        lines.append("FRR   expected time (" + unit + ")")
-        lines += [f"{f:>3g}   {_fmt(t)}" for f, t in scan]
-        frr = None
     try:
-        try:
-            res = analyse(chain, frr, args.curve_points, args.horizon)
-        except CurveTooLong as exc:
-            sys.stderr.write(f"ggc: warning: no completion curve: {exc}; pass --horizon or --curve-points 0\n")
-            res = analyse(chain, frr, 0)
+        frr, optimum = _scan(args, chain, frr, frr_range, doc, lines, unit)
+        res = analyse(chain, frr, args.curve_points, args.horizon, args.solver)
     except ArithmeticError as exc:
         from ggc.diagnostics import Diagnostic, GgcError
 
         raise GgcError(Diagnostic(f"N = {chain.modules}: {chain.n_states:,} states: the linear solver "
                                   f"failed ({exc})", "solver-failed", path=args.file,
-                                  hint="use fewer modules")) from None
+                                  hint="use fewer modules, or try the other --solver")) from None
+    if res.curve_skipped is not None:
+        sys.stderr.write(f"ggc: warning: no completion curve: {res.curve_skipped}; "
+                         "pass --horizon or --curve-points 0\n")
     shown_frr = frr if frr is not None else rs.frr
     doc.update({
         "frr": shown_frr, "transitions": res.transitions,
@@ -165,10 +150,11 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
         "completion_probability": res.completion_probability,
         "applications": {k: _num(v) for k, v in res.applications.items()},
         "curve": {"time": list(res.curve_times), "probability": list(res.curve_probability)},
+        "solver": res.solver,
     })
     if args.timing:
         doc["seconds"] = res.seconds
-    lines.append(f"chain: {chain.n_states:,} states, {res.transitions:,} transitions")
+    lines.append(f"chain: {chain.n_states:,} states, {res.transitions:,} transitions (solver: {res.solver})")
     lines.append(f"FRR {shown_frr:.6g}: expected time {_fmt(res.expected, unit)}, std {_fmt(res.std)}"
                  + ("" if res.completion_probability == 1.0
                     else f"; completes with probability {res.completion_probability:.6g}"))
@@ -197,3 +183,32 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
             plot_curve(args.plot, res.curve_times, res.curve_probability, unit,
                        title + f", FRR {shown_frr:g}", _num(res.expected))
     return EXIT_OK
+
+
+def _scan(args: argparse.Namespace, chain: Chain, frr: float | None, frr_range: tuple[int, int] | None,
+          doc: dict[str, Any], lines: list[str], unit: str) -> tuple[float | None, FrrOptimum | None]:
+    """--optimise frr or an --frr A..B table: report it; return the FRR the analysis then uses."""
+    from ggc.analyze.optimise import frr_scan, optimise_frr
+
+    optimum = None
+    if args.optimise:
+        lo_hi = frr_range or (1, 40)
+        optimum = optimise_frr(chain, *lo_hi, solver=args.solver)
+        doc["optimise"] = {
+            "range": list(lo_hi), "integer_frr": optimum.integer, "integer_time": _num(optimum.integer_time),
+            "real_frr": optimum.real, "real_time": _num(optimum.real_time),
+            "scan": [[f, _num(t)] for f, t in optimum.scan]}
+        if optimum.real is None:
+            lines.append(f"optimal FRR: none in {lo_hi[0]}..{lo_hi[1]}: completion is not certain at any")
+        else:
+            lines.append(f"optimal FRR (integer, {lo_hi[0]}..{lo_hi[1]}): {optimum.integer}  "
+                         f"expected time {_fmt(optimum.integer_time, unit)}")
+            lines.append(f"optimal FRR (real):    {optimum.real:.4f}  expected time {_fmt(optimum.real_time, unit)}")
+            frr = optimum.real
+    elif frr_range is not None:
+        scan = frr_scan(chain, list(range(frr_range[0], frr_range[1] + 1)), args.solver)
+        doc["scan"] = [[f, _num(t)] for f, t in scan]
+        lines.append("FRR   expected time (" + unit + ")")
+        lines += [f"{f:>3g}   {_fmt(t)}" for f, t in scan]
+        frr = None
+    return frr, optimum

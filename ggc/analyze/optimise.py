@@ -25,12 +25,13 @@ class FrrOptimum:
     scan: tuple[tuple[int, float], ...]
 
 
-def frr_scan(chain: Chain, frrs: list[int] | list[float]) -> list[tuple[float, float]]:
+def frr_scan(chain: Chain, frrs: list[int] | list[float], solver: str = "auto") -> list[tuple[float, float]]:
     """The exact expected time at each FRR."""
-    return [(f, expected_time(chain, chain.weights(f))) for f in frrs]
+    return [(f, expected_time(chain, chain.weights(f), solver)) for f in frrs]
 
 
-def optimise_frr(chain: Chain, lo: int = 1, hi: int = 40, xatol: float = 1e-3) -> FrrOptimum:
+def optimise_frr(chain: Chain, lo: int = 1, hi: int = 40, xatol: float = 1e-3,
+                 solver: str = "auto") -> FrrOptimum:
     """The FRR in [lo, hi] minimising the expected time of ``chain``.
 
     The integer optimum comes from evaluating every integer; the real one from a bounded
@@ -40,14 +41,14 @@ def optimise_frr(chain: Chain, lo: int = 1, hi: int = 40, xatol: float = 1e-3) -
     """
     if lo < 1 or hi < lo:
         raise ValueError(f"need 1 <= lo <= hi, not {lo}..{hi}")
-    scan = [(f, expected_time(chain, chain.weights(f))) for f in range(lo, hi + 1)]
+    scan = [(f, expected_time(chain, chain.weights(f), solver)) for f in range(lo, hi + 1)]
     best_f, best_t = min(scan, key=lambda x: (x[1], x[0]))
     if not math.isfinite(best_t):
         return FrrOptimum(None, math.inf, None, math.inf, tuple(scan))
     a, b = max(float(lo), best_f - 1.0), min(float(hi), best_f + 1.0)
     if a == b:
         return FrrOptimum(best_f, best_t, float(best_f), best_t, tuple(scan))
-    res = minimize_scalar(lambda x: expected_time(chain, chain.weights(float(x))), bounds=(a, b),
+    res = minimize_scalar(lambda x: expected_time(chain, chain.weights(float(x)), solver), bounds=(a, b),
                           method="bounded", options={"xatol": xatol})
     real, real_t = float(res.x), float(res.fun)
     if real_t > best_t:  # Brent stopped short: the integer is at least as good

@@ -30,11 +30,12 @@ import numpy.typing as npt
 import scipy.sparse as sp  # type: ignore[import-untyped]
 import scipy.sparse.linalg as spla  # type: ignore[import-untyped]
 from scipy import stats
+from scipy.sparse import csgraph
 
 from ggc.analyze.chain import KIND_NAMES, Chain
 from ggc.verify.explore import backward_reach
 
-__all__ = ["Analysis", "analyse", "completion_curve", "expected_time", "CurveTooLong"]
+__all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time", "CurveTooLong", "SOLVERS"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -73,6 +74,10 @@ class Analysis:
     curve_times: tuple[float, ...] = ()
     curve_probability: tuple[float, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
+    #: The linear solver that was used: ``lu``, ``multigrid`` or ``bicgstab``.
+    solver: str = "lu"
+    #: Why the completion curve that was asked for is missing (it would take too long), or None.
+    curve_skipped: str | None = None
 
 
 @dataclass(slots=True)
@@ -112,12 +117,22 @@ def _reverse_rows(rows: npt.NDArray[np.int32], cols: npt.NDArray[np.int32], n: i
     return array("q", offsets.tolist()), array("i", rows[order].tolist())
 
 
-#: Above this many transient states the LU's fill-in explodes on these chains; use BiCGSTAB.
-DIRECT_LIMIT = 60_000
+#: Up to this many transient states ``auto`` always uses the sparse LU (exact, and quick).
+SMALL_LIMIT = 2_000
+#: Above it, reversible chains use multigrid (at 26,000 states 0.3 s against the LU's 36 s: the
+#: fill-in explodes on these chains, and a 1.4e5-state chain does not factor in 300 s); other
+#: chains use the LU up to this many states and Jacobi BiCGSTAB above.
+DIRECT_LIMIT = 30_000
+#: Relative residual at which the iterative solvers stop. Near 1e-14 the residual of a solution
+#: of magnitude E[T] is rounding noise, so tighter would not converge.
+ITERATIVE_RTOL = 1e-12
+#: Detailed balance must hold to this absolute error in log(π_i P_ij / π_j P_ji).
+BALANCE_TOLERANCE = 1e-8
 
 
 class _Iterative:
-    """BiCGSTAB with a Jacobi preconditioner, behind the ``solve(b, trans)`` of a SuperLU."""
+    """BiCGSTAB with a Jacobi preconditioner, behind the ``solve(b, trans)`` of a SuperLU: the
+    fallback for large chains that are not reversible."""
 
     def __init__(self, a: sp.csc_matrix) -> None:
         self.a = a.tocsr()
@@ -127,24 +142,126 @@ class _Iterative:
     def solve(self, b: F64, trans: str = "N") -> F64:
         op = self.at if trans == "T" else self.a
         m = spla.LinearOperator(op.shape, lambda v: v / self.d)
-        x, info = spla.bicgstab(op, b, M=m, rtol=1e-13, atol=0.0, maxiter=100_000)
-        if info != 0:
-            raise ArithmeticError(f"BiCGSTAB did not converge ({info})")
-        out: F64 = np.asarray(x, dtype=np.float64)
-        return out
+        return _bicgstab(op, b, m, 100_000)
 
 
-def _factor(a: sp.csc_matrix) -> spla.SuperLU | _Iterative:
-    return spla.splu(a) if a.shape[0] <= DIRECT_LIMIT else _Iterative(a)
+def _bicgstab(op: sp.csr_matrix, b: F64, m: spla.LinearOperator, maxiter: int) -> F64:
+    x, info = spla.bicgstab(op, b, M=m, rtol=ITERATIVE_RTOL, atol=0.0, maxiter=maxiter)
+    if info != 0:
+        raise ArithmeticError(f"BiCGSTAB did not converge ({info})")
+    out: F64 = np.asarray(x, dtype=np.float64)
+    return out
 
 
-def _refined(lu: spla.SuperLU | _Iterative, a: sp.csc_matrix, b: F64, trans: str = "N", rounds: int = 3) -> F64:
+def balance(a: sp.spmatrix) -> F64 | None:
+    """``log π`` (up to a constant) if the chain of ``A = diag(exit) − M`` satisfies detailed
+    balance, ``π_i M_ij = π_j M_ji`` for every transition, else None.
+
+    RSGP chains do: every rule but the final one has its reversal, and for both the thesis
+    scheduler and mass action the two directions of a transition balance. π then follows from
+    the ratios ``M_ij / M_ji`` along a breadth-first spanning tree, and every other transition
+    is checked against it (Kolmogorov's criterion)."""
+    n = a.shape[0]
+    if n == 0:
+        return np.zeros(0)
+    d = a.diagonal()
+    off = (sp.diags(d) - a.tocsr()).tocsr()
+    off.eliminate_zeros()
+    off.sort_indices()
+    if off.nnz and float(off.data.min()) <= 0.0:
+        return None
+    offt = off.T.tocsr()
+    offt.sort_indices()
+    if not (np.array_equal(off.indptr, offt.indptr) and np.array_equal(off.indices, offt.indices)):
+        return None  # some transition has no reverse
+    ratio = np.log(off.data) - np.log(offt.data)  # log π_j − log π_i on the entry (i, j)
+    order, pred = csgraph.breadth_first_order(off, 0, directed=True, return_predecessors=True)
+    if len(order) != n:
+        return None  # not irreducible from the start: the balance would not be unique
+    lp = np.zeros(n)
+    kids = order[1:]
+    parents = pred[kids]
+    step = np.asarray(sp.csr_matrix((ratio, off.indices, off.indptr), shape=(n, n))[parents, kids]).ravel()
+    for j, p, e in zip(kids.tolist(), parents.tolist(), step.tolist()):
+        lp[j] = lp[p] + e
+    rows = np.repeat(np.arange(n), np.diff(off.indptr))
+    if float(np.abs(lp[off.indices] - lp[rows] - ratio).max(initial=0.0)) > BALANCE_TOLERANCE:
+        return None
+    return lp
+
+
+class _Multigrid:
+    """Reversible chains: BiCGSTAB on ``A`` preconditioned by algebraic multigrid on its
+    symmetrisation.
+
+    With ``D = diag(π)``, detailed balance makes ``S = D^½ A D^-½`` symmetric positive definite
+    (its off-diagonal entries are ``−√(M_ij M_ji)``, no π needed), and smoothed-aggregation AMG
+    (pyamg) builds a good V-cycle for it. Solving with ``S`` itself (CG) is not accurate here:
+    π spans tens of orders of magnitude, and the start state, where the answer is read, has a
+    tiny π. So the Krylov method runs on ``A`` in its own scaling, with the V-cycle carried
+    over, ``M⁻¹ = D^-½ V D^½`` (``D^½ V D^-½`` for ``Aᵀ``); its residual is the true one."""
+
+    def __init__(self, a: sp.csc_matrix, log_pi: F64) -> None:
+        import pyamg  # type: ignore[import-untyped]
+
+        self.a = a.tocsr()
+        self.at = a.T.tocsr()
+        off = (sp.diags(self.a.diagonal()) - self.a).tocsr()
+        off.eliminate_zeros()
+        off.sort_indices()
+        offt = off.T.tocsr()
+        offt.sort_indices()
+        n = a.shape[0]
+        sym = sp.csr_matrix((-np.sqrt(off.data * offt.data), off.indices, off.indptr), shape=(n, n))
+        s_mat = (sym + sp.diags(self.a.diagonal())).tocsr()
+        self.root = np.exp(0.5 * (log_pi - float(log_pi.max())))
+        np.maximum(self.root, 1e-150, out=self.root)
+        hierarchy = pyamg.smoothed_aggregation_solver(s_mat, symmetry="symmetric", max_coarse=500)
+        for level in hierarchy.levels:
+            # pyamg keeps BSR matrices, whose Gauss-Seidel kernel is 2-3x slower than CSR's
+            level.A = level.A.tocsr()
+        self.vcycle = hierarchy.aspreconditioner(cycle="V")
+
+    def solve(self, b: F64, trans: str = "N") -> F64:
+        root, v = self.root, self.vcycle
+        if trans == "T":
+            op = self.at
+            m = spla.LinearOperator(op.shape, lambda r: v.matvec(r / root) * root)
+        else:
+            op = self.a
+            m = spla.LinearOperator(op.shape, lambda r: v.matvec(r * root) / root)
+        return _bicgstab(op, b, m, 2_000)
+
+
+#: The linear solvers: ``direct`` (sparse LU), ``iterative`` (multigrid for reversible chains,
+#: else Jacobi BiCGSTAB), ``auto`` (see SMALL_LIMIT and DIRECT_LIMIT).
+SOLVERS: tuple[str, ...] = ("auto", "direct", "iterative")
+
+
+def _factor(a: sp.csc_matrix, solver: str = "auto") -> spla.SuperLU | _Iterative | _Multigrid:
+    if solver not in SOLVERS:
+        raise ValueError(f"solver is one of {', '.join(SOLVERS)}, not {solver!r}")
+    n = a.shape[0]
+    if solver == "direct" or (solver == "auto" and n <= SMALL_LIMIT):
+        return spla.splu(a)
+    log_pi = balance(a)
+    if log_pi is not None:
+        return _Multigrid(a, log_pi)
+    return spla.splu(a) if solver == "auto" and n <= DIRECT_LIMIT else _Iterative(a)
+
+
+def solver_used(lu: spla.SuperLU | _Iterative | _Multigrid) -> str:
+    """The name reported for a factorisation: ``lu``, ``multigrid`` or ``bicgstab``."""
+    return "multigrid" if isinstance(lu, _Multigrid) else "bicgstab" if isinstance(lu, _Iterative) else "lu"
+
+
+def _refined(lu: spla.SuperLU | _Iterative | _Multigrid, a: sp.csc_matrix, b: F64, trans: str = "N", rounds: int = 3) -> F64:
     """``A x = b`` by the LU, with a few rounds of iterative refinement: at large or tiny FRR
     the chain is stiff (exit weights over many orders of magnitude) and one solve loses digits."""
     x = lu.solve(b, trans=trans)
     op = a.T if trans == "T" else a
-    if isinstance(lu, _Iterative):
-        rounds = 0  # already solved to a relative residual of 1e-13
+    if isinstance(lu, (_Iterative, _Multigrid)):
+        rounds = 0  # already solved to a relative residual of ITERATIVE_RTOL
     for _ in range(rounds):
         r = b - op @ x
         if not np.abs(r).max() > 1e-15 * max(float(np.abs(b).max()), 1e-300):
@@ -154,19 +271,19 @@ def _refined(lu: spla.SuperLU | _Iterative, a: sp.csc_matrix, b: F64, trans: str
     return out
 
 
-def expected_time(chain: Chain, w: F64) -> float:
+def expected_time(chain: Chain, w: F64, solver: str = "auto") -> float:
     """The expected time to completion (frames or time units) under rule weights ``w``; inf if
     some reachable state cannot complete. The function the FRR optimiser minimises."""
     sysm = _system(chain, w)
     if not sysm.certain:
         return math.inf
-    m = _refined(_factor(sysm.a), sysm.a, np.ones(len(sysm.transient)))
+    m = _refined(_factor(sysm.a, solver), sysm.a, np.ones(len(sysm.transient)))
     scale = chain.modules if chain.semantics == "thesis" else 1
     return float(m[0]) / scale
 
 
 def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
-            horizon: float | None = None) -> Analysis:
+            horizon: float | None = None, solver: str = "auto") -> Analysis:
     """Expected time, standard deviation, applications by kind and (with ``curve_points`` > 0)
     the completion curve of ``chain`` with FRR ``frr`` (None: the rule set's own weights).
 
@@ -186,20 +303,30 @@ def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
     np.add.at(fr, (chain.src, np.where(fwd, 0, 1)), cw)
     fr = fr[sysm.transient]
     if sysm.certain and nt:
-        lu = _factor(sysm.a)
+        lu = _factor(sysm.a, solver)
+        method = solver_used(lu)
         m1 = _refined(lu, sysm.a, np.ones(nt))
         if chain.semantics == "thesis":
             m2 = _refined(lu, sysm.a, 2.0 * m1 - 1.0)
         else:
             m2 = 2.0 * _refined(lu, sysm.a, m1)
-        e0 = np.zeros(nt)
-        e0[0] = 1.0
-        occ = _refined(lu, sysm.a, e0, trans="T")
+        if isinstance(lu, spla.SuperLU):
+            e0 = np.zeros(nt)
+            e0[0] = 1.0
+            occ = _refined(lu, sysm.a, e0, trans="T")
+            by_kind = occ @ apps_rate
+            by_dir = occ @ fr
+        else:
+            # occᵀ a = e₀ᵀ A⁻¹ a: one solve per quantity. The iterative solvers are accurate on
+            # these right-hand sides, whose solutions are all of the size of E[T]; the occupation
+            # itself (Aᵀ x = e₀) spans as many orders of magnitude as π and is not.
+            per = [float(_refined(lu, sysm.a, np.ascontiguousarray(c))[0])
+                   for c in (apps_rate[:, 0], apps_rate[:, 1], apps_rate[:, 2], fr[:, 0])]
+            by_kind = np.array(per[:3])
+            by_dir = np.array([per[3], sum(per[:3]) - per[3]])
         mean = float(m1[0]) / scale
         var = max(float(m2[0]) - float(m1[0]) ** 2, 0.0) / scale**2
         std = math.sqrt(var)
-        by_kind = occ @ apps_rate
-        by_dir = occ @ fr
         applications = {k: float(v) for k, v in zip(KIND_NAMES, by_kind)}
         applications["forward"] = float(by_dir[0])
         applications["reversal"] = float(by_dir[1])
@@ -208,18 +335,25 @@ def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
         mean = std = math.inf
         applications = {k: math.inf for k in KIND_NAMES + ("forward", "reversal")}
         prob = _completion_probability(chain, sysm)
+        method = "lu"
     times["solve"] = time.perf_counter() - t0
     ct: tuple[float, ...] = ()
     cp: tuple[float, ...] = ()
+    skipped: str | None = None
     if curve_points > 0:
         t1 = time.perf_counter()
         h = horizon if horizon is not None else (mean + 5.0 * std if math.isfinite(mean) else None)
-        grid, probs = completion_curve(chain, w, h, curve_points, sysm)
-        ct = tuple(float(x) for x in grid)
-        cp = tuple(float(x) for x in probs)
+        try:
+            grid, probs = completion_curve(chain, w, h, curve_points, sysm)
+        except CurveTooLong as exc:
+            skipped = str(exc)
+        else:
+            ct = tuple(float(x) for x in grid)
+            cp = tuple(float(x) for x in probs)
         times["curve"] = time.perf_counter() - t1
     return Analysis(chain.semantics, chain.modules, None if frr is None else float(frr),
-                    chain.n_states, int(sysm.off.nnz), mean, std, prob, applications, ct, cp, times)
+                    chain.n_states, int(sysm.off.nnz), mean, std, prob, applications, ct, cp, times,
+                    method, skipped)
 
 
 def _completion_probability(chain: Chain, sysm: _System) -> float:
