@@ -13,17 +13,22 @@ probability per attempt): its jump chain and expected time in frames are exactly
 scheduler's; its variance and curve are those of Poisson-timed attempts, so only the expected
 time is to be compared. States holding a complete target are absorbing (label
 ``"complete"``); the reward ``"time"`` is 1 per time unit: ``R{"time"}=? [ F "complete" ]``.
+
+:func:`to_jani` writes the same model in JANI (JSON), with the expected time as its property.
 """
 
 from __future__ import annotations
 
+import json
 from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any
 
 from ggc.analyze.chain import Chain
 from ggc.rules.ir import RuleSet
 from ggc.verify.model import FREE
 
-__all__ = ["to_prism", "export_prism"]
+__all__ = ["to_prism", "to_jani", "export_prism", "export_jani"]
 
 
 def _var(t: int) -> str:
@@ -34,10 +39,29 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
-def to_prism(chain: Chain, frr: float | None = None, source: str = "", provenance: bool = True) -> str:
-    """The PRISM text of ``chain``'s counter abstraction under FRR ``frr`` (None: the rule
-    set's own weights)."""
-    rs = chain.ruleset
+@dataclass(frozen=True, slots=True)
+class _Command:
+    """One command of the counter abstraction: enabled when every ``guard`` counter is at least
+    its bound, at rate ``k`` times the product of ``rate`` counters (``same``: ``c·(c − 1)``),
+    changing the counters by ``delta``."""
+
+    guard: tuple[tuple[int, int], ...]
+    rate: tuple[int, ...]
+    same: bool
+    k: float
+    delta: tuple[tuple[int, int], ...]
+
+
+@dataclass(frozen=True, slots=True)
+class _Abstraction:
+    modules: int
+    types: list[int]
+    complete: list[int]
+    size: dict[int, int]
+    commands: list[_Command]
+
+
+def _abstraction(chain: Chain, frr: float | None) -> _Abstraction:
     model = chain.model
     tables = chain.tables
     w = chain.weights(frr)
@@ -53,30 +77,18 @@ def to_prism(chain: Chain, frr: float | None = None, source: str = "", provenanc
     for s in chain.states:
         present.update(s[1:])
     types = sorted(present)
-    complete = [t for t in types if model.complete[t]]
-    lines = ["// ggc counter abstraction of target " + rs.target.name
-             + f": {n} modules, semantics {chain.semantics}"
-             + ("" if frr is None else f", FRR {frr:g}")]
-    if provenance and source:
-        lines.append(f"// source: {source}")
-    lines += ["ctmc", ""]
-    cond = " | ".join(f"{_var(t)}>=1" for t in complete) or "false"
-    lines.append(f"formula complete = {cond};")
-    lines += ["", "module counts", f"  f : [0..{n}] init {n};"]
-    for t in types:
-        lines.append(f"  {_var(t)} : [0..{n // model.size[t]}] init 0;  // {model.size[t]} modules")
+    commands: list[_Command] = []
 
-    def command(consumed: list[int], produced: dict[int, int], rate_terms: str, k: float,
-                guard_extra: str) -> None:
+    def command(consumed: list[int], produced: dict[int, int], guard: tuple[tuple[int, int], ...],
+                rate: tuple[int, ...], same: bool, k: float) -> None:
         delta: dict[int, int] = defaultdict(int)
         for t in consumed:
             delta[t] -= 1
         for t, d in produced.items():
             delta[t] += d
-        ups = [f"({_var(t)}'={_var(t)}{'+' if d > 0 else '-'}{abs(d)})" for t, d in sorted(delta.items()) if d]
-        if not ups:
-            return  # a no-op application: a self-loop, no effect on CTMC times
-        lines.append(f"  [] !complete & {guard_extra} -> {rate_terms}*{_num(k)} : {' & '.join(ups)};")
+        changes = tuple((t, d) for t, d in sorted(delta.items()) if d)
+        if changes:  # a no-op application is a self-loop, with no effect on CTMC times
+            commands.append(_Command(guard, rate, same, k, changes))
 
     for t in sorted(tables.unary):
         if t not in present:
@@ -90,19 +102,117 @@ def to_prism(chain: Chain, frr: float | None = None, source: str = "", provenanc
                 produced[FREE] += df
             for p in prod:
                 produced[p] += 1
-            command([t], produced, _var(t), k, f"{_var(t)}>=1")
+            command([t], produced, ((t, 1),), (t,), False, k)
     for (t, u) in sorted(tables.binary):
         bgroups: dict[int, float] = defaultdict(float)
         for ri, lab, c, tid in tables.binary[(t, u)]:
             bgroups[tid] += weight(ri, lab, c)
         for tid, k in sorted(bgroups.items()):
             if t == u:
-                command([t, u], {tid: 1}, f"{_var(t)}*({_var(t)}-1)", k, f"{_var(t)}>=2")
+                command([t, u], {tid: 1}, ((t, 2),), (t,), True, k)
             else:
-                command([t, u], {tid: 1}, f"{_var(t)}*{_var(u)}", k, f"{_var(t)}>=1 & {_var(u)}>=1")
+                command([t, u], {tid: 1}, ((t, 1), (u, 1)), (t, u), False, k)
+    return _Abstraction(n, types, [t for t in types if model.complete[t]],
+                        {t: model.size[t] for t in types}, commands)
+
+
+def _header(chain: Chain, frr: float | None) -> str:
+    return (f"ggc counter abstraction of target {chain.ruleset.target.name}: {chain.modules} modules, "
+            f"semantics {chain.semantics}" + ("" if frr is None else f", FRR {frr:g}"))
+
+
+def to_prism(chain: Chain, frr: float | None = None, source: str = "", provenance: bool = True) -> str:
+    """The PRISM text of ``chain``'s counter abstraction under FRR ``frr`` (None: the rule
+    set's own weights)."""
+    ab = _abstraction(chain, frr)
+    n = ab.modules
+    lines = ["// " + _header(chain, frr)]
+    if provenance and source:
+        lines.append(f"// source: {source}")
+    lines += ["ctmc", ""]
+    cond = " | ".join(f"{_var(t)}>=1" for t in ab.complete) or "false"
+    lines.append(f"formula complete = {cond};")
+    lines += ["", "module counts", f"  f : [0..{n}] init {n};"]
+    for t in ab.types:
+        lines.append(f"  {_var(t)} : [0..{n // ab.size[t]}] init 0;  // {ab.size[t]} modules")
+    for c in ab.commands:
+        ups = [f"({_var(t)}'={_var(t)}{'+' if d > 0 else '-'}{abs(d)})" for t, d in c.delta]
+        guard = " & ".join(f"{_var(t)}>={m}" for t, m in c.guard)
+        rate = f"{_var(c.rate[0])}*({_var(c.rate[0])}-1)" if c.same else "*".join(_var(t) for t in c.rate)
+        lines.append(f"  [] !complete & {guard} -> {rate}*{_num(c.k)} : {' & '.join(ups)};")
     lines += ["endmodule", "", 'label "complete" = complete;', "",
               'rewards "time"', "  true : 1;", "endrewards", ""]
     return "\n".join(lines)
+
+
+def _op(op: str, *args: Any) -> Any:
+    """A JANI expression: ``¬`` is unary, the binary operators nest to the left."""
+    if op == "¬":
+        return {"op": op, "exp": args[0]}
+    out = args[0]
+    for a in args[1:]:
+        out = {"op": op, "left": out, "right": a}
+    return out
+
+
+def _at_least(t: int, m: int) -> Any:
+    return _op("≤", m, _var(t))  # JANI's core has ≤, not ≥ (a derived operator)
+
+
+def to_jani(chain: Chain, frr: float | None = None, source: str = "") -> str:
+    """The same counter abstraction as :func:`to_prism`, as a JANI model (JSON, jani-version 1):
+    one automaton with one location, a bounded integer per counter, one edge per command, and
+    the property ``time``, the expected time to reach a complete target."""
+    ab = _abstraction(chain, frr)
+    n = ab.modules
+    complete = _op("∨", *[_at_least(t, 1) for t in ab.complete]) if ab.complete else False
+    not_complete = _op("¬", complete)
+    variables = [{"name": "f", "type": {"kind": "bounded", "base": "int", "lower-bound": 0, "upper-bound": n},
+                  "initial-value": n}]
+    variables += [{"name": _var(t), "type": {"kind": "bounded", "base": "int", "lower-bound": 0,
+                                             "upper-bound": n // ab.size[t]},
+                   "initial-value": 0, "comment": f"{ab.size[t]} modules"} for t in ab.types]
+    edges = []
+    for c in ab.commands:
+        rate: Any = _op("*", _var(c.rate[0]), _op("-", _var(c.rate[0]), 1)) if c.same \
+            else _op("*", *[_var(t) for t in c.rate])
+        edges.append({
+            "location": "l",
+            "guard": {"exp": _op("∧", not_complete, *[_at_least(t, m) for t, m in c.guard])},
+            "rate": {"exp": _op("*", rate, float(c.k))},
+            "destinations": [{"location": "l", "assignments": [
+                {"ref": _var(t), "value": _op("+" if d > 0 else "-", _var(t), abs(d))} for t, d in c.delta]}],
+        })
+    doc = {
+        "jani-version": 1,
+        "name": f"ggc_{chain.ruleset.target.name}",
+        "type": "ctmc",
+        "metadata": {"description": _header(chain, frr) + (f"; source: {source}" if source else "")},
+        "features": [],
+        "actions": [],
+        "constants": [],
+        "variables": variables,
+        "properties": [{
+            "name": "time",
+            "expression": {"op": "filter", "fun": "values", "states": {"op": "initial"},
+                           "values": {"op": "Emin", "exp": 1, "accumulate": ["time"], "reach": complete}},
+        }],
+        "automata": [{"name": "counts", "locations": [{"name": "l"}], "initial-locations": ["l"],
+                      "edges": edges}],
+        "system": {"elements": [{"automaton": "counts"}]},
+    }
+    return json.dumps(doc, indent=1, ensure_ascii=False) + "\n"
+
+
+def _chain(rs: RuleSet, modules: int, semantics: str, max_states: int | None, source: str) -> Chain:
+    from ggc.analyze.chain import ChainTooLarge, build_chain
+    from ggc.diagnostics import Diagnostic, GgcError
+
+    try:
+        return build_chain(rs, modules, semantics, max_states)
+    except ChainTooLarge as exc:
+        raise GgcError(Diagnostic(f"N = {modules}: {exc}; raise --max-species or use fewer modules",
+                                  "state-limit", path=source or None)) from None
 
 
 def export_prism(rs: RuleSet, modules: int, semantics: str = "ctmc", max_states: int | None = None,
@@ -114,12 +224,10 @@ def export_prism(rs: RuleSet, modules: int, semantics: str = "ctmc", max_states:
     ------
     GgcError : the reachable chain has more than ``max_states`` states.
     """
-    from ggc.analyze.chain import ChainTooLarge, build_chain
-    from ggc.diagnostics import Diagnostic, GgcError
+    return to_prism(_chain(rs, modules, semantics, max_states, source), None, source)
 
-    try:
-        chain = build_chain(rs, modules, semantics, max_states)
-    except ChainTooLarge as exc:
-        raise GgcError(Diagnostic(f"N = {modules}: {exc}; raise --max-species or use fewer modules",
-                                  "state-limit", path=source or None)) from None
-    return to_prism(chain, None, source)
+
+def export_jani(rs: RuleSet, modules: int, semantics: str = "ctmc", max_states: int | None = None,
+                source: str = "") -> str:
+    """The JANI model of ``rs`` (``ggc export --jani``); as :func:`export_prism`."""
+    return to_jani(_chain(rs, modules, semantics, max_states, source), None, source)

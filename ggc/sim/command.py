@@ -105,7 +105,7 @@ def register(sub: Any) -> None:
     e.add_argument("--max-time", type=positive_number, metavar="T", help="frames (default 200000)")
     e.set_defaults(func=_cmd_experiment)
 
-    x = sub.add_parser("export", help="export a rule set's counter abstraction (BNGL, Kappa)",
+    x = sub.add_parser("export", help="export a rule set's counter abstraction (BNGL, Kappa, PRISM, JANI)",
                        description="Write the counter abstraction of a rule set: one species per "
                                    "reachable structure, one reaction per rule application.")
     x.add_argument("file", metavar="FILE.gg|rules.json")
@@ -116,8 +116,12 @@ def register(sub: Any) -> None:
     fmt.add_argument("--prism", action="store_true",
                      help="PRISM CTMC (counter abstraction with a completion label and a time "
                           "reward; see docs/analyze.md)")
+    fmt.add_argument("--jani", action="store_true",
+                     help="the same CTMC as a JANI model (JSON), with the expected time to "
+                          "completion as its property")
     x.add_argument("--semantics", choices=("ctmc", "thesis"), default="ctmc",
-                   help="with --prism: mass action (ctmc) or the thesis scheduler at N attempts per frame")
+                   help="with --prism or --jani: mass action (ctmc) or the thesis scheduler at N "
+                        "attempts per frame")
     x.add_argument("--modules", type=positive_int, metavar="N")
     x.add_argument("--max-species", type=positive_int, default=20000, metavar="S")
     x.add_argument("-o", "--output", default="-", metavar="OUT")
@@ -245,10 +249,11 @@ def _cmd_export(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int
 
     rs = load_input(args, sources)
     n = _modules(args, rs)
-    if args.prism:  # issue 7: the writer lives in ggc/emit/prism.py
-        from ggc.emit.prism import export_prism
+    if args.prism or args.jani:  # issue 7: the writers live in ggc/emit/prism.py
+        from ggc.emit.prism import export_jani, export_prism
 
-        write_output(args.output, export_prism(rs, n, args.semantics, None, args.file))
+        export = export_jani if args.jani else export_prism
+        write_output(args.output, export(rs, n, args.semantics, None, args.file))
         return EXIT_OK
     net = counter_abstraction(rs, n, args.max_species)
     text = to_bngl(net, rs, n, args.file) if args.bngl else to_kappa(net, rs, n, args.file)

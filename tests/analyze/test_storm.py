@@ -3,6 +3,7 @@ time-bounded completion probabilities, and the state space itself."""
 
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import pytest
 
 from ggc.analyze import analyse, build_chain
 from ggc.analyze.solve import completion_curve
-from ggc.emit.prism import to_prism
+from ggc.emit.prism import to_jani, to_prism
 from tests.analyze.helpers import grammar, random_tree_rules, trimer
 
 stormpy = pytest.importorskip("stormpy")
@@ -78,3 +79,39 @@ def test_export_prism_cli_is_deterministic(tmp_path: Path) -> None:
     st = storm_check(str(a), TIME)
     assert st.value == pytest.approx(analyse(build_chain(grammar("hexapod"), 23, "ctmc"), frr=6).expected,
                                      rel=1e-6)
+
+
+def _storm_jani(path: str) -> tuple[float, int]:
+    from ggc.analyze.storm import storm_environment
+
+    model, props = stormpy.parse_jani_model(path)
+    built = stormpy.build_model(model, props)
+    res = stormpy.model_checking(built, props[0], only_initial_states=True, environment=storm_environment())
+    return float(res.get_value(built.initial_states[0])), int(built.nr_states)
+
+
+@pytest.mark.parametrize("semantics", ["ctmc", "thesis"])
+def test_jani_export_agrees_with_storm(tmp_path: Path, semantics: str) -> None:
+    # the JANI model's own property, expected time to completion, is ggc's expected time
+    ch = build_chain(grammar("hexapod"), 24, semantics)
+    path = _write(tmp_path, to_jani(ch, 6), "m.jani")
+    value, states = _storm_jani(path)
+    assert states == ch.n_states
+    assert value == pytest.approx(analyse(ch, frr=6).expected, rel=1e-6)
+
+
+def test_jani_export_of_a_random_tree_and_its_cli(tmp_path: Path) -> None:
+    from ggc.cli import main
+
+    ch = build_chain(random_tree_rules(7, 3), 8, "ctmc")
+    value, states = _storm_jani(_write(tmp_path, to_jani(ch, 3), "t.jani"))
+    assert states == ch.n_states and value == pytest.approx(analyse(ch, frr=3).expected, rel=1e-6)
+    a, b = tmp_path / "a.jani", tmp_path / "b.jani"
+    snake = str(Path(__file__).resolve().parents[2] / "grammars" / "snake5.gg")
+    for out in (a, b):
+        assert main(["export", "--jani", snake, "--semantics", "thesis", "-o", str(out)]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    doc = json.loads(a.read_text())
+    assert doc["jani-version"] == 1 and doc["type"] == "ctmc" and doc["properties"][0]["name"] == "time"
+    value, _ = _storm_jani(str(a))
+    assert value == pytest.approx(analyse(build_chain(grammar("snake5"), 5, "thesis")).expected, rel=1e-6)
