@@ -39,8 +39,13 @@ __all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time"
 
 F64 = npt.NDArray[np.float64]
 
-#: Uniformisation steps the completion curve may take before giving up on exactness.
+#: Uniformisation steps the completion curve may take before giving up on exactness: at most
+#: this many, and at most MAX_CURVE_WORK / (transitions) (each step is one sparse product).
 MAX_CURVE_STEPS = 2_000_000
+MAX_CURVE_WORK = 15_000_000_000
+#: Needing this many times the allowed steps, the curve is refused at once instead of trying
+#: whether the quasi-stationary shortcut comes early enough.
+HOPELESS = 1000
 #: L1 change of the normalised transient vector below which it counts as quasi-stationary.
 QSD_TOLERANCE = 1e-10
 #: Beyond this many steps a CTMC curve is integrated with an implicit (stiff) method instead.
@@ -377,7 +382,8 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
 
     Raises
     ------
-    CurveTooLong : more than ``MAX_CURVE_STEPS`` vector products would be needed.
+    CurveTooLong : more vector products would be needed than MAX_CURVE_STEPS and
+        MAX_CURVE_WORK allow.
     """
     if sysm is None:
         sysm = _system(chain, w)
@@ -399,7 +405,14 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
         return int(lam + 10.0 * sd + 20)
 
     if not thesis and horizon is not None and tail_end(horizon) > UNIFORMISATION_BUDGET and nt:
+        if nt > DIRECT_LIMIT:
+            raise CurveTooLong(f"the stiff integrator factors the chain, and {nt:,} states are more "
+                               f"than {DIRECT_LIMIT:,}")
         return _curve_stiff(sysm, horizon, points)
+    budget = min(MAX_CURVE_STEPS, max(10_000, MAX_CURVE_WORK // max(int(r_t.nnz), 1)))
+    if horizon is not None and tail_end(horizon * scale if thesis else horizon) > HOPELESS * budget:
+        raise CurveTooLong(f"{tail_end(horizon * scale if thesis else horizon):,} uniformisation steps "
+                           f"needed (limit {budget:,}, {r_t.nnz:,} non-zeros each)")
     v = np.zeros(nt)
     if nt:
         v[0] = 1.0
@@ -431,8 +444,8 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
     if horizon is None:
         # until 99.9% complete; the horizon is then where that happens
         while surv[-1] > 1e-3 and rho is None:
-            if len(surv) > MAX_CURVE_STEPS:
-                raise CurveTooLong(f"more than {MAX_CURVE_STEPS:,} uniformisation steps")
+            if len(surv) > budget:
+                raise CurveTooLong(f"more than {budget:,} uniformisation steps")
             step()
         if rho is not None and surv[-1] > 1e-3 and 0.0 < rho < 1.0:
             extra = math.log(1e-3 / surv[-1]) / math.log(rho)
@@ -442,8 +455,8 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
     steps_max = horizon * scale if thesis else horizon
     need = tail_end(steps_max)
     while len(surv) <= need and rho is None:
-        if len(surv) > MAX_CURVE_STEPS:
-            raise CurveTooLong(f"{need:,} uniformisation steps needed (limit {MAX_CURVE_STEPS:,}); "
+        if len(surv) > budget:
+            raise CurveTooLong(f"{need:,} uniformisation steps needed (limit {budget:,}); "
                                f"the chain is stiff: exit weights up to {q:.3g} per "
                                f"{'attempt' if thesis else 'time unit'} over a horizon of {horizon:.4g}")
         step()
