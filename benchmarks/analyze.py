@@ -1,14 +1,17 @@
 """Benchmark ``ggc analyze`` side by side with Storm on the same chain, in the same run.
 
     python benchmarks/analyze.py                 # hexapod N = 23…26, both semantics
-    python benchmarks/analyze.py --tree40        # also the verify benchmark's 40-module tree (seed 2)
+    python benchmarks/analyze.py --large         # the verify benchmark's 40-module trees instead
     python benchmarks/analyze.py --repeats 5
 
-For each case: ggc builds the chain and solves the expected time and its second moment
-(``build_chain`` + ``analyse`` without the curve); Storm parses the PRISM export, builds the
-model and checks ``R{"time"}=? [F "complete"]`` with its default settings. Each measurement
-runs in a fresh child process, so the peak resident memory (ru_maxrss) is per measurement.
-Medians over ``--repeats``; the machine is shared, so compare the ratios, measured together.
+For each case: ggc builds the chain and solves the expected time (``build_chain`` +
+``expected_time``: the quantity Storm computes), and separately everything ``ggc analyze``
+reports without the curve (``analyse``: mean, second moment, applications by kind; column
+"all"); Storm parses the PRISM export, builds the model and checks ``R{"time"}=? [F "complete"]``,
+with its default settings and (``--large``) also with its Eigen linear solver. Each measurement
+runs in a fresh child process, so the peak resident memory (ru_maxrss) is per measurement; one
+that takes longer than ``--timeout`` seconds is stopped and shown as "> T". Medians over
+``--repeats``; the machine is shared, so compare the ratios, measured together.
 """
 
 from __future__ import annotations
@@ -42,36 +45,56 @@ def _ruleset(case: str) -> Any:
 
 def _ggc(case: str, n: int, semantics: str) -> dict[str, Any]:
     from ggc.analyze import analyse, build_chain
+    from ggc.analyze.solve import expected_time
 
     rs = _ruleset(case)
     t0 = time.perf_counter()
-    ch = build_chain(rs, n, semantics)
+    ch = build_chain(rs, n, semantics, 1_000_000)
     t1 = time.perf_counter()
-    a = analyse(ch, 6)
+    value = expected_time(ch, ch.weights(6))
     t2 = time.perf_counter()
-    return {"states": ch.n_states, "value": a.expected, "build": t1 - t0, "solve": t2 - t1,
-            "total": t2 - t0, "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    a = analyse(ch, 6)
+    t3 = time.perf_counter()
+    assert abs(a.expected - value) <= 1e-8 * value
+    return {"states": ch.n_states, "value": value, "build": t1 - t0, "solve": t2 - t1,
+            "total": t2 - t0, "all": t3 - t2, "solver": a.solver,
+            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def _storm(path: str) -> dict[str, Any]:
+def _storm(path: str, solver: str) -> dict[str, Any]:
     from ggc.analyze.storm import storm_check
 
-    r = storm_check(path, 'R{"time"}=? [ F "complete" ]', precise=False)
+    env = None
+    if solver == "eigen":
+        import stormpy.environments as E  # type: ignore[import-untyped]
+
+        env = E.Environment()
+        env.solver().set_linear_equation_solver_type(E.EquationSolverType.EIGEN)
+    r = storm_check(path, 'R{"time"}=? [ F "complete" ]', precise=False, environment=env)
     return {"states": r.states, "value": r.value, "build": r.build_seconds, "solve": r.check_seconds,
             "total": r.build_seconds + r.check_seconds,
             "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def _child(fn: Any, *args: Any) -> dict[str, Any]:
-    with mp.get_context("spawn").Pool(1) as pool:
-        out: dict[str, Any] = pool.apply(fn, args)
-    return out
+def _child(timeout: float, fn: Any, *args: Any) -> dict[str, Any] | None:
+    """``fn(*args)`` in a fresh process; None if it takes longer than ``timeout`` seconds."""
+    pool = mp.get_context("spawn").Pool(1)
+    try:
+        out: dict[str, Any] = pool.apply_async(fn, args).get(timeout)
+        return out
+    except mp.TimeoutError:
+        return None
+    finally:
+        pool.terminate()
+        pool.join()
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--tree40", action="store_true", help="add the 40-module tree (seed 2, 1.4e5 states)")
+    p.add_argument("--large", action="store_true",
+                   help="instead: the verify benchmark's 40-module trees, seeds 2, 3, 1 (1.4, 2.2, 3.1e5 states)")
+    p.add_argument("--timeout", type=float, default=900.0, help="seconds per measurement (default 900)")
     p.add_argument("--frr-table", type=int, metavar="K",
                    help="instead: the optimal FRR for every grammar, N = |V| … |V|+K (docs/analyze.md)")
     args = p.parse_args()
@@ -80,29 +103,43 @@ def main() -> int:
     from ggc.analyze import build_chain
     from ggc.emit.prism import to_prism
 
-    cases = [("hexapod", n, sem) for sem in ("thesis", "ctmc") for n in (23, 24, 25, 26)]
-    if args.tree40:
-        cases.append(("tree40s2", 40, "ctmc"))
-    print(f"{'case':<10} {'sem':<7} {'N':>3} {'states':>9}  {'ggc build':>9} {'solve':>7} {'total':>7} {'MB':>5}"
-          f"  {'Storm build':>11} {'check':>7} {'total':>7} {'MB':>5}  {'ratio':>6}  {'rel. diff':>9}")
+    if args.large:
+        cases = [(f"tree40s{seed}", 40, "thesis") for seed in (2, 3, 1)]
+        storms = ("default", "eigen")
+    else:
+        cases = [("hexapod", n, sem) for sem in ("thesis", "ctmc") for n in (23, 24, 25, 26)]
+        storms = ("default",)
+    print(f"{'case':<9} {'sem':<6} {'N':>3} {'states':>8}  {'ggc build':>9} {'solve':>7} {'total':>7} "
+          f"{'MB':>5} {'all':>7}  " + "  ".join(f"{'Storm ' + st:>13} {'MB':>5} {'ggc/Storm':>9}"
+                                                 for st in storms) + f"  {'rel. diff':>9}")
     tmp = tempfile.mkdtemp(prefix="ggc-bench-")
     for case, n, sem in cases:
         path = os.path.join(tmp, f"{case}-{n}-{sem}.prism")
         with open(path, "w") as fh:
-            fh.write(to_prism(build_chain(_ruleset(case), n, sem), 6))
-        ours = [_child(_ggc, case, n, sem) for _ in range(args.repeats)]
-        theirs = [_child(_storm, path) for _ in range(args.repeats)]
+            fh.write(to_prism(build_chain(_ruleset(case), n, sem, 1_000_000), 6))
+        ours = [r for r in (_child(args.timeout, _ggc, case, n, sem) for _ in range(args.repeats)) if r]
+        if not ours:
+            print(f"{case:<9} {sem:<6} {n:>3}  ggc: > {args.timeout:g} s", flush=True)
+            continue
 
         def med(rows: list[dict[str, Any]], key: str) -> float:
             return statistics.median(r[key] for r in rows)
 
-        diff = abs(ours[0]["value"] - theirs[0]["value"]) / abs(theirs[0]["value"])
-        print(f"{case:<10} {sem:<7} {n:>3} {ours[0]['states']:>9,}  {med(ours, 'build'):>9.3f} "
-              f"{med(ours, 'solve'):>7.3f} {med(ours, 'total'):>7.3f} {med(ours, 'rss_mb'):>5.0f}  "
-              f"{med(theirs, 'build'):>11.3f} {med(theirs, 'solve'):>7.3f} {med(theirs, 'total'):>7.3f} "
-              f"{med(theirs, 'rss_mb'):>5.0f}  {med(ours, 'total') / med(theirs, 'total'):>6.2f}  {diff:>9.2e}",
-              flush=True)
-        assert ours[0]["states"] == theirs[0]["states"], "ggc and Storm explored different chains"
+        line = (f"{case:<9} {sem:<6} {n:>3} {ours[0]['states']:>8,}  {med(ours, 'build'):>9.3f} "
+                f"{med(ours, 'solve'):>7.3f} {med(ours, 'total'):>7.3f} {med(ours, 'rss_mb'):>5.0f} "
+                f"{med(ours, 'all'):>7.3f}")
+        diffs = []
+        for st in storms:
+            theirs = [r for r in (_child(args.timeout, _storm, path, st) for _ in range(args.repeats)) if r]
+            if not theirs:
+                line += f"  {'> ' + format(args.timeout, 'g'):>13} {'':>5} {'< ' + format(med(ours, 'total') / args.timeout, '.2f'):>9}"
+                continue
+            assert ours[0]["states"] == theirs[0]["states"], "ggc and Storm explored different chains"
+            diffs.append(abs(ours[0]["value"] - theirs[0]["value"]) / abs(theirs[0]["value"]))
+            line += (f"  {med(theirs, 'total'):>13.3f} {med(theirs, 'rss_mb'):>5.0f} "
+                     f"{med(ours, 'total') / med(theirs, 'total'):>9.2f}")
+        line += f"  {max(diffs):>9.2e}" if diffs else f"  {'':>9}"
+        print(line + f"  ({ours[0]['solver']})", flush=True)
     return 0
 
 
