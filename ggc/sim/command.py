@@ -58,9 +58,11 @@ def register(sub: Any) -> None:
                    "(default: the file's 'modules', else the target's size)")
     _asa_options(s)
     s.add_argument("--max-time", type=positive_number, metavar="T",
-                   help="give up a trial at T frames (thesis, default 200000) or time units (ssa, default 20000)")
+                   help="give up a trial at T frames (thesis, default 200000), time units (ssa, "
+                        "default 20000) or seconds (kinematic, default 3600)")
     s.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
-    s.add_argument("--out", "-o", required=True, metavar="results.json", help="ggc-sim/1 results ('-': stdout)")
+    s.add_argument("--out", "-o", metavar="results.json",
+                   help="ggc-sim/1 results ('-': stdout); without it only the summary is printed")
     s.add_argument("--plot", metavar="out.png", help="draw progress, seeds and the completion-time histogram")
     s.add_argument("--no-series", action="store_true", help="leave the time series out of the results")
     s.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
@@ -169,7 +171,8 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
         check_animation_path(args.animate)
     results = run_trials(spec, args.jobs, ProgressBar("simulate"))
     doc = results_document(spec, results, args.file, with_series=not args.no_series)
-    write_output(args.out, dump_results(doc))
+    if args.out is not None:
+        write_output(args.out, dump_results(doc))
     if args.animate:
         from ggc.sim.kinematic.animation import write_animation
 

@@ -166,3 +166,9 @@ def test_experiment_names_match_the_registry() -> None:
     from ggc.sim.experiments import EXPERIMENTS
 
     assert tuple(EXPERIMENTS) == EXPERIMENT_NAMES
+
+
+def test_results_file_is_optional(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # without --out the trials still run and the summary is printed; nothing else is written
+    assert run("simulate", SNAKE, "--trials", "2", "--seed", "3") == 0
+    assert "2/2 trials completed" in capsys.readouterr().err
