@@ -10,7 +10,7 @@ import pytest
 
 from ggc.sim.engine import ASAParams, SimParams, get_engine
 from ggc.sim.kinematic import KinematicParams, World, run_world
-from ggc.sim.kinematic.world import DOCKED, LEAVE, R_DISC, _overlap
+from ggc.sim.kinematic.world import DOCKED, DOCKIN, LEAVE, R_DISC, _overlap
 from ggc.sim.results import RunSpec, dump_results, results_document
 from tests.sim.helpers import grammar
 
@@ -121,7 +121,7 @@ OURS = KinematicParams(embedding="backtracking")
 
 
 def test_hexapod_completes_with_23_modules() -> None:
-    # ASA (MSI 60 s): without it the 23-module hexapod does not complete (docs/kinematic.md).
+    # With ASA (MSI 60 s); without it, see test_hexapod_completes_with_23_modules_without_asa.
     res, w = run_world(grammar("hexapod"), 23, SimParams(max_time=7200.0, asa=ASAParams(msi=60)),
                        HEXAPOD_SEED, OURS)
     assert res.completed and max(res.series.largest) == 23
@@ -161,3 +161,93 @@ def test_worker_processes_give_the_same_trials() -> None:
     one = [r.to_json() for r in run_trials(spec, 1)]
     assert one == [r.to_json() for r in run_trials(spec, 2)]
     assert one[0] != one[1]
+
+
+#: The hexapod without ASA (the issue's "done when" run): a fixed seed that completes with
+#: our embedding within the default time limit.
+HEXAPOD_PLAIN_SEED = 1
+
+
+def test_hexapod_completes_with_23_modules_without_asa() -> None:
+    from ggc.sim.kinematic import DEFAULT_MAX_SECONDS
+
+    res, w = run_world(grammar("hexapod"), 23, SimParams(), HEXAPOD_PLAIN_SEED, OURS)
+    assert res.completed and res.time is not None and res.time <= DEFAULT_MAX_SECONDS
+    assert max(res.series.largest) == 23 and len(w.structures[w.complete_sid].members) == 23
+    assert w.check_invariants() == []
+
+
+def _growing_world(min_size: int, kp: KinematicParams = OURS) -> World:
+    """A hexapod world stepped until a structure of at least ``min_size`` modules has a growth
+    point with an open port and a module wanders."""
+    from ggc.sim.kinematic.world import W
+
+    w = World(grammar("hexapod"), 23, kp, 1)
+    for _ in range(20_000):
+        w.step()
+        for s in w.structures.values():
+            w._refresh(s)
+            if (len(s.members) >= min_size and len(s.growth) == 1 and not s.decomposing
+                    and any(w._port_open(s.growth[0], d) and not w.port_used[s.growth[0], d]
+                            and w.port_reserved[s.growth[0], d] < 0 for d in range(4))
+                    and np.any((w.beh == W) & (w.sid < 0) & ~w.box)):
+                return w
+    raise AssertionError("no growing structure")
+
+
+def test_a_structure_module_relays_the_growth_point() -> None:
+    from ggc.sim.kinematic.world import APPROACH, W
+
+    # No destroys, so that the growth point stays in its structure during the approach.
+    w = _growing_world(5, KinematicParams(embedding="backtracking", detach_rate=0.0))
+    s = max(w.structures.values(), key=lambda t: len(t.members) if len(t.growth) == 1 else 0)
+    g = s.growth[0]
+    j = next(m for m in s.members if m != g)  # seen: a module that is not the growth point
+    i = int(np.nonzero((w.beh == W) & (w.sid < 0) & ~w.box)[0][0])
+    docked_before = len(s.members)
+    assert w._begin_docking(i, j)
+    assert w.beh[i] == APPROACH and w.a_target[i] == g and i in w._fields
+    # The plan leads to the approach point round the structure: it drives there and docks.
+    errors: list[str] = []
+    for _ in range(int(120 / w.p.dt)):
+        w.step()
+        errors.extend(w.check_invariants())
+        if w.sid[i] >= 0 or w.beh[i] not in (APPROACH, DOCKIN):
+            break
+    assert errors == []
+    assert w.sid[i] == s.sid and len(s.members) == docked_before + 1
+
+
+def test_no_seed_where_its_target_would_overlap_another() -> None:
+    from ggc.sim.kinematic.world import APPROACH
+
+    w = _growing_world(2)
+    s = next(iter(w.structures.values()))
+    r = w.seed_rules[0][0]
+    j = int(np.nonzero(w.sid < 0)[0][0])
+    # Module j placed (positions are only read here) where a seed would have exactly the
+    # existing structure's target footprint, walls permitting (that structure's seed did).
+    at = np.array(s.origin) + w.node_cell[w.rule_node[r][0]]
+    w.pos[j] = at
+    assert not w._target_fits(j, r)
+    # Only the other structure is in the way: in an empty world, or with seed_room off, the
+    # same place is accepted.
+    empty = World(grammar("hexapod"), 23, OURS, 1)
+    empty.pos[j] = at
+    assert not empty.structures and empty._target_fits(j, r)
+    loose = World(grammar("hexapod"), 23, KinematicParams(embedding="backtracking", seed_room=False), 1)
+    loose.structures, loose.pos = w.structures, w.pos
+    assert loose._target_fits(j, r)
+    # A seed under way (module k approaching module m, held for it) claims its footprint too.
+    k, m = (int(x) for x in np.nonzero(np.arange(empty.n) != j)[0][:2])
+    empty.pos[m] = at + (0.2, 0.0)
+    empty.beh[k], empty.a_sid[k], empty.a_target[k], empty.a_rule[k] = APPROACH, -1, m, r
+    assert not empty._target_fits(j, r)
+
+
+@pytest.mark.slow
+def test_hexapod_without_asa_completes_for_most_seeds() -> None:
+    # Seeds 1-8 (docs/kinematic.md: 7/8 within the default limit of 3600 s; without the seed
+    # room, 0/8).
+    done = [run_world(grammar("hexapod"), 23, SimParams(), seed, OURS)[0].completed for seed in range(1, 9)]
+    assert sum(done) >= 6

@@ -9,7 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS"]
+__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM"]
+
+#: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
+#: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and
+#: a turning module there is a disc of radius sqrt(2)/2 (units; plus 0.01).
+DOCK_ROOM = 1.25 + math.sqrt(2.0) / 2 - 0.5 + 0.01
 
 #: Default time limit of a trial (seconds of simulated time).
 DEFAULT_MAX_SECONDS = 3600.0
@@ -40,14 +45,22 @@ class KinematicParams:
     density: float = 0.08
     min_arena: float = 8.0
     #: Rate (1/s) per unit rule weight at which an enabled communication rule fires on a
-    #: structure edge (messages along a docked connection are quick).
-    rule_rate: float = 0.05
+    #: structure edge (messages along a docked connection are quick: a walk-back of three
+    #: edges takes about a second).
+    rule_rate: float = 0.5
     #: Rate (1/s) per unit rule weight at which an enabled destroy rule (a reversal that
-    #: detaches a module) fires; slower than docking, or nothing larger than a few modules
-    #: would survive long enough to grow.
-    detach_rate: float = 0.002
+    #: detaches a module) fires: slower than docking, so that structures grow, but fast
+    #: enough to free the modules of a structure that cannot grow (docs/kinematic.md).
+    detach_rate: float = 0.02
     #: Rate (1/s) at which a decomposing structure (ASA) pops its next reversal.
     decompose_rate: float = 0.5
+    #: (choice) With ``seed_room``, a seed is started only where every cell of its target
+    #: keeps ``seed_gap`` (default: the docking room, DOCK_ROOM) from every cell of the targets
+    #: of the existing structures and of the seeds under way: structures never move, so two
+    #: targets closer than that could not both be finished. The would-be seed asks over the
+    #: broadcast channel with its position, as the thesis's robots do before docking.
+    seed_room: bool = True
+    seed_gap: float = DOCK_ROOM
     #: A docking attempt that has not reached its pose after this long is abandoned (s).
     approach_timeout: float = 60.0
     #: Which grid embedding to build: "auto" (ggc.layout's z3 layout when it imports and
@@ -60,7 +73,7 @@ class KinematicParams:
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a positive number, not {v}")
-        for name in ("turn_noise", "rule_rate", "detach_rate", "decompose_rate"):
+        for name in ("turn_noise", "rule_rate", "detach_rate", "decompose_rate", "seed_gap"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a number >= 0, not {v}")

@@ -5,13 +5,16 @@ few structures are Python objects. One :meth:`World.step`:
 
 1. free modules switch between wandering (W) and stationary (X) when their timers run out;
 2. wanderers look through their camera (range, field of view) and read the labels of the
-   modules they see; one that sees a structure module with a construction rule for a free
-   module at a free port, or a stationary free module (the seed rule), starts a docking attempt;
+   modules they see; one that sees any module of a structure with a growth point is told
+   (a message relayed over the docked connections) where the growth point's free port is and
+   plans a path there round the structure; one that sees a stationary free module (the seed
+   rule) starts a seed if the whole target has room there; joining comes before seeding;
 3. every free module proposes a motion (differential drive with a heading random walk, or
-   steering to its docking pose, or sliding into / out of a port); moves that would overlap
+   steering to its docking pose along its plan, or sliding into / out of a port); moves that would overlap
    another module or leave the arena are rejected (repeated until the configuration is
    overlap-free), found with a k-d tree (scipy.spatial.cKDTree);
-4. a module that reaches its docking cell fires the construction rule on contact;
+4. a module that reaches its docking cell fires the construction rule its target's label has
+   for that port on contact (or waits in contact until it has one);
 5. communication and destroy rules fire on structure edges at ``rule_rate`` x weight; a
    destroy frees a module, which slides out of its port and drives off;
 6. ASA broadcasts at MSI, 2 MSI, ... (ggc.sim.engine's decision logic, SEMANTICS.md §5).
@@ -36,7 +39,7 @@ from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.engine import ASAParams
 from ggc.sim.kinematic.embedding import STEP, Embedding, embed, embed_backtracking, port_between
-from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.params import DOCK_ROOM, KinematicParams
 from ggc.sim.model import build_model, is_target_shape
 
 __all__ = ["World", "Structure", "R_DISC", "X", "W", "APPROACH", "DOCKIN", "LEAVE", "DOCKED"]
@@ -52,10 +55,23 @@ _NEAR = 2.0 * R_DISC + 1e-6
 _EPS = 1e-9
 #: The approach point lies this far beyond the docking cell's centre, on the port axis.
 APPROACH_OFFSET = 1.25
-#: Free space a seed's whole target must leave to the walls (units).
-WALL_MARGIN = 1.0
+#: Free space a seed's whole target must leave to the walls (units): room for the approach
+#: point beyond its outermost cells (a disc APPROACH_OFFSET beyond a cell's centre).
+WALL_MARGIN = DOCK_ROOM
 #: How close to the approach point counts as there.
 APPROACH_TOL = 0.2
+#: How many of the nearest interesting modules in range a camera considers per step.
+SEEN = 6
+#: Spacing of the lattice on which an approaching module plans its path round a structure,
+#: and the clearance (beyond touching) the plan keeps from structure modules (units).
+PLAN_H = 0.5
+PLAN_CLEAR = 0.08
+#: Margin of the planning window round the structure, the mover and the approach point.
+PLAN_MARGIN = 2.5
+#: How far ahead along its plan an approaching module steers (units).
+LOOKAHEAD = 1.0
+#: Steps an approaching module may be blocked before it plans its path again.
+REPLAN_BLOCKED = 15
 
 # Behaviours.
 X, W, APPROACH, DOCKIN, LEAVE, DOCKED = 0, 1, 2, 3, 4, 5
@@ -80,6 +96,8 @@ class Structure:
     enabled: list[tuple[int, int, int]] = field(default_factory=list)
     weights: list[float] = field(default_factory=list)
     rate: float = 0.0
+    #: Members whose label has a construction rule with a free module (its growth points).
+    growth: list[int] = field(default_factory=list)
 
 
 class World:
@@ -123,7 +141,11 @@ class World:
         self.a_cell = np.zeros((n, 2))
         self.a_point = np.zeros((n, 2))
         self.a_deadline = np.zeros(n)
-        self.a_label = np.zeros(n, dtype=np.int64)  # the target's label when the attempt began
+        self.a_sid = np.full(n, -1, dtype=np.int64)  # the target's structure (-1: a seed)
+        self.a_blocked = np.zeros(n, dtype=np.int64)  # consecutive steps blocked while approaching
+        self.a_wp = np.zeros((n, 2))  # current waypoint of the planned path
+        #: Path plans of modules approaching a structure: module -> distance field.
+        self._fields: dict[int, _Field] = {}
         # Leaving: direction and distance slid so far.
         self.l_dir = np.zeros(n, dtype=np.int64)
         self.l_slid = np.zeros(n)
@@ -271,13 +293,33 @@ class World:
         return not bool(hit.any())
 
     def _target_fits(self, j: int, r: int) -> bool:
-        """Whether a seed started by module j with rule r leaves room in the arena for the
-        whole target (a choice: a module too close to a wall does not start a seed, since
-        the structure could never be finished there)."""
+        """Whether a seed started by module j with rule r leaves room for the whole target: in
+        the arena (a choice: a module too close to a wall does not start a seed, since the
+        structure could never be finished there) and, if ``seed_room`` is on, clear of every
+        existing structure's target footprint (structures never move, so two overlapping
+        footprints could not both be finished)."""
         origin = self.pos[j] - self.node_cell[self.rule_node[r][0]]
         cells = origin + self.node_cell
         lo, hi = 0.5 + WALL_MARGIN, self.side - 0.5 - WALL_MARGIN
-        return bool(cells.min() >= lo and cells.max() <= hi)
+        if not (cells.min() >= lo and cells.max() <= hi):
+            return False
+        if self.p.seed_room:
+            reach = 1.0 + self.p.seed_gap
+            ext = self.node_cell.max(axis=0) - self.node_cell.min(axis=0) + reach
+            origins = [np.array(st.origin) for st in self.structures.values()]
+            # Seeds under way (a stationary module held for a seed) have claimed theirs too.
+            for a in np.nonzero(((self.beh == APPROACH) | (self.beh == DOCKIN)) & (self.a_sid < 0)
+                                & (self.a_target >= 0))[0]:
+                t = int(self.a_target[a])
+                origins.append(self.pos[t] - self.node_cell[self.rule_node[int(self.a_rule[a])][0]])
+            for o in origins:
+                if np.any(np.abs(o - origin) >= ext + 1e-9):
+                    continue
+                other = o + self.node_cell
+                d = np.abs(cells[:, None, :] - other[None, :, :])
+                if np.any((d[..., 0] < reach - 1e-9) & (d[..., 1] < reach - 1e-9)):
+                    return False
+        return True
 
     def _structure_near(self, point: F64) -> bool:
         """Whether a disc at ``point`` would overlap a structure module."""
@@ -335,18 +377,20 @@ class World:
 
     # -- sensing and docking decisions ----------------------------------------------------
     def _interesting(self) -> B:
-        """Modules worth docking with: structure modules whose label has a construction rule
-        with a free module (and whose structure is not decomposing), and stationary free modules
-        (the seed rule) not already held for another docking."""
-        st = self.sid >= 0
-        ok = st & self.has_join[self.label]
-        if ok.any():
-            for s in self.structures.values():
-                if s.decomposing or s.complete:
-                    ok[s.members] = False
+        """Modules worth docking with: every module of a structure that has a growth point (a
+        member whose label has a construction rule with a free module) and is neither
+        decomposing nor complete — the seen module relays the request to the growth point over
+        the docked connections —, and stationary free modules (the seed rule) not already held
+        for another docking."""
+        ok = np.zeros(self.n, dtype=bool)
+        for s in self.structures.values():
+            if s.dirty:
+                self._refresh(s)
+            if s.growth and not (s.decomposing or s.complete):
+                ok[s.members] = True
         if self.seed_rules:
             ok |= (self.sid < 0) & (self.beh == X) & (self.held_by < 0) & ~self.box
-        return np.asarray(ok, dtype=bool)
+        return ok
 
     def _sense(self) -> None:
         seekers = np.nonzero((self.beh == W) & (self.sid < 0) & ~self.box)[0]
@@ -358,13 +402,14 @@ class World:
         targets = np.nonzero(interesting)[0]
         cam = self.pos[seekers] + 0.5 * np.stack([np.cos(self.th[seekers]), np.sin(self.th[seekers])], axis=1)
         tree = cKDTree(self.pos[targets])
-        k = min(4, len(targets))
+        k = min(SEEN, len(targets))
         dist, idx = tree.query(cam, k=k, distance_upper_bound=self.p.sensor_range)
         dist = dist.reshape(len(seekers), k)
         idx = idx.reshape(len(seekers), k)
         half_fov = self.p.fov / 2
         for row in np.nonzero(np.isfinite(dist[:, 0]))[0]:
             i = int(seekers[row])
+            seen: list[int] = []
             for col in range(k):
                 if not math.isfinite(dist[row, col]):
                     break
@@ -376,35 +421,53 @@ class World:
                 ang = (ang + math.pi) % (2 * math.pi) - math.pi
                 if abs(ang) > half_fov and float(np.hypot(*v)) > 1e-9:
                     continue
-                if self._begin_docking(i, j):
-                    break
+                seen.append(j)
+            # (choice) Joining a structure comes before starting a new seed: structure modules
+            # seen first (nearest first, one try per structure), then stationary free modules.
+            tried: set[int] = set()
+            done = False
+            for j in seen:
+                sj = int(self.sid[j])
+                if sj >= 0 and sj not in tried:
+                    tried.add(sj)
+                    if self._begin_docking(i, j):
+                        done = True
+                        break
+            if not done:
+                for j in seen:
+                    if self.sid[j] < 0 and self._begin_docking(i, j):
+                        break
 
     def _begin_docking(self, i: int, j: int) -> bool:
-        """Module i, wandering, has seen module j: start a docking attempt if a rule allows."""
+        """Module i, wandering, has seen module j: start a docking attempt if a rule allows.
+
+        j in a structure: j tells i (a message relayed over the structure's docked connections,
+        the thesis's target robot that "determines the ideal location for the wandering robot")
+        where the structure's growth points and their free ports are; i picks one (by rule
+        weight, among those whose docking cell and approach point are clear) and plans a path
+        round the structure to it. j a stationary free module: the seed rule."""
+        cands: list[tuple[int, int, int, int, float]] = []  # (target module, rule, side, dir, w)
         if self.sid[j] >= 0:
-            options = [(r, side, d, w) for r, side, d, w in self.join[int(self.label[j])]
-                       if not self.port_used[j, d] and self.port_reserved[j, d] < 0
-                       and self.node[j] == self.rule_node[r][side]]
+            s = self.structures[int(self.sid[j])]
+            for g in s.growth:
+                for r, side, d, w in self.join[int(self.label[g])]:
+                    if (not self.port_used[g, d] and self.port_reserved[g, d] < 0
+                            and self.node[g] == self.rule_node[r][side] and self._port_open(g, d)):
+                        cands.append((g, r, side, d, w))
         elif self.held_by[j] < 0 and self.beh[j] == X and not self.box[j]:
-            options = [(r, 0, d, w) for r, d, w in self.seed_rules if self._target_fits(j, r)]
-        else:
-            options = []
-        if not options:
+            cands = [(j, r, 0, d, w) for r, d, w in self.seed_rules
+                     if self._target_fits(j, r) and self._port_open(j, d)]
+        if not cands:
             return False
-        if len(options) > 1:
-            ws = np.array([o[3] for o in options])
+        if len(cands) > 1:
+            ws = np.array([c[4] for c in cands])
             pick = int(np.searchsorted(np.cumsum(ws), self.rng.random() * ws.sum(), side="right"))
-            r, side, d, _ = options[min(pick, len(options) - 1)]
+            g, r, _, d, _ = cands[min(pick, len(cands) - 1)]
         else:
-            r, side, d, _ = options[0]
+            g, r, _, d, _ = cands[0]
+        j = g
         cell = self.pos[j] + np.array(STEP[d], dtype=np.float64)
         point = cell + APPROACH_OFFSET * np.array(STEP[d], dtype=np.float64)
-        half = 0.5
-        if not (half <= cell[0] <= self.side - half and half <= cell[1] <= self.side - half
-                and R_DISC <= point[0] <= self.side - R_DISC and R_DISC <= point[1] <= self.side - R_DISC):
-            return False
-        if self._cell_occupied(cell) or self._structure_near(point):
-            return False
         if self.sid[j] < 0:
             # A stationary free module becomes the seed's first module: it is held still and
             # squares up (its square lies inside its disc, so this overlaps nothing).
@@ -420,17 +483,49 @@ class World:
         self.a_cell[i] = cell
         self.a_point[i] = point
         self.a_deadline[i] = self.time + self.p.approach_timeout
-        self.a_label[i] = self.label[j]
+        self.a_sid[i] = self.sid[j]
+        self.a_blocked[i] = 0
+        self._fields.pop(i, None)
+        if self.sid[j] >= 0:
+            self._plan(i)
         return True
 
-    def _attempt_valid(self, i: int) -> bool:
-        j = int(self.a_target[i])
-        if self.label[j] != self.a_label[i]:
+    def _port_open(self, j: int, d: int) -> bool:
+        """Whether module j's port d can be docked at: its docking cell inside the arena and
+        not occupied by a structure, and room for a disc at the approach point."""
+        cell = self.pos[j] + np.array(STEP[d], dtype=np.float64)
+        point = cell + APPROACH_OFFSET * np.array(STEP[d], dtype=np.float64)
+        half = 0.5
+        if not (half <= cell[0] <= self.side - half and half <= cell[1] <= self.side - half
+                and R_DISC <= point[0] <= self.side - R_DISC and R_DISC <= point[1] <= self.side - R_DISC):
             return False
-        if self.sid[j] >= 0:
+        return not (self._cell_occupied(cell) or self._structure_near(point))
+
+    def _attempt_valid(self, i: int) -> bool:
+        """Whether module i's docking attempt can still succeed: the target is still in the
+        same structure, which neither decomposes nor is complete, and the port is free (or,
+        for a seed, the stationary module is still held for i). The target's label may change
+        meanwhile (RSGP's communication rules move the growth point back and forth): the rule
+        is chosen on contact."""
+        j = int(self.a_target[i])
+        if self.a_sid[i] >= 0:
+            if self.sid[j] != self.a_sid[i]:
+                return False
             s = self.structures[int(self.sid[j])]
             return not (s.decomposing or s.complete or self.port_used[j, int(self.a_dir[i])])
-        return bool(self.held_by[j] == i)
+        return bool(self.held_by[j] == i and self.sid[j] < 0)
+
+    def _contact_rule(self, i: int) -> int:
+        """The construction rule module i, in contact at its docking port, fires now (-1: the
+        target's label has none for that port at the moment; i waits in contact)."""
+        j = int(self.a_target[i])
+        if self.a_sid[i] < 0:
+            return int(self.a_rule[i])
+        d = int(self.a_dir[i])
+        for r, side, dd, _ in self.join[int(self.label[j])]:
+            if dd == d and self.node[j] == self.rule_node[r][side]:
+                return r
+        return -1
 
     def _release(self, i: int) -> None:
         j = int(self.a_target[i])
@@ -442,6 +537,7 @@ class World:
             self.beh[j] = X
             self.timer[j] = self._draw(self.p.stationary_time, 1)[0]
         self.a_target[i] = -1
+        self._fields.pop(i, None)
 
     def _abort(self, i: int) -> None:
         self.failed_dockings += 1
@@ -540,6 +636,75 @@ class World:
             pos[i] = self.a_cell[i]
 
     def _waypoint(self, i: int) -> F64:
+        """Where an approaching module steers now: along its planned path when it is docking
+        with a structure, else (a seed's stationary module) round the target module."""
+        f = self._fields.get(i)
+        if f is not None:
+            if self.bounced[i]:
+                self.a_blocked[i] += 1
+                if self.a_blocked[i] >= REPLAN_BLOCKED:  # something in the way: plan again
+                    self.a_blocked[i] = 0
+                    f = self._plan(i)
+            else:
+                self.a_blocked[i] = 0
+            wp = f.waypoint(self.pos[i]) if f is not None else None
+            if wp is not None:
+                return wp
+        return self._waypoint_round(i)
+
+    def _plan(self, i: int) -> _Field | None:
+        """Plan module i's path to its approach point: a breadth-first distance field on a
+        lattice (spacing PLAN_H, anchored at the approach point) over a window round the
+        target's structure, the mover and the approach point; lattice points where a disc
+        would come within PLAN_CLEAR of a structure module or a held module, or leave the
+        arena, are blocked. Other free modules move and are left to the move rejection."""
+        j = int(self.a_target[i])
+        s = self.structures[int(self.sid[j])]
+        goal = self.a_point[i]
+        pts = np.vstack([self.pos[s.members], self.pos[i][None, :], goal[None, :]])
+        lo = np.maximum(pts.min(axis=0) - PLAN_MARGIN, R_DISC)
+        hi = np.minimum(pts.max(axis=0) + PLAN_MARGIN, self.side - R_DISC)
+        k_lo = np.ceil((lo - goal) / PLAN_H - 1e-9).astype(np.int64)
+        k_hi = np.floor((hi - goal) / PLAN_H + 1e-9).astype(np.int64)
+        base = goal + k_lo * PLAN_H
+        nx, ny = int(k_hi[0] - k_lo[0]) + 1, int(k_hi[1] - k_lo[1]) + 1
+        gx = base[0] + PLAN_H * np.arange(nx)
+        gy = base[1] + PLAN_H * np.arange(ny)
+        # Obstacles: structure modules and held (squared-up) free modules in the window.
+        obst = (self.sid >= 0) | ((self.held_by >= 0) & self.box)
+        reach = 0.5 + R_DISC + PLAN_CLEAR
+        inwin = obst & np.all(self.pos >= lo - reach, axis=1) & np.all(self.pos <= hi + reach, axis=1)
+        free = np.ones((nx, ny), dtype=bool)
+        for c in self.pos[inwin]:
+            dx = np.maximum(np.abs(gx - c[0]) - 0.5, 0.0)
+            dy = np.maximum(np.abs(gy - c[1]) - 0.5, 0.0)
+            free &= (dx[:, None] ** 2 + dy[None, :] ** 2) >= (R_DISC + PLAN_CLEAR) ** 2
+        gi, gj = int(-k_lo[0]), int(-k_lo[1])
+        free[gi, gj] = True  # the approach point is clear (checked when the attempt began)
+        dist = np.full((nx, ny), np.inf)
+        dist[gi, gj] = 0.0
+        front = np.zeros((nx, ny), dtype=bool)
+        front[gi, gj] = True
+        level = 0.0
+        while front.any():
+            level += 1.0
+            grow = front.copy()
+            grow[1:, :] |= front[:-1, :]
+            grow[:-1, :] |= front[1:, :]
+            grow[:, 1:] |= front[:, :-1]
+            grow[:, :-1] |= front[:, 1:]
+            diag = np.zeros_like(front)  # diagonal steps only where they cut no corner
+            diag[1:, 1:] |= front[:-1, :-1] & free[:-1, 1:] & free[1:, :-1]
+            diag[:-1, :-1] |= front[1:, 1:] & free[1:, :-1] & free[:-1, 1:]
+            diag[1:, :-1] |= front[:-1, 1:] & free[:-1, :-1] & free[1:, 1:]
+            diag[:-1, 1:] |= front[1:, :-1] & free[1:, 1:] & free[:-1, :-1]
+            front = (grow | diag) & free & np.isinf(dist)
+            dist[front] = level
+        f = _Field(base, dist, goal.copy())
+        self._fields[i] = f
+        return f
+
+    def _waypoint_round(self, i: int) -> F64:
         """Where an approaching module steers now: straight to the approach point once it is
         in front of the port, else first out to the side of the target and round it (so that
         it does not push against the target it wants to reach)."""
@@ -569,7 +734,10 @@ class World:
             if b == APPROACH and self.box[i]:
                 self.beh[i] = DOCKIN
             elif b == DOCKIN and np.array_equal(self.pos[i], self.a_cell[i]):
-                self._dock(i)
+                r = self._contact_rule(i)
+                if r >= 0:
+                    self.a_rule[i] = r
+                    self._dock(i)
             elif b == LEAVE:
                 if not self.box[i]:
                     self.beh[i] = W
@@ -643,6 +811,7 @@ class World:
                 self.complete_sid = s.sid
 
     def _refresh(self, s: Structure) -> None:
+        s.growth = [m for m in s.members if self.has_join[self.label[m]]]
         s.enabled = []
         s.weights = []
         for a, b in sorted(s.edges):
@@ -821,6 +990,41 @@ class World:
                            for e in self.rs.target.edges):
                     out.append(f"docked pair {a}-{b} is not a target edge")
         return out
+
+
+class _Field:
+    """A planned path: lattice distances (in lattice steps) to the approach point."""
+
+    __slots__ = ("base", "dist", "goal")
+
+    def __init__(self, base: F64, dist: F64, goal: F64) -> None:
+        self.base = base
+        self.dist = dist
+        self.goal = goal
+
+    def waypoint(self, at: F64) -> F64 | None:
+        """Where to steer from ``at``: of the reachable lattice points within LOOKAHEAD, the
+        one nearest the goal along the plan (ties: the nearest to ``at``); the goal itself
+        once it is that close (None: nothing of the plan is within reach)."""
+        if float(np.hypot(*(at - self.goal))) <= LOOKAHEAD:
+            return np.asarray(self.goal, dtype=np.float64)
+        nx, ny = self.dist.shape
+        rel = (at - self.base) / PLAN_H
+        r = LOOKAHEAD / PLAN_H
+        lo = np.maximum(np.floor(rel - r).astype(np.int64), 0)
+        hi = np.minimum(np.ceil(rel + r).astype(np.int64) + 1, (nx, ny))
+        if np.any(lo >= hi):
+            return None
+        sub = self.dist[lo[0]:hi[0], lo[1]:hi[1]]
+        ii = np.arange(lo[0], hi[0])[:, None] - rel[0]
+        jj = np.arange(lo[1], hi[1])[None, :] - rel[1]
+        d2 = ii * ii + jj * jj
+        score = np.where(d2 <= r * r, sub, np.inf)
+        if not np.isfinite(score).any():
+            return None
+        score = score + 1e-3 * d2  # ties: the nearest
+        m = np.unravel_index(int(np.argmin(score)), score.shape)
+        return np.asarray(self.base + PLAN_H * np.array([lo[0] + m[0], lo[1] + m[1]]), dtype=np.float64)
 
 
 class _SeedView:
