@@ -51,6 +51,8 @@ def register(sub: Any) -> None:
     s.add_argument("--engine", default="thesis", metavar="NAME",
                    help="thesis: the Chapter 3 scheduler, time in frames (default); "
                         "ssa: continuous-time Markov chain (Gillespie), time in rate units; "
+                        "kinematic: 2D robots in an arena, time in seconds; kinematic-ps: the same "
+                        "with the thesis's Player/Stage protocol; "
                         "or any engine registered with ggc.sim.register_engine")
     s.add_argument("--trials", type=positive_int, default=1, metavar="K")
     s.add_argument("--seed", type=seed_int, default=0, metavar="S")
@@ -160,8 +162,8 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
         asa = ASAParams(msi=float(args.msi if args.msi is not None else 50),
                         mpp=args.mpp if args.mpp is not None else 1.0,
                         psplit=args.psplit if args.psplit is not None else 0.0)
-    if args.animate and args.engine != "kinematic":
-        raise UsageError("--animate needs --engine kinematic")
+    if args.animate and not args.engine.startswith("kinematic"):
+        raise UsageError("--animate needs --engine kinematic (or kinematic-ps)")
     rs = load_input(args, sources)
     n = _modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
@@ -176,7 +178,8 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
     if args.animate:
         from ggc.sim.kinematic.animation import write_animation
 
-        write_animation(args.animate, rs, n, spec.params, args.seed)
+        write_animation(args.animate, rs, n, spec.params, args.seed,
+                        getattr(get_engine(args.engine), "kparams", None))
     if args.plot:
         _check_png(args.plot)
         unit = get_engine(args.engine).time_unit

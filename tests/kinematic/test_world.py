@@ -218,6 +218,28 @@ def test_a_structure_module_relays_the_growth_point() -> None:
     assert w.sid[i] == s.sid and len(s.members) == docked_before + 1
 
 
+def test_without_relay_only_the_growth_point_itself_answers() -> None:
+    from ggc.sim.kinematic.params import PLAYER_STAGE
+    from ggc.sim.kinematic.world import APPROACH, W
+
+    # The thesis's Player/Stage protocol: seeing another module of the structure is not enough.
+    kp = KinematicParams(embedding="backtracking", detach_rate=0.0, relay=False)
+    w = _growing_world(5, kp)
+    s = max(w.structures.values(), key=lambda t: len(t.members) if len(t.growth) == 1 else 0)
+    g = s.growth[0]
+    j = next(m for m in s.members if m != g)
+    i = int(np.nonzero((w.beh == W) & (w.sid < 0) & ~w.box)[0][0])
+    interesting = w._interesting()
+    assert interesting[g] and not interesting[j]
+    assert not w._begin_docking(i, j) and w.beh[i] == W
+    assert w._begin_docking(i, g) and w.beh[i] == APPROACH and w.a_target[i] == g
+    assert not PLAYER_STAGE.relay and not PLAYER_STAGE.seed_room
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    eng = get_engine("kinematic-ps")
+    assert isinstance(eng, KinematicEngine) and eng.name == "kinematic-ps" and eng.kparams == PLAYER_STAGE
+
+
 def test_no_seed_where_its_target_would_overlap_another() -> None:
     from ggc.sim.kinematic.world import APPROACH
 

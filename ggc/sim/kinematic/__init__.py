@@ -1,6 +1,7 @@
 """A built-in 2D kinematic simulator (no physics engine): differential-drive modules that
 wander and stop, see their neighbours' states through a camera, dock at ports, detach on
-reversals and broadcast (ASA). Registered as the ``kinematic`` engine of ``ggc simulate``.
+reversals and broadcast (ASA). Registered as the ``kinematic`` engine of ``ggc simulate``, and
+as ``kinematic-ps`` with the thesis's Player/Stage protocol (params.PLAYER_STAGE).
 
 Importing this package is cheap (the CLI does it at start-up to register the engine); numpy
 and scipy are loaded when the engine or one of the names below is first used.
@@ -12,7 +13,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from ggc.sim.engine import DEFAULT_MAX_TIME, Engine, register_engine
-from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
+from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, PLAYER_STAGE, KinematicParams
 
 if TYPE_CHECKING:
     from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking
@@ -39,6 +40,14 @@ def _engine() -> Engine:
     return KinematicEngine()
 
 
+def _engine_ps() -> Engine:
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine(PLAYER_STAGE, name="kinematic-ps")
+
+
 register_engine("kinematic", _engine)
+register_engine("kinematic-ps", _engine_ps)
 # RunSpec.max_time and the results file report the limit in force.
 DEFAULT_MAX_TIME.setdefault("kinematic", DEFAULT_MAX_SECONDS)
+DEFAULT_MAX_TIME.setdefault("kinematic-ps", DEFAULT_MAX_SECONDS)

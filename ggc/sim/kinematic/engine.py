@@ -117,11 +117,11 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
 class KinematicEngine:
     """2D kinematic simulation (no physics engine); time in seconds."""
 
-    name = "kinematic"
     time_unit = "seconds"
 
-    def __init__(self, kparams: KinematicParams | None = None) -> None:
+    def __init__(self, kparams: KinematicParams | None = None, name: str = "kinematic") -> None:
         self.kparams = kparams if kparams is not None else KinematicParams()
+        self.name = name
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
         return run_world(ruleset, n_modules, params, seed, self.kparams)[0]

@@ -2,7 +2,10 @@
 engine, and the hexapod runs Player/Stage could not do. Registered into
 ``ggc.sim.experiments.EXPERIMENTS`` so that ``ggc experiment NAME`` runs them.
 
-The scenario: the 5-module snake, 8 robots, ASA with MSI 60 s vs 180 s (Psplit varied).
+The scenario: the 5-module snake, 8 robots, ASA with MSI 60 s vs 180 s (Psplit varied), under
+the thesis's Player/Stage protocol (the ``kinematic-ps`` engine, params.PLAYER_STAGE): a
+wanderer docks only with a growth-point module it sees itself, and seeds start wherever the
+target fits. The hexapod runs use the default protocol (``kinematic``).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
 from ggc.sim.experiments import EXPERIMENTS, Experiment, ExperimentOptions
+from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
 from ggc.sim.metrics import summarize
 from ggc.sim.plots import _pyplot, _save, plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
@@ -24,6 +28,8 @@ __all__ = ["PLAYER_STAGE", "snake5", "register"]
 
 N_ROBOTS = 8
 UNIT = "seconds"
+#: The engine of the Player/Stage figures (the thesis's protocol).
+PS_ENGINE = "kinematic-ps"
 #: Default time limit of the Player/Stage scenario (s).
 PS_MAX_TIME = 3600.0
 
@@ -52,9 +58,9 @@ def fig58(_: RuleSet, o: ExperimentOptions) -> str:
     grid = Grid(frr=(float(rs.frr),), modules=(N_ROBOTS,), msi=(30.0, 60.0, 120.0, 180.0),
                 mpp=(1.0,), psplit=(0.0, 1.0))
     bar = ProgressBar("ps5.8", None if o.progress else False)
-    pts = run_sweep(rs, "kinematic", grid, o.trials or 8, o.seed, o.max_time or PS_MAX_TIME, o.jobs,
+    pts = run_sweep(rs, PS_ENGINE, grid, o.trials or 8, o.seed, o.max_time or PS_MAX_TIME, o.jobs,
                     progress=bar)
-    write_output(_path(o, "ps5.8.csv"), tidy_csv(pts, "kinematic"))
+    write_output(_path(o, "ps5.8.csv"), tidy_csv(pts, PS_ENGINE))
     rows = summary_rows(pts)
     plot_sweep(_path(o, "ps5.8.png"), rows, "msi", "psplit", UNIT,
                "Fig. 5.8 (kinematic): snake5, 8 robots: assembly time vs MSI")
@@ -74,7 +80,7 @@ def fig59(_: RuleSet, o: ExperimentOptions) -> str:
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
     lines = ["ps5.9:"]
     for ax, msi in zip(axes, (60.0, 180.0)):
-        spec = RunSpec(rs, "kinematic", N_ROBOTS, SimParams(max_time=o.max_time or PS_MAX_TIME,
+        spec = RunSpec(rs, PS_ENGINE, N_ROBOTS, SimParams(max_time=o.max_time or PS_MAX_TIME,
                                                             asa=ASAParams(msi=msi), sample_cap=1024),
                        o.seed, o.trials or 8)
         res = run_trials(spec, o.jobs)
@@ -105,7 +111,7 @@ def fig510(_: RuleSet, o: ExperimentOptions) -> str:
     params = SimParams(max_time=o.max_time or PS_MAX_TIME, asa=ASAParams(msi=180.0))
     best = None
     for seed in range(o.seed, o.seed + (o.trials or 10)):
-        res, rec = record_trial(rs, N_ROBOTS, params, seed, cap=2000)
+        res, rec = record_trial(rs, N_ROBOTS, params, seed, cap=2000, kparams=PS_PARAMS)
         counts = [sum(1 for c in set(int(f[4 * i + 3]) for i in range(rec.n)) if c >= 5) for f in rec.frames]
         k = max(range(len(counts)), key=lambda j: counts[j])
         if best is None or counts[k] > best[0]:

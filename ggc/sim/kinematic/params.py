@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM"]
+__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE"]
 
 #: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
 #: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and
@@ -61,6 +61,10 @@ class KinematicParams:
     #: broadcast channel with its position, as the thesis's robots do before docking.
     seed_room: bool = True
     seed_gap: float = DOCK_ROOM
+    #: (choice) A wanderer that sees any module of a structure is told where the structure's
+    #: growth point is (relayed over the docked connections). False: only a growth-point module
+    #: itself, seen by the camera, answers — the thesis's Player/Stage procedure.
+    relay: bool = True
     #: A docking attempt that has not reached its pose after this long is abandoned (s).
     approach_timeout: float = 60.0
     #: Which grid embedding to build: "auto" (ggc.layout's z3 layout when it imports and
@@ -90,3 +94,10 @@ class KinematicParams:
         if self.arena is not None:
             return float(self.arena)
         return float(max(self.min_arena, math.ceil(math.sqrt(n_modules / self.density))))
+
+
+#: The thesis's Player/Stage protocol (Chapter 4), the ``kinematic-ps`` engine and the ``ps5.*``
+#: experiments: a wanderer docks only with the growth-point module it sees itself, seeds start
+#: wherever the target fits in the arena, and the rates are the ones this engine had before
+#: relaying and seed room were added (communication 0.05/s, detaching 0.002/s per unit weight).
+PLAYER_STAGE = KinematicParams(relay=False, seed_room=False, rule_rate=0.05, detach_rate=0.002)

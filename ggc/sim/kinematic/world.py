@@ -55,9 +55,11 @@ _NEAR = 2.0 * R_DISC + 1e-6
 _EPS = 1e-9
 #: The approach point lies this far beyond the docking cell's centre, on the port axis.
 APPROACH_OFFSET = 1.25
-#: Free space a seed's whole target must leave to the walls (units): room for the approach
-#: point beyond its outermost cells (a disc APPROACH_OFFSET beyond a cell's centre).
+#: Free space a seed's whole target must leave to the walls (units): with ``seed_room``, room for
+#: the approach point beyond its outermost cells (a disc APPROACH_OFFSET beyond a cell's centre);
+#: without, one unit (the engine's margin before seed room was added).
 WALL_MARGIN = DOCK_ROOM
+WALL_MARGIN_LOOSE = 1.0
 #: How close to the approach point counts as there.
 APPROACH_TOL = 0.2
 #: How many of the nearest interesting modules in range a camera considers per step.
@@ -300,7 +302,8 @@ class World:
         footprints could not both be finished)."""
         origin = self.pos[j] - self.node_cell[self.rule_node[r][0]]
         cells = origin + self.node_cell
-        lo, hi = 0.5 + WALL_MARGIN, self.side - 0.5 - WALL_MARGIN
+        margin = WALL_MARGIN if self.p.seed_room else WALL_MARGIN_LOOSE
+        lo, hi = 0.5 + margin, self.side - 0.5 - margin
         if not (cells.min() >= lo and cells.max() <= hi):
             return False
         if self.p.seed_room:
@@ -387,7 +390,7 @@ class World:
             if s.dirty:
                 self._refresh(s)
             if s.growth and not (s.decomposing or s.complete):
-                ok[s.members] = True
+                ok[s.members if self.p.relay else s.growth] = True
         if self.seed_rules:
             ok |= (self.sid < 0) & (self.beh == X) & (self.held_by < 0) & ~self.box
         return ok
@@ -449,7 +452,7 @@ class World:
         cands: list[tuple[int, int, int, int, float]] = []  # (target module, rule, side, dir, w)
         if self.sid[j] >= 0:
             s = self.structures[int(self.sid[j])]
-            for g in s.growth:
+            for g in (s.growth if self.p.relay else [j] if j in s.growth else []):
                 for r, side, d, w in self.join[int(self.label[g])]:
                     if (not self.port_used[g, d] and self.port_reserved[g, d] < 0
                             and self.node[g] == self.rule_node[r][side] and self._port_open(g, d)):
