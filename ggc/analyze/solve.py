@@ -4,13 +4,15 @@ completion-time distribution.
 Let T be the transient (non-goal) states and ``A = diag(exit) − M_TT`` where ``M`` is the
 off-diagonal matrix of :meth:`Chain.matrix` and ``exit`` its row sums (goal states included in
 the sums). For ``thesis`` A is ``I − P_TT`` (self-loops cancel), for ``ctmc`` it is ``−Q_TT``.
-Then, with one sparse LU of A:
+Then, with one factorisation of A (a sparse LU; or, for large reversible chains, a multigrid
+hierarchy, :class:`_Multigrid`):
 
 * expected steps / time ``m = A⁻¹ 1`` (thesis: attempts, divided by N for frames);
 * second moment: thesis ``A⁻¹ (2m − 1)`` (a step is one attempt), ctmc ``2 A⁻¹ m``;
 * expected occupation from the all-free state ``n = A⁻ᵀ e₀`` (attempts spent, or time spent,
-  in each state), so the expected applications of a rule kind are ``n · a_k`` with ``a_k`` the
-  per-state weight of that kind's applications (the completing one included).
+  in each state), so the expected applications of a rule kind are ``n · a_k = e₀ · A⁻¹ a_k``
+  with ``a_k`` the per-state weight of that kind's applications (the completing one included);
+  the iterative solvers use the second form.
 
 The completion curve P(T ≤ t) is uniformisation: for ``thesis`` the attempt chain is written
 ``P = (1 − q) I + q R`` with ``q`` the largest exit probability, so ``P^k = Σ_j Binom(k, j; q) R^j``
@@ -136,18 +138,19 @@ BALANCE_TOLERANCE = 1e-8
 
 
 class _Iterative:
-    """BiCGSTAB with a Jacobi preconditioner, behind the ``solve(b, trans)`` of a SuperLU: the
-    fallback for large chains that are not reversible."""
+    """BiCGSTAB with a Jacobi preconditioner, behind the ``solve(b)`` of a SuperLU: the fallback
+    for large chains that are not reversible. (Transposed solves are the LU's only: on the
+    iterative paths :func:`analyse` uses forward solves.)"""
 
     def __init__(self, a: sp.csc_matrix) -> None:
         self.a = a.tocsr()
-        self.at = a.T.tocsr()
         self.d = a.diagonal()
 
     def solve(self, b: F64, trans: str = "N") -> F64:
-        op = self.at if trans == "T" else self.a
-        m = spla.LinearOperator(op.shape, lambda v: v / self.d)
-        return _bicgstab(op, b, m, 100_000)
+        if trans != "N":
+            raise ValueError("the iterative solvers solve A x = b only")
+        m = spla.LinearOperator(self.a.shape, lambda v: v / self.d)
+        return _bicgstab(self.a, b, m, 100_000)
 
 
 def _bicgstab(op: sp.csr_matrix, b: F64, m: spla.LinearOperator, maxiter: int) -> F64:
@@ -158,25 +161,22 @@ def _bicgstab(op: sp.csr_matrix, b: F64, m: spla.LinearOperator, maxiter: int) -
     return out
 
 
-def balance(a: sp.spmatrix) -> F64 | None:
-    """``log π`` (up to a constant) if the chain of ``A = diag(exit) − M`` satisfies detailed
-    balance, ``π_i M_ij = π_j M_ji`` for every transition, else None.
-
-    RSGP chains do: every rule but the final one has its reversal, and for both the thesis
-    scheduler and mass action the two directions of a transition balance. π then follows from
-    the ratios ``M_ij / M_ji`` along a breadth-first spanning tree, and every other transition
-    is checked against it (Kolmogorov's criterion)."""
-    n = a.shape[0]
-    if n == 0:
-        return np.zeros(0)
-    d = a.diagonal()
-    off = (sp.diags(d) - a.tocsr()).tocsr()
+def _off_diagonal(a: sp.spmatrix) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """``M`` and ``Mᵀ`` of ``A = diag(exit) − M``, CSR with sorted indices."""
+    off = (sp.diags(a.diagonal()) - a.tocsr()).tocsr()
     off.eliminate_zeros()
     off.sort_indices()
-    if off.nnz and float(off.data.min()) <= 0.0:
-        return None
     offt = off.T.tocsr()
     offt.sort_indices()
+    return off, offt
+
+
+def _balance(off: sp.csr_matrix, offt: sp.csr_matrix) -> F64 | None:
+    n = off.shape[0]
+    if n == 0:
+        return np.zeros(0)
+    if off.nnz and float(off.data.min()) <= 0.0:
+        return None
     if not (np.array_equal(off.indptr, offt.indptr) and np.array_equal(off.indices, offt.indices)):
         return None  # some transition has no reverse
     ratio = np.log(off.data) - np.log(offt.data)  # log π_j − log π_i on the entry (i, j)
@@ -195,6 +195,17 @@ def balance(a: sp.spmatrix) -> F64 | None:
     return lp
 
 
+def balance(a: sp.spmatrix) -> F64 | None:
+    """``log π`` (up to a constant) if the chain of ``A = diag(exit) − M`` satisfies detailed
+    balance, ``π_i M_ij = π_j M_ji`` for every transition, else None.
+
+    RSGP chains do: every rule but the final one has its reversal, and for both the thesis
+    scheduler and mass action the two directions of a transition balance. π then follows from
+    the ratios ``M_ij / M_ji`` along a breadth-first spanning tree, and every other transition
+    is checked against it (Kolmogorov's criterion)."""
+    return _balance(*_off_diagonal(a))
+
+
 class _Multigrid:
     """Reversible chains: BiCGSTAB on ``A`` preconditioned by algebraic multigrid on its
     symmetrisation.
@@ -204,18 +215,12 @@ class _Multigrid:
     (pyamg) builds a good V-cycle for it. Solving with ``S`` itself (CG) is not accurate here:
     π spans tens of orders of magnitude, and the start state, where the answer is read, has a
     tiny π. So the Krylov method runs on ``A`` in its own scaling, with the V-cycle carried
-    over, ``M⁻¹ = D^-½ V D^½`` (``D^½ V D^-½`` for ``Aᵀ``); its residual is the true one."""
+    over, ``M⁻¹ = D^-½ V D^½``; its residual is the true one."""
 
-    def __init__(self, a: sp.csc_matrix, log_pi: F64) -> None:
+    def __init__(self, a: sp.csc_matrix, log_pi: F64, off: sp.csr_matrix, offt: sp.csr_matrix) -> None:
         import pyamg  # type: ignore[import-untyped]
 
         self.a = a.tocsr()
-        self.at = a.T.tocsr()
-        off = (sp.diags(self.a.diagonal()) - self.a).tocsr()
-        off.eliminate_zeros()
-        off.sort_indices()
-        offt = off.T.tocsr()
-        offt.sort_indices()
         n = a.shape[0]
         sym = sp.csr_matrix((-np.sqrt(off.data * offt.data), off.indices, off.indptr), shape=(n, n))
         s_mat = (sym + sp.diags(self.a.diagonal())).tocsr()
@@ -228,14 +233,11 @@ class _Multigrid:
         self.vcycle = hierarchy.aspreconditioner(cycle="V")
 
     def solve(self, b: F64, trans: str = "N") -> F64:
+        if trans != "N":
+            raise ValueError("the iterative solvers solve A x = b only")
         root, v = self.root, self.vcycle
-        if trans == "T":
-            op = self.at
-            m = spla.LinearOperator(op.shape, lambda r: v.matvec(r / root) * root)
-        else:
-            op = self.a
-            m = spla.LinearOperator(op.shape, lambda r: v.matvec(r * root) / root)
-        return _bicgstab(op, b, m, 2_000)
+        m = spla.LinearOperator(self.a.shape, lambda r: v.matvec(r * root) / root)
+        return _bicgstab(self.a, b, m, 2_000)
 
 
 #: The linear solvers: ``direct`` (sparse LU), ``iterative`` (multigrid for reversible chains,
@@ -249,9 +251,10 @@ def _factor(a: sp.csc_matrix, solver: str = "auto") -> spla.SuperLU | _Iterative
     n = a.shape[0]
     if solver == "direct" or (solver == "auto" and n <= SMALL_LIMIT):
         return spla.splu(a)
-    log_pi = balance(a)
+    off, offt = _off_diagonal(a)
+    log_pi = _balance(off, offt)
     if log_pi is not None:
-        return _Multigrid(a, log_pi)
+        return _Multigrid(a, log_pi, off, offt)
     return spla.splu(a) if solver == "auto" and n <= DIRECT_LIMIT else _Iterative(a)
 
 
