@@ -226,7 +226,14 @@ class _Multigrid:
         s_mat = (sym + sp.diags(self.a.diagonal())).tocsr()
         self.root = np.exp(0.5 * (log_pi - float(log_pi.max())))
         np.maximum(self.root, 1e-150, out=self.root)
-        hierarchy = pyamg.smoothed_aggregation_solver(s_mat, symmetry="symmetric", max_coarse=500)
+        # pyamg estimates spectral radii from np.random's global generator: seed it for the
+        # set-up (and put it back), so the same chain gives byte-identical figures every run.
+        saved = np.random.get_state()
+        np.random.seed(0)
+        try:
+            hierarchy = pyamg.smoothed_aggregation_solver(s_mat, symmetry="symmetric", max_coarse=500)
+        finally:
+            np.random.set_state(saved)
         for level in hierarchy.levels:
             # pyamg keeps BSR matrices, whose Gauss-Seidel kernel is 2-3x slower than CSR's
             level.A = level.A.tocsr()

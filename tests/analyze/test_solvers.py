@@ -76,6 +76,15 @@ def test_multigrid_agrees_with_lu_on_the_hexapod(semantics: str, n: int) -> None
         assert _close(v, mg.applications[kind], 1e-8), kind
 
 
+def test_multigrid_figures_are_the_same_on_every_run() -> None:
+    # pyamg's set-up draws from np.random; the report must not change from run to run.
+    ch = build_chain(grammar("hexapod"), 24, "ctmc")
+    first = analyse(ch, 6.0, solver="iterative")
+    np.random.seed(12345)
+    again = analyse(ch, 6.0, solver="iterative")
+    assert (again.expected, again.std, again.applications) == (first.expected, first.std, first.applications)
+
+
 def test_multigrid_agrees_with_lu_at_extreme_frr() -> None:
     # stiff: at FRR 40 reversals are rare, at FRR 1 completion is very slow
     ch = build_chain(random_tree_rules(12, 4), 12, "thesis")
