@@ -1,5 +1,5 @@
-"""The kinematic engine: invariants checked every step, collisions, docking geometry, ASA,
-determinism, completion."""
+"""The kinematic world as a whole: invariants checked every step, ASA, determinism, completion,
+rule sets it refuses."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from ggc.sim.engine import ASAParams, SimParams, get_engine
 from ggc.sim.kinematic import KinematicParams, World, run_world
-from ggc.sim.kinematic.world import DOCKED, DOCKIN, LEAVE, R_DISC, _overlap
+from ggc.sim.kinematic.state import DOCKED, LEAVE
 from ggc.sim.results import RunSpec, dump_results, results_document
 from tests.sim.helpers import grammar
 
@@ -68,15 +68,6 @@ def test_invariant_checker_can_fail() -> None:
     # A module that vanished from its structure breaks the count.
     s.members.remove(b)
     assert any("count" in e for e in w.check_invariants())
-
-
-def test_footprint_overlap() -> None:
-    p = np.array([[0.0, 0.0]] * 6)
-    q = np.array([[1.0, 0.0], [0.99, 0.0], [2 * R_DISC - 1e-3, 0.0], [2 * R_DISC + 1e-3, 0.0],
-                  [0.5 + R_DISC - 1e-3, 0.0], [0.5 + R_DISC + 1e-3, 0.0]])
-    box_a = np.array([True, True, False, False, True, True])
-    box_b = np.array([True, True, False, False, False, False])
-    assert _overlap(p, box_a, q, box_b).tolist() == [False, True, True, False, True, False]
 
 
 def _doc(name: str, n: int, seed: int, max_time: float, asa: ASAParams | None = None) -> str:
@@ -175,96 +166,6 @@ def test_hexapod_completes_with_23_modules_without_asa() -> None:
     assert res.completed and res.time is not None and res.time <= DEFAULT_MAX_SECONDS
     assert max(res.series.largest) == 23 and len(w.structures[w.complete_sid].members) == 23
     assert w.check_invariants() == []
-
-
-def _growing_world(min_size: int, kp: KinematicParams = OURS) -> World:
-    """A hexapod world stepped until a structure of at least ``min_size`` modules has a growth
-    point with an open port and a module wanders."""
-    from ggc.sim.kinematic.world import W
-
-    w = World(grammar("hexapod"), 23, kp, 1)
-    for _ in range(20_000):
-        w.step()
-        for s in w.structures.values():
-            w._refresh(s)
-            if (len(s.members) >= min_size and len(s.growth) == 1 and not s.decomposing
-                    and any(w._port_open(s.growth[0], d) and not w.port_used[s.growth[0], d]
-                            and w.port_reserved[s.growth[0], d] < 0 for d in range(4))
-                    and np.any((w.beh == W) & (w.sid < 0) & ~w.box)):
-                return w
-    raise AssertionError("no growing structure")
-
-
-def test_a_structure_module_relays_the_growth_point() -> None:
-    from ggc.sim.kinematic.world import APPROACH, W
-
-    # No destroys, so that the growth point stays in its structure during the approach.
-    w = _growing_world(5, KinematicParams(embedding="backtracking", detach_rate=0.0))
-    s = max(w.structures.values(), key=lambda t: len(t.members) if len(t.growth) == 1 else 0)
-    g = s.growth[0]
-    j = next(m for m in s.members if m != g)  # seen: a module that is not the growth point
-    i = int(np.nonzero((w.beh == W) & (w.sid < 0) & ~w.box)[0][0])
-    docked_before = len(s.members)
-    assert w._begin_docking(i, j)
-    assert w.beh[i] == APPROACH and w.a_target[i] == g and i in w._fields
-    # The plan leads to the approach point round the structure: it drives there and docks.
-    errors: list[str] = []
-    for _ in range(int(120 / w.p.dt)):
-        w.step()
-        errors.extend(w.check_invariants())
-        if w.sid[i] >= 0 or w.beh[i] not in (APPROACH, DOCKIN):
-            break
-    assert errors == []
-    assert w.sid[i] == s.sid and len(s.members) == docked_before + 1
-
-
-def test_without_relay_only_the_growth_point_itself_answers() -> None:
-    from ggc.sim.kinematic.params import PLAYER_STAGE
-    from ggc.sim.kinematic.world import APPROACH, W
-
-    # The thesis's Player/Stage protocol: seeing another module of the structure is not enough.
-    kp = KinematicParams(embedding="backtracking", detach_rate=0.0, relay=False)
-    w = _growing_world(5, kp)
-    s = max(w.structures.values(), key=lambda t: len(t.members) if len(t.growth) == 1 else 0)
-    g = s.growth[0]
-    j = next(m for m in s.members if m != g)
-    i = int(np.nonzero((w.beh == W) & (w.sid < 0) & ~w.box)[0][0])
-    interesting = w._interesting()
-    assert interesting[g] and not interesting[j]
-    assert not w._begin_docking(i, j) and w.beh[i] == W
-    assert w._begin_docking(i, g) and w.beh[i] == APPROACH and w.a_target[i] == g
-    assert not PLAYER_STAGE.relay and not PLAYER_STAGE.seed_room
-    from ggc.sim.kinematic.engine import KinematicEngine
-
-    eng = get_engine("kinematic-ps")
-    assert isinstance(eng, KinematicEngine) and eng.name == "kinematic-ps" and eng.kparams == PLAYER_STAGE
-
-
-def test_no_seed_where_its_target_would_overlap_another() -> None:
-    from ggc.sim.kinematic.world import APPROACH
-
-    w = _growing_world(2)
-    s = next(iter(w.structures.values()))
-    r = w.seed_rules[0][0]
-    j = int(np.nonzero(w.sid < 0)[0][0])
-    # Module j placed (positions are only read here) where a seed would have exactly the
-    # existing structure's target footprint, walls permitting (that structure's seed did).
-    at = np.array(s.origin) + w.node_cell[w.rule_node[r][0]]
-    w.pos[j] = at
-    assert not w._target_fits(j, r)
-    # Only the other structure is in the way: in an empty world, or with seed_room off, the
-    # same place is accepted.
-    empty = World(grammar("hexapod"), 23, OURS, 1)
-    empty.pos[j] = at
-    assert not empty.structures and empty._target_fits(j, r)
-    loose = World(grammar("hexapod"), 23, KinematicParams(embedding="backtracking", seed_room=False), 1)
-    loose.structures, loose.pos = w.structures, w.pos
-    assert loose._target_fits(j, r)
-    # A seed under way (module k approaching module m, held for it) claims its footprint too.
-    k, m = (int(x) for x in np.nonzero(np.arange(empty.n) != j)[0][:2])
-    empty.pos[m] = at + (0.2, 0.0)
-    empty.beh[k], empty.a_sid[k], empty.a_target[k], empty.a_rule[k] = APPROACH, -1, m, r
-    assert not empty._target_fits(j, r)
 
 
 @pytest.mark.slow

@@ -21,7 +21,8 @@ from ggc.rules.ir import RuleSet
 from ggc.sim.engine import SimParams
 from ggc.sim.kinematic.engine import KinematicTrialResult, run_world
 from ggc.sim.kinematic.params import KinematicParams
-from ggc.sim.kinematic.world import BEHAVIOUR_NAMES, DOCKED, World
+from ggc.sim.kinematic.state import BEHAVIOUR_NAMES, DOCKED
+from ggc.sim.kinematic.world import World
 
 __all__ = ["Recording", "record_trial", "write_animation", "check_animation_path", "to_html", "to_gif", "draw_frame", "STATE_COLOURS"]
 
