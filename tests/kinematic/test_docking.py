@@ -1,5 +1,5 @@
 """Sensing and docking: the growth point relayed (or not) to a wanderer that sees a structure,
-the path it plans and follows, and the room a new seed's target must have in the world."""
+the path it plans and follows, and the room a new seed's target must have."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import numpy as np
 
 from ggc.sim.engine import get_engine
 from ggc.sim.kinematic import KinematicParams, World
+from ggc.sim.kinematic.docking import target_clear_of, target_within_walls
 from ggc.sim.kinematic.state import APPROACH, DOCKIN, W
 from tests.sim.helpers import grammar
 
@@ -98,3 +99,38 @@ def test_no_seed_where_its_target_would_overlap_another() -> None:
     e.pos[h] = at + (0.2, 0.0)
     e.beh[k], e.a_sid[k], e.a_target[k], e.a_rule[k] = APPROACH, -1, h, r
     assert not empty.docking.target_fits(j, r)
+
+
+def test_target_room_keeps_the_gap_on_both_axes() -> None:
+    gap = 1.467
+    reach = 1.0 + gap  # centre distance of two cells with gap between them
+    one = np.zeros((1, 2))
+    o = np.array([5.0, 5.0])
+    assert target_clear_of(o, one, gap, [])
+    assert not target_clear_of(o, one, gap, [o])
+    assert not target_clear_of(o, one, gap, [o + (reach - 1e-3, 0.0)])
+    assert target_clear_of(o, one, gap, [o + (reach + 1e-3, 0.0)])
+    # The gap is kept per axis (cells are squares): diagonally as close on both axes is too close.
+    assert not target_clear_of(o, one, gap, [o + (reach - 1e-3, reach - 1e-3)])
+    assert target_clear_of(o, one, gap, [o + (reach - 1e-3, reach + 1e-3)])
+    # Every cell of both targets counts: two rows of three, side by side, need two cells more.
+    row = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    for sign in (1.0, -1.0):
+        assert not target_clear_of(o, row, gap, [o + (sign * (2.0 + reach - 1e-3), 0.0)])
+        assert target_clear_of(o, row, gap, [o + (sign * (2.0 + reach + 1e-3), 0.0)])
+    assert not target_clear_of(o, row, gap, [o + (9.0, 0.0), o + (0.0, reach - 1e-3)])
+    # Bounding boxes that overlap are not enough: two L shapes nested diagonally keep the gap.
+    ell = np.array([[0.0, k] for k in range(5)] + [[k, 0.0] for k in range(1, 5)])
+    assert target_clear_of(o, ell, gap, [o + (reach + 1e-3, reach + 1e-3)])
+    assert not target_clear_of(o, ell, gap, [o + (reach - 1e-3, reach - 1e-3)])
+
+
+def test_target_within_walls_keeps_the_margin() -> None:
+    margin = 1.467
+    edge = 0.5 + margin  # the nearest a cell's centre may be to a wall
+    row = np.array([[0.0, 0.0], [1.0, 0.0]])
+    assert target_within_walls(row + (edge, 5.0), 10.0, margin)
+    assert not target_within_walls(row + (edge - 1e-3, 5.0), 10.0, margin)
+    assert target_within_walls(row + (10.0 - edge - 1.0, 10.0 - edge), 10.0, margin)
+    assert not target_within_walls(row + (10.0 - edge - 1.0 + 1e-3, 5.0), 10.0, margin)
+    assert not target_within_walls(row + (5.0, 10.0 - edge + 1e-3), 10.0, margin)
