@@ -23,11 +23,11 @@ from ggc.cliutil import (
     ArgParser,
     UsageError,
     add_input_options,
-    compile_input,
     load_input,
     write_output,
 )
-from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render
+from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
+from ggc.errorcodes import EXIT_INTERRUPTED
 
 __all__ = ["main", "entry"]
 
@@ -90,19 +90,16 @@ def _cmd_compile(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
 
     if is_rules_file(args.file):
         raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
-    compiled = compile_input(args, sources)
-    rs = compiled.ruleset
+    settings = None
     if args.layout:
-        from ggc.layout.model import problem_from_tree
-        from ggc.layout.solver import solve
-        from ggc.layout.validate import validate
+        from ggc.layout.solver import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
+        from ggc.pipeline import LayoutSettings
 
-        problem = problem_from_tree(compiled.tree)
-        layout = solve(problem)
-        errors = validate(problem, layout)
-        if errors:  # the solver's answer is checked independently; a bad one is our bug
-            raise RuntimeError("the layout solver produced an invalid layout: " + "; ".join(errors[:5]))
-        rs = rs.with_edge_ports(layout.edge_ports())
+        settings = LayoutSettings(DEFAULT_TIMEOUT, DEFAULT_OPTIMISE_TIME)
+    loaded = load_input(args, sources, settings)
+    rs = loaded.ruleset
+    if loaded.layout is not None:
+        rs = rs.with_edge_ports(loaded.layout.edge_ports())
     if args.forward_only:
         rs = rs.without_reversals()
     write_output(args.output, iter_json(rs, args.file))
@@ -124,20 +121,10 @@ def _cmd_draw(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if ext not in FORMATS:
         raise UsageError(f"-o {args.output}: the drawing format comes from the ending, one of "
                           + ", ".join("." + f for f in FORMATS))
-    rs = load_input(args, sources)
+    rs = load_input(args, sources).ruleset
     data = render_graph(draw(rs, args.what), ext)
     write_output(args.output, data)
     return EXIT_OK
-
-
-def _report(exc: GgcError, sources: dict[str, SourceFile]) -> None:
-    for d in exc.diagnostics:
-        src = None
-        if d.span is not None:
-            src = sources.get(d.span.file)
-            if src is None and exc.source is not None and exc.source.path == d.span.file:
-                src = exc.source
-        sys.stderr.write(render(d, src) + "\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -159,14 +146,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return func(args, sources)
     except GgcError as exc:
-        _report(exc, sources)
+        sys.stderr.write(render_error(exc, sources) + "\n")
         return exc.exit_code
-    except UsageError as exc:
-        sys.stderr.write(f"ggc: error: {exc} [usage]\n")
-        return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write("ggc: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         try:
             sys.stdout.close()

@@ -12,12 +12,12 @@ import argparse
 import math
 import os
 import sys
-import tempfile
-from collections.abc import Iterable, Iterator
 
-from ggc.diagnostics import Diagnostic, GgcError, SourceFile
-from ggc.pipeline import Compiled
-from ggc.rules.ir import RuleSet
+from ggc.diagnostics import SourceFile, UsageError
+from ggc.dsl.parser import read_source
+from ggc.errorcodes import EXIT_INPUT, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE
+from ggc.output import write_output
+from ggc.pipeline import LayoutSettings, Loaded, load
 
 __all__ = [
     "EXIT_OK",
@@ -31,19 +31,10 @@ __all__ = [
     "seed_int",
     "probability",
     "add_input_options",
-    "compile_input",
+    "check_directory",
     "load_input",
     "write_output",
 ]
-
-EXIT_OK = 0
-EXIT_INPUT = 1
-EXIT_USAGE = 2
-EXIT_INTERNAL = 70
-
-
-class UsageError(Exception):
-    """The command line is wrong (exit 2). The message says what to do instead."""
 
 
 class ArgParser(argparse.ArgumentParser):
@@ -114,88 +105,19 @@ def add_input_options(p: argparse.ArgumentParser, frr: bool = True) -> None:
                         "longest path, which needs the fewest communication rules)")
 
 
-def _read(path: str) -> SourceFile:
-    from ggc.dsl.parser import read_source
+def check_directory(option: str, path: str) -> None:
+    """UsageError unless the directory that ``path`` (the value of ``option``) is in exists:
+    checked before the work whose result it will hold."""
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise UsageError(f"{option} {path}: no such directory '{d}'")
 
-    return read_source(path)
 
-
-def compile_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> Compiled:
-    """Compile ``args.file`` (a .gg) with ``args.target``/``frr``/``start`` as overrides."""
-    from ggc.pipeline import compile_text
-
-    source = _read(args.file)
+def load_input(args: argparse.Namespace, sources: dict[str, SourceFile],
+               layout: LayoutSettings | None = None) -> Loaded:
+    """``args.file`` loaded with the parser's --target, --frr and --start (those it has), and
+    laid out with ``layout`` (see :func:`ggc.pipeline.load`); the file is kept in ``sources``."""
+    source = read_source(args.file)
     sources[args.file] = source
-    return compile_text(source.text, args.file, getattr(args, "target", None),
-                        getattr(args, "frr", None), getattr(args, "start", None))
-
-
-def load_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> RuleSet:
-    """A rule set from ``args.file``: a .gg is compiled, a rules.json read as it is.
-
-    For a rules.json, ``--frr`` (when the parser has it and it is given) re-weighs the forward
-    rules to M and the reversals to 1, as the compiler would.
-    """
-    from ggc.pipeline import load_text
-
-    source = _read(args.file)
-    sources[args.file] = source
-    return load_text(source.text, args.file, getattr(args, "target", None), getattr(args, "frr", None),
-                     getattr(args, "start", None))
-
-
-def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
-    if isinstance(data, bytes):
-        yield data
-    elif isinstance(data, str):
-        yield data.encode("utf-8")
-    else:
-        for piece in data:
-            yield piece.encode("utf-8")
-
-
-def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
-    """Write to ``path`` atomically (``-``: stdout): readers see the old file or the whole new
-    one, and a failure (including one while ``data`` is still being produced) leaves no file."""
-    if path == "-":
-        buffer = getattr(sys.stdout, "buffer", None)  # absent when stdout is redirected to a StringIO
-        for piece in _chunks(data):
-            if buffer is not None:
-                buffer.write(piece)
-            else:
-                sys.stdout.write(piece.decode("utf-8"))
-        sys.stdout.flush()
-        return
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise GgcError(Diagnostic(f"cannot write '{path}': no such directory '{directory}'",
-                                  "output-unwritable", path=path))
-    if os.path.isdir(path):
-        raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", "output-unwritable",
-                                  path=path))
-    if os.path.exists(path) and not os.path.isfile(path):
-        # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
-        with open(path, "wb") as fh:
-            for piece in _chunks(data):
-                fh.write(piece)
-        return
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
-    except PermissionError:
-        raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", "output-unwritable",
-                                  path=path)) from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            for piece in _chunks(data):
-                fh.write(piece)
-        # mkstemp makes the file private (0600); give it the mode a plain open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    return load(source, getattr(args, "target", None), getattr(args, "frr", None),
+                getattr(args, "start", None), layout)

@@ -3,14 +3,20 @@
 A :class:`Diagnostic` is data (where, what, a stable kebab-case code, optional notes); it is
 rendered as ``file:line:col: error: message [code]`` followed by the source line and a caret.
 :class:`GgcError` carries one or more diagnostics and is raised for anything the *user* caused.
-Anything else that escapes is ours: the CLI reports it as an internal error, asking for a bug report.
+:class:`UsageError` is the one a command line causes. Anything else that escapes is ours: the command
+layer reports it as an internal error, asking for a bug report. The codes and the exit statuses
+they lead to are registered in :mod:`ggc.errorcodes`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-__all__ = ["Span", "Diagnostic", "GgcError", "SourceFile", "render", "BUG_REPORT_URL"]
+from ggc.errorcodes import USAGE, exit_status
+
+__all__ = ["Span", "Diagnostic", "GgcError", "UsageError", "SourceFile", "render", "render_error",
+           "BUG_REPORT_URL"]
 
 BUG_REPORT_URL = "https://github.com/ggc-robotics/ggc/issues"
 
@@ -68,18 +74,34 @@ class SourceFile:
 
 
 class GgcError(Exception):
-    """Raised for input the user can fix. Carries every diagnostic found, in source order."""
+    """Raised for input the user can fix. Carries every diagnostic found, in source order.
 
-    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int = 1,
+    ``exit_code`` is accepted from callers written before the registry, and ignored: the exit
+    status is decided from the codes (:attr:`exit_code`, :func:`ggc.errorcodes.exit_status`).
+    """
+
+    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int | None = None,
                  source: SourceFile | None = None) -> None:
         diags = [diagnostics] if isinstance(diagnostics, Diagnostic) else list(diagnostics)
         if not diags:
             raise ValueError("GgcError needs at least one diagnostic")
         super().__init__(diags[0].message)
         self.diagnostics = diags
-        self.exit_code = exit_code
         #: The text to quote from, when the caller could not have it (an undecodable file).
         self.source = source
+
+    @property
+    def exit_code(self) -> int:
+        """The exit status a command ends with on this error (decided by the codes' registry)."""
+        return exit_status(d.code for d in self.diagnostics)
+
+
+class UsageError(GgcError):
+    """The command line is wrong (exit 2). The message says what to do instead; it is rendered
+    ``ggc: error: MESSAGE [usage]``."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(Diagnostic(message, USAGE))
 
 
 def _location(span: Span | None, path: str | None) -> str:
@@ -116,3 +138,18 @@ def render(diagnostic: Diagnostic, source: SourceFile | None = None) -> str:
     if diagnostic.hint:
         lines.append(f"    hint: {diagnostic.hint}")
     return "\n".join(lines)
+
+
+
+def render_error(error: GgcError, sources: Mapping[str, SourceFile]) -> str:
+    """Every diagnostic of ``error``, rendered, one after the other (no final newline). Each
+    quotes its line from ``sources`` (the files read, by path) or from the error's own source."""
+    out = []
+    for d in error.diagnostics:
+        src = None
+        if d.span is not None:
+            src = sources.get(d.span.file)
+            if src is None and error.source is not None and error.source.path == d.span.file:
+                src = error.source
+        out.append(render(d, src))
+    return "\n".join(out)

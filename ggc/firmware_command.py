@@ -7,8 +7,9 @@ import os
 import sys
 from typing import Any
 
-from ggc.cliutil import EXIT_OK, UsageError, add_input_options, compile_input, write_output
+from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, write_output
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
+from ggc.errorcodes import OUTPUT_UNWRITABLE
 
 __all__ = ["register"]
 
@@ -31,37 +32,23 @@ def register(sub: Any) -> None:
 
 
 def _cmd_firmware(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
-    from ggc.dsl.parser import read_source
     from ggc.emit.firmware import build_tables, firmware_files
-    from ggc.layout.command import layout_for_args
-    from ggc.layout.model import layout_to_json, problem_from_target, problem_from_tree
-    from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import from_json
+    from ggc.layout.command import layout_settings
+    from ggc.layout.model import layout_to_json
 
     if args.orient and not args.rotate:
         raise UsageError("--orient needs --rotate: without it every module faces N")
     out = args.output
     if os.path.exists(out) and not os.path.isdir(out):
         raise GgcError(Diagnostic(f"cannot write into '{out}': it is a file, not a directory",
-                                  "output-unwritable", path=out))
+                                  OUTPUT_UNWRITABLE, path=out))
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
-                                  "output-unwritable", path=out))
-    orient = dict(args.orient)
-    if is_rules_file(args.file):
-        source = read_source(args.file)
-        sources[args.file] = source
-        rs = from_json(source.text, args.file)
-        if args.frr is not None:
-            rs = rs.reweighed(args.frr)
-        problem = None if args.no_layout else problem_from_target(rs.target, args.rotate, orient, args.file)
-    else:
-        compiled = compile_input(args, sources)
-        rs = compiled.ruleset
-        problem = None if args.no_layout else problem_from_tree(compiled.tree, args.rotate, orient)
-    layout = layout_for_args(args, problem) if problem is not None else None
-    tables = build_tables(rs, layout, args.file)
+                                  OUTPUT_UNWRITABLE, path=out))
+    loaded = load_input(args, sources, None if args.no_layout else layout_settings(args))
+    layout = loaded.layout
+    tables = build_tables(loaded.ruleset, layout, args.file)
     os.makedirs(out, exist_ok=True)
     files = firmware_files(tables)
     if layout is not None:

@@ -1,23 +1,61 @@
-"""The front door: .gg file (or rules.json) in, checked RuleSet out."""
+"""The front door: a .gg file (or a rules.json) in, a checked RuleSet out.
+
+:func:`load` is the one loader every command uses: a .gg is parsed, lowered and compiled with
+RSGP, a rules.json is read as it is; ``target``, ``frr`` and ``start`` override the file's
+settings, and a :class:`LayoutSettings` also lays the target out on the grid.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ggc.compile.rsgp import compile_tree
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.dsl.lower import TargetTree, lower, select_target, start_error
 from ggc.dsl.parser import parse_text, read_source
+from ggc.errorcodes import USAGE
 from ggc.rules.ir import RuleSet
 
-__all__ = ["Compiled", "compile_source", "compile_text", "load_ruleset", "load_text", "is_rules_file"]
+if TYPE_CHECKING:
+    from ggc.layout.model import Layout, LayoutProblem
+
+__all__ = ["Compiled", "Loaded", "LayoutSettings", "compile_source", "compile_text", "is_rules_file",
+           "load", "load_ruleset", "read_input", "layout_problem", "lay_out"]
 
 
 @dataclass(frozen=True, slots=True)
 class Compiled:
+    """A compiled .gg target: its text, the lowered tree and the RSGP rule set."""
+
     source: SourceFile
     tree: TargetTree
     ruleset: RuleSet
+
+
+@dataclass(frozen=True, slots=True)
+class LayoutSettings:
+    """How to lay a target out on the grid (see :func:`ggc.layout.solver.solve`)."""
+
+    #: Seconds for finding a first layout (None: no limit).
+    timeout: float | None
+    #: Seconds for shrinking the bounding box afterwards (0: keep the first layout).
+    optimise_time: float
+    #: Let modules turn by quarter turns (port names are then the module's own).
+    rotate: bool = False
+    #: (module, direction its N port faces) pairs; only with ``rotate``.
+    orient: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class Loaded:
+    """What :func:`load` read: the file's text, the lowered tree of a .gg (None for a
+    rules.json), the rule set, and the grid layout when one was asked for."""
+
+    source: SourceFile
+    tree: TargetTree | None
+    ruleset: RuleSet
+    layout: Layout | None = None
 
 
 def compile_text(text: str, path: str = "<string>", target: str | None = None,
@@ -28,13 +66,7 @@ def compile_text(text: str, path: str = "<string>", target: str | None = None,
     that is not a leaf of the target is a usage error (exit code 2).
     """
     source = SourceFile(path, text)
-    file = parse_text(text, path)
-    tree = lower(file, select_target(file, target))
-    if start is not None:
-        why = start_error(tree, start)
-        if why is not None:
-            raise GgcError(Diagnostic(f"--start {start}: {why}", "usage"), exit_code=2)
-    return Compiled(source, tree, compile_tree(tree, frr=frr, start=start))
+    return _compile(source, _lowered(source, target), frr, start)
 
 
 def compile_source(path: str, target: str | None = None, frr: float | int | None = None,
@@ -49,19 +81,76 @@ def is_rules_file(path: str) -> bool:
     return path.endswith(".json")
 
 
-def load_text(text: str, path: str, target: str | None = None, frr: float | int | None = None,
-              start: str | None = None) -> RuleSet:
-    """A rule set from the text of a .gg file (compiled) or of a ggc-rules/1 file (read as it
-    is; ``frr`` re-weighs it as the compiler would: forward rules ``frr``, reversals 1)."""
-    if is_rules_file(path):
+def read_input(source: SourceFile, target: str | None = None) -> TargetTree | RuleSet:
+    """A .gg file lowered to the tree of its target ``target`` (not compiled), or a rules.json
+    read as it is (``target`` does not apply to it)."""
+    if is_rules_file(source.path):
         from ggc.rules.serial import from_json
 
-        rs = from_json(text, path)
-        return rs.reweighed(frr) if frr is not None else rs
-    return compile_text(text, path, target, frr, start).ruleset
+        return from_json(source.text, source.path)
+    return _lowered(source, target)
+
+
+def load(source: SourceFile, target: str | None = None, frr: float | int | None = None,
+         start: str | None = None, layout: LayoutSettings | None = None) -> Loaded:
+    """The rule set of a .gg file (compiled) or of a ggc-rules/1 file (read as it is).
+
+    ``target`` picks the target of a .gg file and ``start`` its start leaf; ``frr`` weighs the
+    forward rules (for a rules.json as the compiler would: forward rules ``frr``, reversals 1).
+    With ``layout`` the target is also laid out on the grid (:func:`lay_out`); the rule set is
+    returned as read, the layout beside it.
+    """
+    read = read_input(source, target)
+    if isinstance(read, RuleSet):
+        tree = None
+        rs = read.reweighed(frr) if frr is not None else read
+    else:
+        tree = read
+        rs = _compile(source, tree, frr, start).ruleset
+    if layout is None:
+        return Loaded(source, tree, rs)
+    problem = layout_problem(source.path, tree if tree is not None else rs, layout)
+    return Loaded(source, tree, rs, lay_out(problem, layout))
 
 
 def load_ruleset(path: str, target: str | None = None, frr: float | int | None = None,
                  start: str | None = None) -> RuleSet:
-    """A rule set from a .gg file or a rules.json (see :func:`load_text`)."""
-    return load_text(read_source(path).text, path, target, frr, start)
+    """The rule set of a .gg file or a rules.json on disk (see :func:`load`)."""
+    return load(read_source(path), target, frr, start).ruleset
+
+
+def layout_problem(path: str, read: TargetTree | RuleSet, settings: LayoutSettings) -> LayoutProblem:
+    """The grid-layout problem of what :func:`read_input` read from ``path``: the tree's
+    annotations and spans for a .gg, the target's ports for a rules.json."""
+    from ggc.layout.model import problem_from_target, problem_from_tree
+
+    orient = dict(settings.orient)
+    if isinstance(read, RuleSet):
+        return problem_from_target(read.target, settings.rotate, orient, path)
+    return problem_from_tree(read, settings.rotate, orient)
+
+
+def lay_out(problem: LayoutProblem, settings: LayoutSettings) -> Layout:
+    """Solve ``problem`` within the settings' limits, and check the answer independently: a
+    layout that fails the validator is a bug in ggc (``RuntimeError``), never returned."""
+    from ggc.layout.solver import solve
+    from ggc.layout.validate import validate
+
+    layout = solve(problem, timeout=settings.timeout, optimise_time=settings.optimise_time)
+    errors = validate(problem, layout)
+    if errors:
+        raise RuntimeError("the layout solver produced an invalid layout: " + "; ".join(errors[:5]))
+    return layout
+
+
+def _lowered(source: SourceFile, target: str | None) -> TargetTree:
+    file = parse_text(source.text, source.path)
+    return lower(file, select_target(file, target))
+
+
+def _compile(source: SourceFile, tree: TargetTree, frr: float | int | None, start: str | None) -> Compiled:
+    if start is not None:
+        why = start_error(tree, start)
+        if why is not None:
+            raise GgcError(Diagnostic(f"--start {start}: {why}", USAGE))
+    return Compiled(source, tree, compile_tree(tree, frr=frr, start=start))

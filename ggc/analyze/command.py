@@ -10,7 +10,15 @@ import re
 import sys
 from typing import TYPE_CHECKING, Any
 
-from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, positive_number, write_output
+from ggc.cliutil import (
+    EXIT_OK,
+    UsageError,
+    add_input_options,
+    check_directory,
+    load_input,
+    positive_number,
+    write_output,
+)
 from ggc.diagnostics import SourceFile
 
 if TYPE_CHECKING:
@@ -104,7 +112,9 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
         raise UsageError("--curve-points: must be >= 0")
     if args.plot and not args.plot.endswith(".png"):
         raise UsageError(f"--plot {args.plot}: the plot is a PNG file (name it *.png)")
-    rs = load_input(args, sources)
+    if args.plot:
+        check_directory("--plot", args.plot)
+    rs = load_input(args, sources).ruleset
     n = args.modules if args.modules is not None else (rs.modules or rs.target.size)
     if n < 2:
         raise UsageError("--modules: the analysis needs at least 2 modules")
@@ -136,9 +146,10 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
         res = analyse(chain, frr, args.curve_points, args.horizon, args.solver)
     except ArithmeticError as exc:
         from ggc.diagnostics import Diagnostic, GgcError
+        from ggc.errorcodes import SOLVER_FAILED
 
         raise GgcError(Diagnostic(f"N = {chain.modules}: {chain.n_states:,} states: the linear solver "
-                                  f"failed ({exc})", "solver-failed", path=args.file,
+                                  f"failed ({exc})", SOLVER_FAILED, path=args.file,
                                   hint="use fewer modules, or try the other --solver")) from None
     if res.curve_skipped is not None:
         sys.stderr.write(f"ggc: warning: no completion curve: {res.curve_skipped}; "

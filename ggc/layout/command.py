@@ -8,17 +8,12 @@ from typing import Any
 
 from ggc.cliutil import EXIT_OK, UsageError, write_output
 from ggc.diagnostics import SourceFile
-from ggc.layout.model import (
-    PORTS,
-    Layout,
-    LayoutProblem,
-    layout_to_json,
-    problem_from_target,
-    problem_from_tree,
-)
-from ggc.layout.solver import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT, solve
+from ggc.dsl.parser import read_source
+from ggc.layout.model import PORTS, layout_to_json
+from ggc.layout.solver import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
+from ggc.pipeline import LayoutSettings
 
-__all__ = ["register", "add_layout_options", "problem_for_input", "layout_for_args"]
+__all__ = ["register", "add_layout_options", "layout_settings"]
 
 
 def _seconds(text: str) -> float:
@@ -52,36 +47,10 @@ def add_layout_options(p: argparse.ArgumentParser) -> None:
                         f"(default {DEFAULT_OPTIMISE_TIME:g}; 0: keep the first layout)")
 
 
-def problem_for_input(args: argparse.Namespace, sources: dict[str, SourceFile]) -> tuple[LayoutProblem, Any]:
-    """The layout problem of ``args.file`` (.gg or rules.json) and what was read (a TargetTree
-    or a RuleSet)."""
-    from ggc.dsl.lower import lower, select_target
-    from ggc.dsl.parser import parse_text, read_source
-    from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import from_json
-
-    orient = dict(args.orient)
-    source = read_source(args.file)
-    sources[args.file] = source
-    if is_rules_file(args.file):
-        rs = from_json(source.text, args.file)
-        return problem_from_target(rs.target, args.rotate, orient, args.file), rs
-    file = parse_text(source.text, args.file)
-    tree = lower(file, select_target(file, getattr(args, "target", None)))
-    return problem_from_tree(tree, args.rotate, orient), tree
-
-
-def layout_for_args(args: argparse.Namespace, problem: LayoutProblem) -> Layout:
-    """Solve with the command line's limits, and check the answer independently: a layout that
-    fails the validator is a bug in ggc (reported as an internal error), never written."""
-    from ggc.layout.validate import validate
-
-    timeout = args.timeout if args.timeout > 0 else None
-    layout = solve(problem, timeout=timeout, optimise_time=args.optimise_time)
-    errors = validate(problem, layout)
-    if errors:
-        raise RuntimeError("the layout solver produced an invalid layout: " + "; ".join(errors[:5]))
-    return layout
+def layout_settings(args: argparse.Namespace) -> LayoutSettings:
+    """The layout options of the command line (``--timeout 0``: no limit)."""
+    return LayoutSettings(args.timeout if args.timeout > 0 else None, args.optimise_time, args.rotate,
+                          tuple(args.orient))
 
 
 def register(sub: Any) -> None:
@@ -106,8 +75,12 @@ def _cmd_layout(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int
         raise UsageError(f"--draw {args.draw}: the drawing is SVG; name it OUT.svg")
     if args.orient and not args.rotate:
         raise UsageError("--orient needs --rotate: without it every module faces N")
-    problem, _ = problem_for_input(args, sources)
-    layout = layout_for_args(args, problem)
+    from ggc.pipeline import lay_out, layout_problem, read_input
+
+    settings = layout_settings(args)
+    source = read_source(args.file)
+    sources[args.file] = source
+    layout = lay_out(layout_problem(args.file, read_input(source, args.target), settings), settings)
     write_output(args.output, layout_to_json(layout))
     if args.draw is not None:
         write_output(args.draw, to_svg(layout))

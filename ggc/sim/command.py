@@ -11,6 +11,7 @@ from ggc.cliutil import (
     EXIT_OK,
     UsageError,
     add_input_options,
+    check_directory,
     load_input,
     positive_int,
     positive_number,
@@ -164,7 +165,7 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
                         psplit=args.psplit if args.psplit is not None else 0.0)
     if args.animate and not args.engine.startswith("kinematic"):
         raise UsageError("--animate needs --engine kinematic (or kinematic-ps)")
-    rs = load_input(args, sources)
+    rs = load_input(args, sources).ruleset
     n = _modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
     if args.animate:  # checked before the trials run, so that a bad path costs nothing
@@ -197,9 +198,7 @@ def _cmd_simulate(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
 def _check_png(path: str) -> None:
     if not path.lower().endswith(".png"):
         raise UsageError(f"--plot {path}: plots are written as .png")
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise UsageError(f"--plot {path}: no such directory '{d}'")
+    check_directory("--plot", path)
 
 
 def _cmd_sweep(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
@@ -211,7 +210,7 @@ def _cmd_sweep(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     _check_engine(args.engine)
     if args.msi is None and (args.mpp is not None or args.psplit is not None):
         raise UsageError("--mpp and --psplit are ASA parameters: give --msi too")
-    rs = load_input(args, sources)
+    rs = load_input(args, sources).ruleset
     grid = Grid(
         frr=tuple(float(f) for f in (args.frr or [rs.frr])),
         modules=tuple(args.modules or [rs.modules or rs.target.size]),
@@ -253,7 +252,7 @@ def _cmd_experiment(args: argparse.Namespace, sources: dict[str, SourceFile]) ->
 def _cmd_export(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.emit.bngl import counter_abstraction, to_bngl, to_kappa
 
-    rs = load_input(args, sources)
+    rs = load_input(args, sources).ruleset
     n = _modules(args, rs)
     if args.prism or args.jani:  # issue 7: the writers live in ggc/emit/prism.py
         from ggc.emit.prism import export_jani, export_prism

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ggc.cliutil import write_output
+from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
 from ggc.sim.metrics import summarize

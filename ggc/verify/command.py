@@ -1,7 +1,7 @@
 """``ggc verify``: the command line of the model checker.
 
-Exit status: 0 every property holds; 1 a property fails; 2 usage or input error (located);
-3 the state limit stopped exploration before a verdict.
+Exit status: 0 every property holds; 1 a property fails or the input has a mistake (located);
+2 usage error; 3 the state limit stopped exploration before a verdict.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import os
 import sys
 import time
 
-from ggc.cliutil import EXIT_USAGE, UsageError, add_input_options, load_input, positive_int, write_output
+from ggc.cliutil import UsageError, add_input_options, load_input, positive_int, write_output
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
@@ -46,8 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         description="Explore every state reachable from N free modules (up to isomorphism) and "
                     "decide safety, completion, stability, the single irreversible rule, "
                     "reversibility and lint. Each FAIL shows the shortest trace.",
-        epilog="Exit status: 0 every property holds; 1 a property fails; 2 usage or input error; "
-               "3 the state limit stopped exploration before a verdict.")
+        epilog="Exit status: 0 every property holds; 1 a property fails or the input has a mistake; "
+               "2 usage error; 3 the state limit stopped exploration before a verdict.")
     p.add_argument("file", metavar="FILE.gg|rules.json", help="a .gg target (compiled first) or a ggc-rules/1 file")
     p.add_argument("--modules", type=parse_modules, metavar="N|A..B",
                    help="number(s) of modules in the environment (default: the file's 'modules' setting, "
@@ -71,18 +71,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.set_defaults(func=_cmd_verify)
 
 
-def _input_error(exc: GgcError) -> GgcError:
-    return GgcError(exc.diagnostics, exit_code=EXIT_USAGE)
-
-
 def _load(args: argparse.Namespace, sources: dict[str, SourceFile]) -> RuleSet:
-    try:
-        rs = load_input(args, sources)
-    except GgcError as exc:
-        raise _input_error(exc) from None
+    rs = load_input(args, sources).ruleset
     bad = [v for v in check(rs) if v.code.startswith("target-") or v.code in ("rule-ids", "weight", "labels")]
     if bad:
-        raise GgcError([Diagnostic(f"{v.message}", v.code, path=args.file) for v in bad], exit_code=EXIT_USAGE)
+        raise GgcError([Diagnostic(f"{v.message}", v.code, path=args.file) for v in bad])
     if args.forward_only:
         rs = rs.without_reversals()
     return rs

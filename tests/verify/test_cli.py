@@ -66,14 +66,13 @@ def test_a_failure_found_within_the_limit_is_still_a_failure(capsys: pytest.Capt
 
 
 @pytest.mark.parametrize("argv,needle", [
-    (["verify", "no/such/file.gg"], "file-not-found"),
     (["verify", HEXAPOD, "--modules", "0"], "[usage]"),
     (["verify", HEXAPOD, "--modules", "5..3"], "[usage]"),
     (["verify", HEXAPOD, "--modules", "x"], "[usage]"),
     (["verify", HEXAPOD, "--max-states", "0"], "[usage]"),
     (["verify", HEXAPOD, "--format", "xml"], "[usage]"),
 ])
-def test_usage_and_input_errors_exit_2_without_a_traceback(capsys: pytest.CaptureFixture[str], argv: list[str],
+def test_usage_errors_exit_2_without_a_traceback(capsys: pytest.CaptureFixture[str], argv: list[str],
                                                             needle: str) -> None:
     code, out, err = run(capsys, *argv)
     assert code == 2
@@ -81,12 +80,18 @@ def test_usage_and_input_errors_exit_2_without_a_traceback(capsys: pytest.Captur
     assert "Traceback" not in err + out
 
 
+def test_input_errors_exit_1_as_in_every_command(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "verify", "no/such/file.gg")
+    assert code == 1 and "[file-not-found]" in err and out == ""
+    assert "Traceback" not in err
+
+
 def test_a_malformed_rules_json_is_located(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "ggc-rules/1", "target": {"name": "t", "nodes": ["a", "b"], '
                    '"edges": [["a", "b"]]}, "rules": [{"id": 1, "kind": "construct", "lhs": ["A"]}]}')
     code, _, err = run(capsys, "verify", str(bad))
-    assert code == 2
+    assert code == 1
     assert f"{bad}:1:" in err and "error:" in err
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ggc.cliutil import UsageError
+from ggc.diagnostics import UsageError
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import SimParams
 from ggc.sim.kinematic.engine import KinematicTrialResult, run_world
@@ -231,7 +231,7 @@ def write_animation(path: str, rs: RuleSet, n: int, params: SimParams, seed: int
     low = path.lower()
     res, rec = record_trial(rs, n, params, seed, cap=600 if low.endswith(".html") else 300, kparams=kparams)
     if low.endswith(".html"):
-        from ggc.cliutil import write_output
+        from ggc.output import write_output
 
         write_output(path, to_html(rec))
     else:

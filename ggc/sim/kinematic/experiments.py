@@ -13,8 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ggc.cliutil import write_output
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
 from ggc.sim.experiments import EXPERIMENTS, Experiment, ExperimentOptions

@@ -1,0 +1,74 @@
+"""Writing ggc's outputs: to a file atomically, or to stdout.
+
+Every file ggc writes goes through :func:`write_output`, so that a reader never sees half a file
+and a failure leaves no file behind (an existing one stays as it was).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import OUTPUT_UNWRITABLE
+
+__all__ = ["write_output"]
+
+
+def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
+    if isinstance(data, bytes):
+        yield data
+    elif isinstance(data, str):
+        yield data.encode("utf-8")
+    else:
+        for piece in data:
+            yield piece.encode("utf-8")
+
+
+def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
+    """Write to ``path`` atomically (``-``: stdout): readers see the old file or the whole new
+    one, and a failure (including one while ``data`` is still being produced) leaves no file."""
+    if path == "-":
+        buffer = getattr(sys.stdout, "buffer", None)  # absent when stdout is redirected to a StringIO
+        for piece in _chunks(data):
+            if buffer is not None:
+                buffer.write(piece)
+            else:
+                sys.stdout.write(piece.decode("utf-8"))
+        sys.stdout.flush()
+        return
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise GgcError(Diagnostic(f"cannot write '{path}': no such directory '{directory}'",
+                                  OUTPUT_UNWRITABLE, path=path))
+    if os.path.isdir(path):
+        raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", OUTPUT_UNWRITABLE,
+                                  path=path))
+    if os.path.exists(path) and not os.path.isfile(path):
+        # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
+        with open(path, "wb") as fh:
+            for piece in _chunks(data):
+                fh.write(piece)
+        return
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
+    except PermissionError:
+        raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", OUTPUT_UNWRITABLE,
+                                  path=path)) from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            for piece in _chunks(data):
+                fh.write(piece)
+        # mkstemp makes the file private (0600); give it the mode a plain open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
