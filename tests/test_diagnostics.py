@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from ggc.cli import main
+from ggc.commands.main import main
 from tests.conftest import GOLDEN, check_golden
 
 CASES = GOLDEN / "diagnostics"

@@ -1,17 +1,15 @@
-"""``ggc simulate``, ``sweep``, ``experiment`` and ``export`` from the command line."""
+"""``ggc simulate``: ggc-sim/1 results, seeds, plots, usage errors."""
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from pathlib import Path
 
 import pytest
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.sim.results import FORMAT, load_results
-from tests.sim.helpers import GRAMMARS
+from tests.conftest import GRAMMARS
 
 HEX = str(GRAMMARS / "hexapod.gg")
 SNAKE = str(GRAMMARS / "snake5.gg")
@@ -95,57 +93,6 @@ def test_missing_input_is_an_input_error(tmp_path: Path) -> None:
     assert run("simulate", str(tmp_path / "nope.gg"), "--out", str(tmp_path / "r.json")) == 1
 
 
-def test_sweep_writes_a_tidy_csv_and_plot(tmp_path: Path) -> None:
-    out, png = tmp_path / "s.csv", tmp_path / "s.png"
-    assert run("sweep", HEX, "--frr", "4,8", "--msi", "50,200", "--mpp", "1,0.5", "--trials", "3", "--max-time", "30000",
-               "--seed", "5", "--jobs", "2", "--out", str(out), "--plot", str(png)) == 0
-    rows = list(csv.DictReader(io.StringIO(out.read_text())))
-    assert len(rows) == 2 * 2 * 2 * 3
-    assert {r["frr"] for r in rows} == {"4", "8"} and {r["mpp"] for r in rows} == {"1", "0.5"}
-    assert {r["seed"] for r in rows} == {"5", "6", "7"}
-    assert png.exists()
-    # A sweep row is the simulate trial with the same parameters and seed.
-    one = tmp_path / "one.json"
-    assert run("simulate", HEX, "--frr", "8", "--asa", "--msi", "200", "--mpp", "0.5", "--seed", "6",
-               "--out", str(one), "-q") == 0
-    t = json.loads(one.read_text())["trials"][0]
-    row = next(r for r in rows if (r["frr"], r["msi"], r["mpp"], r["seed"]) == ("8", "200", "0.5", "6"))
-    assert float(row["time"]) == t["time"] and int(row["steps"]) == t["steps"]
-
-
-def test_sweep_on_a_local_dask_cluster(tmp_path: Path) -> None:
-    distributed = pytest.importorskip("distributed")
-    local, remote = tmp_path / "local.csv", tmp_path / "dask.csv"
-    args = ["sweep", SNAKE, "--frr", "2,4", "--modules", "5,6", "--trials", "4", "--seed", "3"]
-    assert run(*args, "--out", str(local)) == 0
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster:
-        assert run(*args, "--dask", cluster.scheduler_address, "--out", str(remote)) == 0
-    assert local.read_text() == remote.read_text()
-
-
-def test_experiment_fig52_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert run("experiment", "fig5.2", "--out-dir", str(tmp_path), "--max-time", "100000") == 0
-    assert (tmp_path / "fig5.2.png").exists() and (tmp_path / "fig5.2.json").exists()
-    assert "fig5.2" in capsys.readouterr().out
-
-
-def test_experiment_sweep_quick(tmp_path: Path) -> None:
-    assert run("experiment", "fig5.5", "--out-dir", str(tmp_path), "--trials", "1", "--max-time", "20000",
-               "--jobs", "2") == 0
-    rows = list(csv.DictReader(io.StringIO((tmp_path / "fig5.5.csv").read_text())))
-    assert len(rows) == 6 * 4
-
-
-def test_export_bngl_and_kappa(tmp_path: Path) -> None:
-    b, k = tmp_path / "m.bngl", tmp_path / "m.ka"
-    assert run("export", "--bngl", HEX, "-o", str(b)) == 0
-    text = b.read_text()
-    assert "begin reaction rules" in text and "S0() 23" in text and "Molecules Complete" in text
-    assert run("export", "--kappa", HEX, "-o", str(k)) == 0
-    assert "%init: 23 S0()" in k.read_text()
-
-
 def test_results_follow_the_published_schema(tmp_path: Path) -> None:
     import jsonschema
 
@@ -158,14 +105,6 @@ def test_results_follow_the_published_schema(tmp_path: Path) -> None:
     bad["trials"][0]["completed"] = "yes"
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(bad, schema)
-
-
-def test_experiment_names_match_the_registry() -> None:
-    import ggc.sim.kinematic.experiments  # noqa: F401
-    from ggc.sim.command import EXPERIMENT_NAMES
-    from ggc.sim.experiments import EXPERIMENTS
-
-    assert tuple(EXPERIMENTS) == EXPERIMENT_NAMES
 
 
 def test_results_file_is_optional(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.verify.report import JSON_SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]

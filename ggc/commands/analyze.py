@@ -1,58 +1,31 @@
-"""The ``analyze`` subcommand: exact expected assembly time, its spread, the completion curve,
-rule applications by kind, and the optimal FRR."""
+"""``ggc analyze``: the exact expected assembly time, its spread, the completion curve,
+rule applications by kind, and the optimal FRR, as a text or ggc-analyze/1 report."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
-import re
 import sys
 from typing import TYPE_CHECKING, Any
 
-from ggc.cliutil import (
-    EXIT_OK,
-    UsageError,
-    add_input_options,
-    check_directory,
-    load_input,
-    positive_number,
-    write_output,
-)
-from ggc.diagnostics import SourceFile
+from ggc.commands.argtypes import analysis_modules, frr_or_range, positive_number
+from ggc.commands.common import Subparsers, add_input_options, check_directory, load_input
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
+from ggc.errorcodes import EXIT_OK, SOLVER_FAILED
+from ggc.output import write_output
 
 if TYPE_CHECKING:
     from ggc.analyze.chain import Chain
     from ggc.analyze.optimise import FrrOptimum
 
-__all__ = ["register", "parse_frr"]
+__all__ = ["register", "run", "FORMAT"]
 
 FORMAT = "ggc-analyze/1"
 
 
-def parse_frr(text: str) -> tuple[float, float | None]:
-    """``M`` or ``A..B`` (integers for a range)."""
-    m = re.fullmatch(r"\s*(\d+)\s*\.\.\s*(\d+)\s*", text)
-    if m:
-        a, b = int(m.group(1)), int(m.group(2))
-        if a < 1 or b < a:
-            raise argparse.ArgumentTypeError(f"an FRR range A..B needs 1 <= A <= B, not {text}")
-        return float(a), float(b)
-    value = positive_number(text)
-    return float(value), None
-
-
-def _modules(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if k < 2:
-        raise argparse.ArgumentTypeError(f"the analysis needs at least 2 modules, not {text}")
-    return k
-
-
-def register(sub: Any) -> None:
+def register(sub: Subparsers) -> None:
+    """Add ``ggc analyze`` to the subcommands."""
     a = sub.add_parser("analyze", help="exact expected assembly time, completion curve and optimal FRR",
                        description="Solve the reachable Markov chain of a rule set exactly: expected "
                                    "time to the first complete target, its standard deviation, "
@@ -60,10 +33,10 @@ def register(sub: Any) -> None:
                                    "with --optimise frr the FRR that minimises the expected time.")
     a.add_argument("file", metavar="FILE.gg|rules.json")
     add_input_options(a, frr=False)
-    a.add_argument("--frr", dest="frr_spec", type=parse_frr, metavar="M|A..B",
+    a.add_argument("--frr", dest="frr_spec", type=frr_or_range, metavar="M|A..B",
                    help="Forward Reaction Rate M (forward rules weigh M, reversals 1), or an integer "
                         "range to tabulate / optimise over (default: the file's weights; range 1..40)")
-    a.add_argument("--modules", type=_modules, metavar="N",
+    a.add_argument("--modules", type=analysis_modules, metavar="N",
                    help="modules (default: the file's `modules`, else the target's size)")
     a.add_argument("--semantics", choices=("thesis", "ctmc"), default="thesis",
                    help="thesis: the scheduler of SEMANTICS.md §4, in frames; ctmc: mass action, "
@@ -74,7 +47,7 @@ def register(sub: Any) -> None:
                    help="points of the completion curve (0: none; default 101)")
     a.add_argument("--horizon", type=positive_number, metavar="T",
                    help="the curve spans [0, T] (default: mean + 5 standard deviations)")
-    a.add_argument("--max-states", type=_modules, default=2_000_000, metavar="K")
+    a.add_argument("--max-states", type=analysis_modules, default=2_000_000, metavar="K")
     a.add_argument("--solver", choices=("auto", "direct", "iterative"), default="auto",
                    help="linear solver: sparse LU (direct), or BiCGSTAB preconditioned by multigrid "
                         "on reversible chains (iterative); auto: direct up to 2,000 states (default)")
@@ -83,7 +56,7 @@ def register(sub: Any) -> None:
                    help="the completion curve (with --optimise: expected time against FRR)")
     a.add_argument("--timing", action="store_true", help="report seconds (reports are otherwise byte-stable)")
     a.add_argument("-o", "--output", default="-", metavar="OUT")
-    a.set_defaults(func=_cmd_analyze)
+    a.set_defaults(func=run)
 
 
 def _num(x: float) -> float | None:
@@ -104,7 +77,8 @@ def _quantile(times: tuple[float, ...], probs: tuple[float, ...], p: float) -> f
     return None
 
 
-def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    """Build and solve the chain of ``args.file``; write the report and the plot asked for."""
     from ggc.analyze.chain import ChainTooLarge, build_chain
     from ggc.analyze.solve import analyse
 
@@ -145,9 +119,6 @@ def _cmd_analyze(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
         frr, optimum = _scan(args, chain, frr, frr_range, doc, lines, unit)
         res = analyse(chain, frr, args.curve_points, args.horizon, args.solver)
     except ArithmeticError as exc:
-        from ggc.diagnostics import Diagnostic, GgcError
-        from ggc.errorcodes import SOLVER_FAILED
-
         raise GgcError(Diagnostic(f"N = {chain.modules}: {chain.n_states:,} states: the linear solver "
                                   f"failed ({exc})", SOLVER_FAILED, path=args.file,
                                   hint="use fewer modules, or try the other --solver")) from None

@@ -5,18 +5,23 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import Any
 
-from ggc.cliutil import EXIT_OK, UsageError, add_input_options, load_input, write_output
+from ggc.commands.common import (
+    Subparsers,
+    add_input_options,
+    add_layout_options,
+    layout_settings,
+    load_input,
+)
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
-from ggc.errorcodes import OUTPUT_UNWRITABLE
+from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
+from ggc.output import write_output
 
-__all__ = ["register"]
+__all__ = ["register", "run"]
 
 
-def register(sub: Any) -> None:
-    from ggc.layout.command import add_layout_options
-
+def register(sub: Subparsers) -> None:
+    """Add ``ggc firmware`` to the subcommands."""
     p = sub.add_parser("firmware", help="write per-module firmware tables (C99 + JSON)",
                        description="Write ggc_rules.h / ggc_rules.c (C99 tables and a reference "
                                    "runtime), firmware.json, layout.json and size.txt into DIR. The "
@@ -28,16 +33,15 @@ def register(sub: Any) -> None:
                    help="do not lay the target out: only the annotated ports appear in the tables")
     add_layout_options(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no size report on stderr")
-    p.set_defaults(func=_cmd_firmware)
+    p.set_defaults(func=run)
 
 
-def _cmd_firmware(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    """Write the firmware files of ``args.file`` into the directory ``args.output``."""
     from ggc.emit.firmware import build_tables, firmware_files
-    from ggc.layout.command import layout_settings
     from ggc.layout.model import layout_to_json
 
-    if args.orient and not args.rotate:
-        raise UsageError("--orient needs --rotate: without it every module faces N")
+    settings = layout_settings(args)
     out = args.output
     if os.path.exists(out) and not os.path.isdir(out):
         raise GgcError(Diagnostic(f"cannot write into '{out}': it is a file, not a directory",
@@ -46,13 +50,12 @@ def _cmd_firmware(args: argparse.Namespace, sources: dict[str, SourceFile]) -> i
     if not os.path.isdir(parent):
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
                                   OUTPUT_UNWRITABLE, path=out))
-    loaded = load_input(args, sources, None if args.no_layout else layout_settings(args))
-    layout = loaded.layout
-    tables = build_tables(loaded.ruleset, layout, args.file)
+    loaded = load_input(args, sources, None if args.no_layout else settings)
+    tables = build_tables(loaded.ruleset, loaded.layout, args.file)
     os.makedirs(out, exist_ok=True)
     files = firmware_files(tables)
-    if layout is not None:
-        files["layout.json"] = layout_to_json(layout)
+    if loaded.layout is not None:
+        files["layout.json"] = layout_to_json(loaded.layout)
     for name, text in files.items():
         write_output(os.path.join(out, name), text)
     if not args.quiet:

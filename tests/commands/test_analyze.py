@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from ggc.cli import main
-from tests.sim.helpers import GRAMMARS
+from ggc.commands.main import main
+from tests.conftest import GRAMMARS
 
 HEX = str(GRAMMARS / "hexapod.gg")
 SNAKE = str(GRAMMARS / "snake5.gg")

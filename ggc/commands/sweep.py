@@ -1,0 +1,69 @@
+"""``ggc sweep``: K trials at every point of a grid of FRR, N, MSI, MPP and Psplit, as a CSV."""
+
+from __future__ import annotations
+
+import argparse
+
+from ggc.commands.argtypes import comma_list, positive_int, positive_number, probability, seed_int
+from ggc.commands.common import Subparsers, add_input_options, check_engine, check_png, load_input
+from ggc.diagnostics import SourceFile, UsageError
+from ggc.errorcodes import EXIT_OK
+from ggc.output import write_output
+
+__all__ = ["register", "run"]
+
+
+def register(sub: Subparsers) -> None:
+    """Add ``ggc sweep`` to the subcommands."""
+    w = sub.add_parser("sweep", help="simulate a grid of FRR / MSI / MPP / Psplit / N",
+                       description="K trials per grid point, on local cores or a Dask cluster; writes a "
+                                   "tidy CSV (one row per trial) and a plot of mean time against the "
+                                   "first varied parameter.")
+    w.add_argument("file", metavar="FILE.gg|rules.json")
+    add_input_options(w, frr=False)
+    w.add_argument("--engine", default="thesis", metavar="NAME", help="as for simulate (default thesis)")
+    # The FRR values are grid points, not an override of the file's: each point re-weighs.
+    w.add_argument("--frr", dest="frr_values", type=comma_list(positive_number), metavar="M,...",
+                   help="FRR values (default: the file's)")
+    w.add_argument("--modules", type=comma_list(positive_int), metavar="N,...")
+    w.add_argument("--msi", type=comma_list(positive_number), metavar="I,...", help="MSI values (turns ASA on)")
+    w.add_argument("--mpp", type=comma_list(probability), metavar="P,...")
+    w.add_argument("--psplit", type=comma_list(probability), metavar="Q,...")
+    w.add_argument("--trials", type=positive_int, default=10, metavar="K")
+    w.add_argument("--seed", type=seed_int, default=0, metavar="S")
+    w.add_argument("--max-time", type=positive_number, metavar="T")
+    w.add_argument("--jobs", type=positive_int, default=1, metavar="J")
+    w.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:port)")
+    w.add_argument("--out", "-o", required=True, metavar="sweep.csv")
+    w.add_argument("--plot", metavar="out.png")
+    w.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    """Run the grid; write the tidy CSV and the plot asked for."""
+    from ggc.sim.engine import get_engine
+    from ggc.sim.plots import plot_sweep
+    from ggc.sim.results import ProgressBar
+    from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+
+    check_engine(args.engine)
+    if args.msi is None and (args.mpp is not None or args.psplit is not None):
+        raise UsageError("--mpp and --psplit are ASA parameters: give --msi too")
+    rs = load_input(args, sources).ruleset
+    grid = Grid(
+        frr=tuple(float(f) for f in (args.frr_values or [rs.frr])),
+        modules=tuple(args.modules or [rs.modules or rs.target.size]),
+        msi=tuple(float(m) for m in args.msi) if args.msi else (None,),
+        mpp=tuple(args.mpp or [1.0]), psplit=tuple(args.psplit or [0.0]))
+    if min(grid.modules) < 2:
+        raise UsageError("--modules: a simulation needs at least 2 modules")
+    if args.plot:
+        check_png(args.plot)
+    points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
+                       args.dask, ProgressBar("sweep"))
+    write_output(args.out, tidy_csv(points, args.engine))
+    if args.plot:
+        varied = grid.varied() or ["frr"]
+        plot_sweep(args.plot, summary_rows(points), varied[0], varied[1] if len(varied) > 1 else None,
+                   get_engine(args.engine).time_unit, f"{rs.target.name}: sweep over {', '.join(varied)}")
+    return EXIT_OK

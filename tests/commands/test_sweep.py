@@ -1,0 +1,49 @@
+"""``ggc sweep``: the tidy CSV, its agreement with simulate, and a Dask cluster."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from ggc.commands.main import main
+from tests.conftest import GRAMMARS
+
+HEX = str(GRAMMARS / "hexapod.gg")
+SNAKE = str(GRAMMARS / "snake5.gg")
+
+
+def run(*argv: str) -> int:
+    return main(list(argv))
+
+
+def test_sweep_writes_a_tidy_csv_and_plot(tmp_path: Path) -> None:
+    out, png = tmp_path / "s.csv", tmp_path / "s.png"
+    assert run("sweep", HEX, "--frr", "4,8", "--msi", "50,200", "--mpp", "1,0.5", "--trials", "3", "--max-time", "30000",
+               "--seed", "5", "--jobs", "2", "--out", str(out), "--plot", str(png)) == 0
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
+    assert len(rows) == 2 * 2 * 2 * 3
+    assert {r["frr"] for r in rows} == {"4", "8"} and {r["mpp"] for r in rows} == {"1", "0.5"}
+    assert {r["seed"] for r in rows} == {"5", "6", "7"}
+    assert png.exists()
+    # A sweep row is the simulate trial with the same parameters and seed.
+    one = tmp_path / "one.json"
+    assert run("simulate", HEX, "--frr", "8", "--asa", "--msi", "200", "--mpp", "0.5", "--seed", "6",
+               "--out", str(one), "-q") == 0
+    t = json.loads(one.read_text())["trials"][0]
+    row = next(r for r in rows if (r["frr"], r["msi"], r["mpp"], r["seed"]) == ("8", "200", "0.5", "6"))
+    assert float(row["time"]) == t["time"] and int(row["steps"]) == t["steps"]
+
+
+def test_sweep_on_a_local_dask_cluster(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    local, remote = tmp_path / "local.csv", tmp_path / "dask.csv"
+    args = ["sweep", SNAKE, "--frr", "2,4", "--modules", "5,6", "--trials", "4", "--seed", "3"]
+    assert run(*args, "--out", str(local)) == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert run(*args, "--dask", cluster.scheduler_address, "--out", str(remote)) == 0
+    assert local.read_text() == remote.read_text()
