@@ -7,8 +7,9 @@
 #       hooks:
 #         - id: ggc-verify
 #
-# Each changed .gg or rules.json file is verified on its own; a failing property, an input
-# error or an undecided run (state limit) blocks the commit.
+# Each changed .gg or rules.json file is verified on its own (python -m ggc.verify.hook, which
+# prints ggc verify's text report); a failing property, an input error or an undecided run
+# (state limit) blocks the commit.
 - id: ggc-verify
   name: ggc verify
   description: prove that each grammar's rule set assembles its target (exhaustive model checking)
@@ -17,5 +18,6 @@
   files: '(\.gg|rules\.json)$'
   require_serial: false
   pass_filenames: true
-  # Options for every file (e.g. [--strict, --all-n]); the files come from pre-commit.
+  # Options for every file (--modules, --max-states, --forward-only, --strict, --all-n,
+  # --target, --start; e.g. [--strict, --all-n]); the files come from pre-commit.
   args: []

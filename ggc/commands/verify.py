@@ -12,11 +12,11 @@ import sys
 import time
 
 from ggc.commands.argtypes import positive_int
-from ggc.commands.common import Subparsers, add_input_options, load_input
+from ggc.commands.common import Subparsers, add_input_options, read_input_file
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_UNDECIDED
 from ggc.output import write_output
-from ggc.verify.command import DEFAULT_MAX_STATES, check_verifiable, parse_modules
+from ggc.verify.command import DEFAULT_MAX_STATES, parse_modules, verify_input
 
 __all__ = ["register", "run"]
 
@@ -55,17 +55,14 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Verify ``args.file`` and write the report (and the trace drawings); the report's status."""
-    from ggc.verify.command import run as verify
     from ggc.verify.report import dot_files, json_report, junit_report, text_report
 
     if args.trace_dot is not None and os.path.exists(args.trace_dot) and not os.path.isdir(args.trace_dot):
         raise UsageError(f"--trace-dot {args.trace_dot}: not a directory")
-    rs = load_input(args, sources).ruleset
-    check_verifiable(rs, args.file)
-    if args.forward_only:
-        rs = rs.without_reversals()
+    source = read_input_file(args, sources)
     t0 = time.perf_counter()
-    rep = verify(rs, args.modules, args.max_states, args.strict, args.all_n, args.file, args.progress)
+    rep = verify_input(source, args.target, args.frr, args.start, args.forward_only, args.modules,
+                       args.max_states, args.strict, args.all_n, args.progress)
     if args.format == "json":
         text = json_report(rep)
     elif args.format == "junit":

@@ -1,7 +1,8 @@
-"""Verifying a rule set as ``ggc verify`` does, for the command line (:mod:`ggc.commands.verify`),
-the pre-commit hook (:mod:`ggc.verify.hook`) and Python callers: which rule sets can be
-verified (:func:`check_verifiable`), and :func:`run`, every property for a range of module
-counts, as one :class:`~ggc.verify.report.Report`.
+"""Verifying as ``ggc verify`` does, for the command line (:mod:`ggc.commands.verify`), the
+pre-commit hook (:mod:`ggc.verify.hook`) and Python callers: :func:`verify_input` loads a .gg or
+rules.json and verifies it; :func:`run` verifies a rule set, every property for a range of
+module counts, as one :class:`~ggc.verify.report.Report`; :func:`check_verifiable` says which
+rule sets the explorer can take.
 """
 
 from __future__ import annotations
@@ -9,13 +10,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ggc.diagnostics import Diagnostic, GgcError
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.errorcodes import LABELS, RULE_IDS, WEIGHT
+from ggc.pipeline import load
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
 from ggc.verify.report import Report
 
-__all__ = ["run", "check_verifiable", "parse_modules", "DEFAULT_MAX_STATES"]
+__all__ = ["verify_input", "run", "check_verifiable", "parse_modules", "DEFAULT_MAX_STATES"]
 
 DEFAULT_MAX_STATES = 5_000_000
 
@@ -91,3 +93,17 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
         bar.done()
     proof = prove_all_n(model) if all_n else None
     return Report(input_name, rs, model, runs, proof, strict, max_states)
+
+
+def verify_input(source: SourceFile, target: str | None = None, frr: float | int | None = None,
+                 start: str | None = None, forward_only: bool = False,
+                 modules: tuple[int, int] | None = None, max_states: int | None = DEFAULT_MAX_STATES,
+                 strict: bool = False, all_n: bool = False, progress: str = "never") -> Report:
+    """Load ``source`` (:func:`ggc.pipeline.load` with ``target``, ``frr``, ``start``), check
+    that it can be verified, drop the reversals with ``forward_only``, and :func:`run` it; the
+    report names the file. GgcError for a mistake in the input."""
+    rs = load(source, target, frr, start).ruleset
+    check_verifiable(rs, source.path)
+    if forward_only:
+        rs = rs.without_reversals()
+    return run(rs, modules, max_states, strict, all_n, source.path, progress)

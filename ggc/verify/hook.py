@@ -1,31 +1,75 @@
-"""The pre-commit hook: ``python -m ggc.verify.hook FILE…`` verifies each file in turn.
+"""The pre-commit hook: ``python -m ggc.verify.hook [OPTIONS] FILE…`` verifies each file in
+turn and prints its text report, as ``ggc verify FILE [OPTIONS]`` does.
 
-``ggc verify`` takes one file; pre-commit passes every changed one. The exit status is the
-worst of the runs (2 input error > 1 a property fails > 3 undecided > 0).
+pre-commit passes every changed .gg and rules.json file; the options (the hook's ``args`` in
+``.pre-commit-config.yaml``) apply to each: ``--modules``, ``--max-states``, ``--forward-only``,
+``--strict``, ``--all-n``, ``--target`` and ``--start``. The exit status is the worst of the
+runs: 2 usage error > 1 a property fails or the input has a mistake > 3 undecided > 0.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 
+from ggc.diagnostics import GgcError, SourceFile, render_error
+from ggc.dsl.parser import read_source
+from ggc.errorcodes import EXIT_FAIL, EXIT_OK, EXIT_UNDECIDED, EXIT_USAGE
+from ggc.output import write_output
+from ggc.verify.command import DEFAULT_MAX_STATES, parse_modules, verify_input
+
 __all__ = ["main"]
 
-_RANK = {0: 0, 3: 1, 1: 2, 2: 3}
+#: How bad each status is, for the worst of several runs.
+_RANK = {EXIT_OK: 0, EXIT_UNDECIDED: 1, EXIT_FAIL: 2, EXIT_USAGE: 3}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m ggc.verify.hook",
+                                description="Verify each .gg or rules.json file as ggc verify does.")
+    p.add_argument("files", nargs="*", metavar="FILE", help="the .gg and rules.json files to verify")
+    p.add_argument("--modules", type=parse_modules, metavar="N|A..B",
+                   help="number(s) of modules (default: each file's 'modules' setting, else its size)")
+    p.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES, metavar="K",
+                   help=f"stop exploring after K states (default {DEFAULT_MAX_STATES:,})")
+    p.add_argument("--forward-only", action="store_true", help="drop the reversal rules first")
+    p.add_argument("--strict", action="store_true", help="lint findings fail instead of warning")
+    p.add_argument("--all-n", action="store_true", help="also prove what holds for every N >= |V|")
+    p.add_argument("--target", metavar="NAME", help="which target of a .gg file")
+    p.add_argument("--start", metavar="NODE", help="the leaf growth starts from")
+    return p
+
+
+def _verify(path: str, args: argparse.Namespace) -> int:
+    """Verify one file: its report on stdout, or its diagnostics on stderr; its exit status."""
+    sources: dict[str, SourceFile] = {}
+    try:
+        source = sources[path] = read_source(path)
+        report = verify_input(source, args.target, None, args.start, args.forward_only, args.modules,
+                              args.max_states, args.strict, args.all_n)
+    except GgcError as exc:
+        sys.stderr.write(render_error(exc, sources) + "\n")
+        return exc.exit_code
+    from ggc.verify.report import text_report
+
+    write_output("-", text_report(report))
+    return report.exit_code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from ggc.cli import main as ggc_main
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    # pre-commit appends the file names to the hook's args: the .gg and rules .json files are
-    # the inputs, everything else (e.g. --strict, --modules 5..7) is passed to each run.
-    files = [a for a in args if a.endswith((".gg", ".json")) and not a.startswith("-")]
-    options = [a for a in args if a not in files]
-    worst = 0
-    for path in files:
-        code = ggc_main(["verify", path, "--format", "text", *options])
-        if _RANK.get(code, 4) > _RANK.get(worst, 4):
+    """Verify every file of ``argv`` (default ``sys.argv[1:]``); the worst exit status."""
+    parser = _parser()
+    try:
+        args = parser.parse_intermixed_args(argv)  # options may come before, between or after files
+        if args.max_states < 1:
+            parser.error(f"argument --max-states: must be at least 1, not {args.max_states}")
+    except SystemExit as exc:  # argparse's exit after --help or a usage error
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    worst = EXIT_OK
+    for path in args.files:
+        code = _verify(path, args)
+        if _RANK.get(code, len(_RANK)) > _RANK.get(worst, len(_RANK)):
             worst = code
     return worst
 
