@@ -60,7 +60,7 @@ class ErrorCode:
 
 _REGISTRY: dict[str, ErrorCode] = {}
 #: The sections of docs/diagnostics.md, in order: where in ggc's work the mistake is found.
-SECTIONS: Final = ("the command line", "a .gg file", "a rules.json", "rule-set invariants",
+SECTIONS: Final = ("the command line", "input files", "a .gg file", "a rules.json", "rule-set invariants",
                    "outputs", "layout", "simulation", "analysis and export")
 
 
@@ -86,12 +86,15 @@ UNKNOWN_MODULE: Final = _code("unknown-module", "--orient names a module the tar
 BAD_ORIENTATION: Final = _code("bad-orientation", "--orient is not MODULE=D with D one of N E S W, or is "
                                "given without --rotate", _S, EXIT_USAGE)
 
-# -- a .gg file -------------------------------------------------------------------------------
-_S = "a .gg file"
+# -- input files -----------------------------------------------------------------------------
+_S = "input files"
 FILE_NOT_FOUND: Final = _code("file-not-found", "an input file does not exist (or is a directory)", _S)
 FILE_UNREADABLE: Final = _code("file-unreadable", "an input file exists but cannot be read", _S)
 NOT_UTF8: Final = _code("not-utf8", "the file is not UTF-8 text (a bad byte or a NUL), located at the "
                         "first bad byte", _S)
+
+# -- a .gg file -------------------------------------------------------------------------------
+_S = "a .gg file"
 SYNTAX: Final = _code("syntax", "the text does not follow the grammar; the message says what was found "
                       "and what was expected", _S)
 EMPTY_FILE: Final = _code("empty-file", "the file holds no target (empty, only comments, or only parts)", _S)

@@ -79,3 +79,12 @@ def test_codes_cover_the_issue_list() -> None:
     for err in CASES.glob("*.err"):
         found |= set(re.findall(r"error: .* \[([a-z0-9-]+)\]$", err.read_text(), re.M))
     assert wanted <= found, wanted - found
+
+
+def test_every_code_of_the_golden_cases_is_registered() -> None:
+    from ggc.errorcodes import REGISTRY
+
+    found = set()
+    for err in CASES.glob("*.err"):
+        found |= set(re.findall(r"(?:error|warning): .* \[([a-z0-9-]+)\]$", err.read_text(), re.M))
+    assert found and found <= set(REGISTRY), found - set(REGISTRY)

@@ -19,7 +19,7 @@ from typing import Any, TypeAlias
 from ggc.commands.argtypes import orientation, positive_number, seconds
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.dsl.parser import read_source
-from ggc.errorcodes import EXIT_USAGE
+from ggc.errorcodes import EXIT_USAGE, USAGE
 from ggc.layout.solver import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
 from ggc.pipeline import LayoutSettings, Loaded, load
 from ggc.rules.ir import RuleSet
@@ -50,7 +50,7 @@ class ArgParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
-        sys.stderr.write(f"{self.prog}: error: {message} [usage]\n")
+        sys.stderr.write(f"{self.prog}: error: {message} [{USAGE}]\n")
         raise SystemExit(EXIT_USAGE)
 
 
