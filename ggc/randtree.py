@@ -3,27 +3,35 @@
 Trees respect a maximum degree (a module has four ports), and the text can be written in
 several equivalent ways (statement order, chain splitting, separators, ports), so that tests
 can check that the way a target is written does not change what it compiles to.
+
+Every function takes a ``seed``: an int (the same int, the same tree, on every machine) or a
+:class:`random.Random` to draw from — :mod:`ggc.testing` passes hypothesis's, so that a failing
+example shrinks to a small tree.
 """
 
 from __future__ import annotations
 
 import random
 from collections.abc import Callable
+from typing import TypeAlias
 
-__all__ = ["random_tree", "tree_to_gg", "random_ports"]
+__all__ = ["Seed", "random_tree", "tree_to_gg", "random_ports"]
+
+#: A seed: an int, or a generator to draw from.
+Seed: TypeAlias = int | random.Random
 
 _PORTS = ("N", "E", "S", "W")
 _OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 
 
-def random_tree(n: int, seed: int, max_degree: int = 4,
+def random_tree(n: int, seed: Seed, max_degree: int = 4,
                 prefix: str = "m") -> tuple[list[str], list[tuple[str, str]]]:
     """A random tree on ``n`` modules named ``{prefix}0 … {prefix}{n-1}`` with every degree at
     most ``max_degree``: each new module attaches to a uniformly chosen earlier one that still
     has a free port."""
     if n < 1 or max_degree < 1 or (n > 2 and max_degree < 2):
         raise ValueError("no such tree")
-    rng = random.Random(seed)
+    rng = _rng(seed)
     nodes = [f"{prefix}{i}" for i in range(n)]
     degree = [0] * n
     open_ = [0]
@@ -42,11 +50,11 @@ def random_tree(n: int, seed: int, max_degree: int = 4,
     return nodes, edges
 
 
-def random_ports(edges: list[tuple[str, str]], seed: int,
+def random_ports(edges: list[tuple[str, str]], seed: Seed,
                  share: float = 0.5) -> list[tuple[str | None, str | None]]:
     """Port annotations for some edges: each end of an annotated edge gets a port its module has
     not used yet; ``share`` of the edges are annotated (never reusing a port)."""
-    rng = random.Random(seed)
+    rng = _rng(seed)
     used: dict[str, set[str]] = {}
     out: list[tuple[str | None, str | None]] = []
     for u, v in edges:
@@ -69,11 +77,11 @@ def random_ports(edges: list[tuple[str, str]], seed: int,
 
 def tree_to_gg(name: str, edges: list[tuple[str, str]],
                ports: list[tuple[str | None, str | None]] | None = None,
-               seed: int | None = None, chains: bool = True) -> str:
+               seed: Seed | None = None, chains: bool = True) -> str:
     """.gg text for a tree. With ``chains`` consecutive edges that continue one another are
     written as one chain ``a -- b -- c``; with a ``seed`` the statement order, the orientation
     of unannotated edges, separators and spacing are shuffled (the tree is unchanged)."""
-    rng = random.Random(seed) if seed is not None else None
+    rng = _rng(seed) if seed is not None else None
     ports = ports or [(None, None)] * len(edges)
     items = list(zip(edges, ports))
     if rng is not None:
@@ -112,12 +120,17 @@ def tree_to_gg(name: str, edges: list[tuple[str, str]],
     if rng is None:
         body = "\n".join("    " + s for s in statements)
         return f"target {name} {{\n{body}\n}}\n"
-    out = [f"# generated, seed {seed}\n", f"target {name}", " {" if rng.random() < 0.7 else "\n{", "\n"]
+    header = f"# generated, seed {seed}\n" if isinstance(seed, int) else "# generated\n"
+    out = [header, f"target {name}", " {" if rng.random() < 0.7 else "\n{", "\n"]
     for s in statements:
         sep = rng.choice(["\n", "\n\n", " ; ", ";\n", "  # note\n"])
         out.append(rng.choice(["", "  ", "\t"]) + s.replace(" -- ", rng.choice([" -- ", "--", "  --  "])) + sep)
     out.append("}\n")
     return "".join(out)
+
+
+def _rng(seed: Seed) -> random.Random:
+    return seed if isinstance(seed, random.Random) else random.Random(seed)
 
 
 def _dfs_chains(items: list[tuple[tuple[str, str], tuple[str | None, str | None]]],

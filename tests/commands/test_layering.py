@@ -1,5 +1,6 @@
 """The command layer sits on top: no library module imports it (or ggc.cli / ggc.cliutil, the
-names it had before), and it uses only the public names of the library."""
+names it had before; ggc.__main__, ``python -m ggc``, is part of it), and it uses only the public
+names of the library."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 from tests.conftest import ROOT
 
 PACKAGE = ROOT / "ggc"
-COMMAND_LAYER = ("ggc.commands", "ggc.cli", "ggc.cliutil")
+COMMAND_LAYER = ("ggc.commands", "ggc.cli", "ggc.cliutil", "ggc.__main__")
 
 
 def _module(path: Path) -> str:

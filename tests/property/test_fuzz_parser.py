@@ -1,31 +1,18 @@
 """Fuzz the front end: any text either compiles or fails with a located ggc error — never a
-crash. Texts come from the grammar itself (hypothesis.extra.lark.from_lark), from grammatical
-texts with random damage, and from arbitrary characters."""
+crash. Texts come from the grammar itself (ggc.testing.gg_texts, on hypothesis.extra.lark.from_lark),
+from grammatical texts with random damage, and from arbitrary characters."""
 
 from __future__ import annotations
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.lark import from_lark
 
 from ggc.diagnostics import GgcError
 from ggc.dsl.parser import _parser, parse_text
 from ggc.pipeline import compile_text
+from ggc.testing import gg_texts
 
-NAMES = st.sampled_from(["a", "b", "c", "d", "hip", "leg", "n", "target", "part", "frr", "modules",
-                         "start", "N", "E", "S", "W", "Q", "x1", "_"])
-ENDS = st.tuples(NAMES, st.sampled_from(["", ".N", ".E", ".S", ".W", ".Q"])).map("".join)
-SIMPLE_CHAIN = st.lists(ENDS, min_size=2, max_size=5).flatmap(
-    lambda ends: st.sampled_from([" -- ", "--", " --\t"]).map(lambda sep: sep.join(ends)))
-EXPLICIT = {
-    "NAME": NAMES,
-    "INT": st.integers(0, 12).map(str),
-    "SIGNED_NUMBER": st.sampled_from(["0", "1", "6", "-2", "2.5", "1e3", "+4"]),
-    "COMMENT": st.just("# c"),
-    "SIMPLE_CHAIN": SIMPLE_CHAIN,
-    "_SEP": st.sampled_from(["\n", ";", "\n\n", "\n  # c\n", " ;\n"]),
-}
-GRAMMATICAL = from_lark(_parser(), explicit=EXPLICIT)
+GRAMMATICAL = gg_texts()
 
 
 def outcome(text: str) -> str:
@@ -68,8 +55,7 @@ def test_huge_range_is_refused_not_built() -> None:
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.one_of(GRAMMATICAL, from_lark(_parser(simple_chains=False), explicit={
-    k: v for k, v in EXPLICIT.items() if k != "SIMPLE_CHAIN"})))
+@given(st.one_of(GRAMMATICAL, gg_texts(_parser(simple_chains=False))))
 def test_one_token_chains_build_the_same_ast(text: str) -> None:
     """The SIMPLE_CHAIN fast path and the element-by-element rule agree on every text: the
     same AST (spans included) or the same error."""

@@ -12,25 +12,14 @@ from hypothesis import strategies as st
 
 from ggc.dsl.parser import parse_text
 from ggc.pipeline import compile_text
-from ggc.randtree import random_ports, random_tree, tree_to_gg
+from ggc.randtree import tree_to_gg
 from ggc.rules.check import check_rsgp
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 from ggc.rules.serial import from_json, to_json
+from ggc.testing import WrittenTree, target_trees
 from tests.conftest import ROOT
 
 SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
-
-
-@st.composite
-def written_trees(draw: st.DrawFn) -> tuple[str, list[tuple[str, str]]]:
-    n = draw(st.integers(2, 60))
-    max_degree = draw(st.integers(2, 4)) if n > 2 else 1
-    seed = draw(st.integers(0, 2**32 - 1))
-    _, edges = random_tree(n, seed, max_degree=max_degree, prefix=draw(st.sampled_from(["m", "x_", "Node"])))
-    ports = random_ports(edges, seed, share=draw(st.sampled_from([0.0, 0.5, 1.0])))
-    text = tree_to_gg("t", edges, ports, seed=draw(st.one_of(st.none(), st.integers(0, 10**6))),
-                      chains=draw(st.booleans()))
-    return text, edges
 
 
 class Replay:
@@ -75,9 +64,9 @@ class Replay:
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(written_trees())
-def test_rsgp_promises_on_random_trees(case: tuple[str, list[tuple[str, str]]]) -> None:
-    text, edges = case
+@given(target_trees())
+def test_rsgp_promises_on_random_trees(tree: WrittenTree) -> None:
+    text, edges = tree.text, tree.edges
     assert parse_text(text, "random.gg") == parse_text(text, "random.gg", simple_chains=False)
     rs = compile_text(text, "random.gg").ruleset
     doc = json.loads(to_json(rs, "random.gg"))
@@ -130,12 +119,11 @@ def test_rsgp_promises_on_random_trees(case: tuple[str, list[tuple[str, str]]]) 
 
 
 @settings(max_examples=60, deadline=None)
-@given(written_trees(), st.integers(0, 10**6))
-def test_the_way_a_tree_is_written_does_not_change_its_rules(case: tuple[str, list[tuple[str, str]]],
-                                                              seed: int) -> None:
+@given(target_trees(), st.integers(0, 10**6))
+def test_the_way_a_tree_is_written_does_not_change_its_rules(tree: WrittenTree, seed: int) -> None:
     """Two spellings of one tree (statement order, chains, separators) with the same module
     order compile to the same rules, up to provenance."""
-    _, edges = case
+    edges = list(tree.edges)
     plain = tree_to_gg("t", edges)
     shuffled = tree_to_gg("t", edges, seed=seed)
     a = compile_text(plain, "a.gg").ruleset
