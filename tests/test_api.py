@@ -1,10 +1,15 @@
-"""The Python API's front door: ``python -m ggc`` is the ggc command."""
+"""The Python API's front door: ``python -m ggc`` is the ggc command, and the examples in the
+public modules' docstrings run."""
 
 from __future__ import annotations
 
+import doctest
+import importlib
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 import ggc
 from tests.conftest import GRAMMARS, ROOT
@@ -24,3 +29,9 @@ def test_python_dash_m_ggc_is_the_ggc_command(tmp_path: Path) -> None:
     assert proc.returncode == 1 and "[file-not-found]" in proc.stderr and "Traceback" not in proc.stderr
     proc = _python_m_ggc()
     assert proc.returncode == 2 and proc.stderr.startswith("usage: ggc ")
+
+
+@pytest.mark.parametrize("module", ["ggc.nx"])
+def test_the_docstring_examples_run(module: str) -> None:
+    results = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
+    assert results.attempted > 0 and results.failed == 0
