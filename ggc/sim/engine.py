@@ -26,11 +26,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim import pykernel
+from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
-from ggc.sim.native import Kernel, load
-from ggc.sim.state import KernelState
 
 __all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", "engine_names",
            "ThesisEngine", "SSAEngine", "DEFAULT_MAX_TIME"]
@@ -211,10 +209,10 @@ def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: flo
     sent = received = 0
     while True:
         rc = advance(horizon if next_b is None else min(horizon, next_b))
-        if rc == pykernel.RC_BUFFER:
+        if rc == RC_BUFFER:
             st.thin_samples()
             continue
-        if rc == pykernel.RC_CHECK:
+        if rc == RC_CHECK:
             if _complete(st, model):
                 return True, sent, received
             continue

@@ -1,4 +1,5 @@
-"""Shared test helpers: rule sets, hand-written rule sets, and a state invariant checker."""
+"""Shared test helpers: rule sets, hand-written rule sets (and a strategy drawing them), and the
+kernel state's invariant checkers."""
 
 from __future__ import annotations
 
@@ -6,10 +7,11 @@ import functools
 from pathlib import Path
 
 import numpy as np
+from hypothesis import strategies as hst
 
 from ggc.pipeline import compile_source
 from ggc.rules.ir import Rule, RuleKind, RuleSet, Target
-from ggc.sim.state import KernelState
+from ggc.sim.kernel.state import GROUP, KernelState
 
 GRAMMARS = Path(__file__).resolve().parents[2] / "grammars"
 
@@ -102,4 +104,26 @@ def check_propensities(st: KernelState) -> None:
             c = float(st.edge_count[a * L + b])
         assert st.prop[r] == st.r_weight[r] * c
     for g in range(st.n_groups):
-        assert st.gsum[g] == sum(float(x) for x in st.prop[g * 8: min(g * 8 + 8, st.n_rules)])
+        assert st.gsum[g] == sum(float(x) for x in st.prop[g * GROUP: min(g * GROUP + GROUP, st.n_rules)])
+
+
+_LABELS = ("A", "B", "C", "D")
+
+
+@hst.composite
+def random_rulesets(draw: hst.DrawFn) -> tuple[RuleSet, int]:
+    """Hand-written rule sets with no RSGP structure (any kinds, labels, weights, reversals), and
+    a module count."""
+    k = draw(hst.integers(1, 7))
+    rules = []
+    for i in range(k):
+        kind = draw(hst.sampled_from(["construct", "destroy", "communicate"]))
+        lhs = (draw(hst.sampled_from(_LABELS)), draw(hst.sampled_from(_LABELS)))
+        rhs = (draw(hst.sampled_from(_LABELS)), draw(hst.sampled_from(_LABELS)))
+        w = draw(hst.sampled_from([0.5, 1, 2, 3.25, 6]))
+        rev = draw(hst.one_of(hst.none(), hst.integers(1, k))) if i > 0 else None
+        rules.append((kind, lhs, rhs, w, rev))
+    size = draw(hst.integers(2, 5))
+    edges = [(f"v{draw(hst.integers(0, j - 1))}", f"v{j}") for j in range(1, size)]
+    n = draw(hst.integers(2, 9))
+    return hand_ruleset(edges, rules), n

@@ -1,19 +1,15 @@
-"""Engines: determinism, the C and Python kernels agree, invariants, completion detection."""
+"""Engines: the registry, determinism, sampling, ASA with MPP 0, completion detection.
+(The two kernels against each other: tests/sim/kernel/test_parity.py.)"""
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
-from ggc.sim import ASAParams, Engine, SimParams, get_engine, pykernel
+from ggc.sim import ASAParams, Engine, SimParams, get_engine
 from ggc.sim.engine import engine_names, register_engine
+from ggc.sim.kernel import RC_BUFFER, RC_CHECK, KernelState, pykernel
 from ggc.sim.model import build_model, tree_canonical
-from ggc.sim.native import load
-from ggc.sim.state import KernelState, seed_rng
-from tests.sim.helpers import check_invariants, check_propensities, grammar, hand_ruleset
+from tests.sim.helpers import grammar, hand_ruleset
 
 
 def test_both_engines_registered_and_follow_the_protocol() -> None:
@@ -37,11 +33,6 @@ def test_registry_accepts_a_new_engine() -> None:
         get_engine("thesis").run(grammar("snake5"), 5, SimParams(), 3)
 
 
-def test_the_c_kernel_is_built_here() -> None:
-    # gcc is on every machine of this project's kind; the speed goals depend on it.
-    assert load() is not None
-
-
 @pytest.mark.parametrize("engine", ["thesis", "ssa"])
 def test_same_seed_same_result(engine: str) -> None:
     rs = grammar("hexapod")
@@ -51,22 +42,6 @@ def test_same_seed_same_result(engine: str) -> None:
     c = get_engine(engine).run(rs, 23, p, 12)
     assert a == b
     assert a != c
-
-
-CASES = [("snake5", 7, 3.0), ("hexapod", 26, 6.0), ("star", 11, 2.0), ("deeptree", 17, 4.0)]
-
-
-@pytest.mark.parametrize("engine", ["thesis", "ssa"])
-@pytest.mark.parametrize("name,n,frr", CASES)
-def test_c_and_python_kernels_agree(engine: str, name: str, n: int, frr: float) -> None:
-    rs = grammar(name, frr)
-    limit = 1500.0 if engine == "thesis" else 6.0
-    for asa in (None, ASAParams(msi=limit / 7, mpp=0.7, psplit=0.5)):
-        for seed in (1, 2):
-            p = SimParams(max_time=limit, asa=asa, sample_cap=16)
-            fast = get_engine(engine).run(rs, n, p, seed)
-            slow = get_engine(engine).run(rs, n, dataclasses.replace(p, python_kernel=True), seed)
-            assert fast == slow
 
 
 @pytest.mark.parametrize("engine", ["thesis", "ssa"])
@@ -122,9 +97,9 @@ def test_completion_is_isomorphism_not_size() -> None:
     checks = 0
     while state.t < 4 * 300:
         rc = pykernel.thesis_run(state, 4 * 300)
-        if rc == pykernel.RC_BUFFER:
+        if rc == RC_BUFFER:
             state.thin_samples()
-        elif rc == pykernel.RC_CHECK:
+        elif rc == RC_CHECK:
             checks += 1
             members, edges = state.component_members(int(state.check_comp))
             assert len(members) == 4 and tree_canonical(members, edges) != model.target_canonical
@@ -156,102 +131,7 @@ def test_each_side_counts_in_the_rule_tables() -> None:
     assert m.cand_total[free] == pytest.approx(sum(6.0 for _ in sides))
 
 
-def test_rng_matches_reference_values() -> None:
-    # splitmix64(0) first output, the published reference value.
-    assert seed_rng(0)[0] == 0xE220A8397B1DCDAF
-    r = [1, 2, 3, 4]
-    assert pykernel.next_u64(r) == 11520  # xoshiro256** reference: rotl(2*5, 7) * 9
-
-
 @pytest.mark.parametrize("engine", ["thesis", "ssa"])
 def test_bad_module_count_is_rejected(engine: str) -> None:
     with pytest.raises(ValueError):
         get_engine(engine).run(grammar("snake5"), 1, SimParams(), 0)
-
-
-@settings(max_examples=25, deadline=None)
-@given(name=st.sampled_from(["snake5", "star", "hexapod", "comb"]), extra=st.integers(0, 6),
-       seed=st.integers(0, 2**40), steps=st.integers(1, 4000), ssa=st.booleans(),
-       decompose=st.booleans())
-def test_kernel_bookkeeping_invariants(name: str, extra: int, seed: int, steps: int, ssa: bool,
-                                       decompose: bool) -> None:
-    rs = grammar(name, 3.0)
-    model = build_model(rs)
-    n = rs.target.size + extra
-    kernel = load()
-    assert kernel is not None
-    for k in (kernel, None):
-        state = KernelState(model, n, seed, 64)
-        state.sample_dt = 0.01
-        done = 0
-        while done < 6:
-            if ssa:
-                rc = k.ssa_run(state, 1e9, state.t + steps) if k else pykernel.ssa_run(state, 1e9, state.t + steps)
-            else:
-                rc = k.thesis_run(state, state.t + steps) if k else pykernel.thesis_run(state, state.t + steps)
-            if rc == pykernel.RC_BUFFER:
-                state.thin_samples()
-                continue
-            check_invariants(state)
-            check_propensities(state)
-            done += 1
-            if decompose:  # mark every seeded structure as decomposing, as a broadcast would
-                for c in range(n):
-                    if state.cseed[c]:
-                        state.cdecomp[c] = 1
-
-
-_LABELS = ("A", "B", "C", "D")
-
-
-@st.composite
-def random_rulesets(draw: st.DrawFn) -> tuple[object, int]:
-    """Hand-written rule sets with no RSGP structure: any kinds, labels, weights, reversals."""
-    k = draw(st.integers(1, 7))
-    rules = []
-    for i in range(k):
-        kind = draw(st.sampled_from(["construct", "destroy", "communicate"]))
-        lhs = (draw(st.sampled_from(_LABELS)), draw(st.sampled_from(_LABELS)))
-        rhs = (draw(st.sampled_from(_LABELS)), draw(st.sampled_from(_LABELS)))
-        w = draw(st.sampled_from([0.5, 1, 2, 3.25, 6]))
-        rev = draw(st.one_of(st.none(), st.integers(1, k))) if i > 0 else None
-        rules.append((kind, lhs, rhs, w, rev))
-    size = draw(st.integers(2, 5))
-    edges = [(f"v{draw(st.integers(0, j - 1))}", f"v{j}") for j in range(1, size)]
-    n = draw(st.integers(2, 9))
-    return hand_ruleset(edges, rules), n
-
-
-@settings(max_examples=60, deadline=None)
-@given(case=random_rulesets(), seed=st.integers(0, 2**32), ssa=st.booleans(),
-       asa=st.one_of(st.none(), st.tuples(st.sampled_from([0.5, 3.0]), st.sampled_from([0.0, 0.5, 1.0]),
-                                          st.sampled_from([0.0, 0.5, 1.0]))))
-def test_hand_written_rule_sets_run_identically_in_both_kernels(case: tuple[object, int], seed: int, ssa: bool,
-                                                               asa: tuple[float, float, float] | None) -> None:
-    rs, n = case
-    engine = get_engine("ssa" if ssa else "thesis")
-    p = SimParams(max_time=3.0 if ssa else 60.0, sample_cap=8,
-                  asa=ASAParams(*asa) if asa is not None else None)
-    fast = engine.run(rs, n, p, seed)  # type: ignore[arg-type]
-    slow = engine.run(rs, n, dataclasses.replace(p, python_kernel=True), seed)  # type: ignore[arg-type]
-    assert fast == slow
-    assert fast.completed == (fast.time is not None)
-
-
-@settings(max_examples=30, deadline=None)
-@given(case=random_rulesets(), seed=st.integers(0, 2**32), ssa=st.booleans())
-def test_hand_written_rule_sets_keep_the_bookkeeping(case: tuple[object, int], seed: int, ssa: bool) -> None:
-    rs, n = case
-    model = build_model(rs)  # type: ignore[arg-type]
-    state = KernelState(model, n, seed, 16)
-    state.sample_dt = 0.05
-    kernel = load()
-    assert kernel is not None
-    for _ in range(8):
-        rc = kernel.ssa_run(state, 1e9, state.t + 50) if ssa else kernel.thesis_run(state, state.t + 50)
-        if rc == pykernel.RC_BUFFER:
-            state.thin_samples()
-            continue
-        check_invariants(state)
-        if ssa:
-            check_propensities(state)

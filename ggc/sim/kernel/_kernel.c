@@ -1,10 +1,11 @@
 /* ggc simulation kernels: the thesis scheduler (SEMANTICS.md §4) and a network-free Gillespie
  * SSA, both with the ASA restriction on decomposing structures (§5).
  *
- * Built at first use by ggc/sim/native.py with the system C compiler and loaded with ctypes.
- * ggc/sim/pykernel.py is a line-by-line transcription in Python: both must give identical
- * results for the same seed, so every random draw, every floating-point operation and every
- * loop order below has its twin there. Compile with -ffp-contract=off (no fused multiply-add).
+ * Built at first use by ggc/sim/kernel/native.py with the system C compiler and loaded with
+ * ctypes. ggc/sim/kernel/pykernel.py is a line-by-line transcription in Python: both must give
+ * identical results for the same seed, so every random draw, every floating-point operation and
+ * every loop order below has its twin there. Compile with -ffp-contract=off (no fused
+ * multiply-add).
  *
  * The kernels run until a stop point (attempt/time limit, next broadcast), a completion
  * candidate (a component whose size equals the target's: Python decides isomorphism), or a
