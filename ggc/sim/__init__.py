@@ -10,7 +10,7 @@ from __future__ import annotations
 from ggc._lazy import lazy_getattr
 
 _EXPORTS = {
-    "ASAParams": "ggc.sim.engine",
+    "ASAParams": "ggc.sim.asa",
     "Engine": "ggc.sim.engine",
     "SimParams": "ggc.sim.engine",
     "engine_names": "ggc.sim.engine",

@@ -11,8 +11,8 @@ gives the same result. Two engines are built in:
     rule's weight as rate constant (mass action), simulated network-free with Gillespie's direct
     method. Time is in the rate constants' time units.
 
-Both apply ASA (§5) when ``params.asa`` is set. Another engine (issue 5's 2D kinematic one)
-plugs in with :func:`register_engine`.
+Both apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. Another engine (issue 5's 2D
+kinematic one) plugs in with :func:`register_engine`.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ggc.rules.ir import RuleKind, RuleSet
+from ggc.sim.asa import ASAParams, broadcast
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
@@ -35,26 +36,6 @@ __all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", 
 
 #: Default time limits: frames for ``thesis``, time units for ``ssa``.
 DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0}
-
-
-@dataclass(frozen=True, slots=True)
-class ASAParams:
-    """Accelerated Self-Assembly (SEMANTICS.md §5).
-
-    ``msi``: message sending interval (frames, or time units for ``ssa``); ``mpp``: message
-    propagation probability; ``psplit``: probability that a receiver of equal size decomposes.
-    """
-
-    msi: float = 50.0
-    mpp: float = 1.0
-    psplit: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not (self.msi > 0 and math.isfinite(self.msi)):
-            raise ValueError(f"MSI must be a positive number, not {self.msi}")
-        for name, p in (("MPP", self.mpp), ("Psplit", self.psplit)):
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"{name} is a probability in [0, 1], not {p}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,35 +122,6 @@ def _complete(st: KernelState, model: SimModel) -> bool:
     return False
 
 
-def _broadcast(st: KernelState, asa: ASAParams) -> tuple[int, int]:
-    """Every live seed broadcasts its size; returns (messages sent, messages received).
-
-    Sizes are those at the broadcast instant. Draws happen only for probabilities strictly
-    between 0 and 1, so that MPP = 0 leaves the trajectory exactly that of plain RSGP.
-    """
-    n = st.n
-    seeds = [c for c in range(n) if st.cseed[c] and st.csize[c] >= 2]
-    sizes = {c: int(st.csize[c]) for c in seeds}
-    sent = received = 0
-    decompose: set[int] = set()
-    for s in seeds:
-        sent += 1
-        for r in seeds:
-            if r == s:
-                continue
-            if asa.mpp < 1.0 and not (asa.mpp > 0.0 and st.next_double() < asa.mpp):
-                continue
-            received += 1
-            if sizes[s] > sizes[r]:
-                decompose.add(r)
-            elif sizes[s] == sizes[r]:
-                if asa.psplit >= 1.0 or (asa.psplit > 0.0 and st.next_double() < asa.psplit):
-                    decompose.add(r)
-    for r in decompose:
-        st.cdecomp[r] = 1
-    return sent, received
-
-
 def _kinds(model: SimModel, st: KernelState) -> dict[str, int]:
     out = {k.value: 0 for k in RuleKind}
     out["forward"] = 0
@@ -219,7 +171,7 @@ def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: flo
         if finished():
             return False, sent, received
         assert asa is not None
-        s_, r_ = _broadcast(st, asa)
+        s_, r_ = broadcast(st, asa)
         sent += s_
         received += r_
         k += 1

@@ -36,7 +36,7 @@ class SeedBroadcasts:
     def broadcast(self) -> None:
         """Every live seed broadcasts its size (ggc.sim.engine's ASA decisions, §5); receivers
         told to decompose that are neither complete nor decomposing start to."""
-        from ggc.sim.engine import _broadcast
+        from ggc.sim.asa import broadcast as _broadcast
 
         structures = self.assembly.structures
         sids = sorted(structures)
