@@ -1,18 +1,24 @@
-"""Simulation engines behind one small interface, and a registry by name.
+"""Simulation engines behind one small interface, and the table of engines by name.
 
 An :class:`Engine` runs one seeded trial of a rule set with ``n_modules`` modules and returns
 a :class:`~ggc.sim.metrics.TrialResult`; the same (rule set, n_modules, params, seed) always
-gives the same result. Two engines are built in:
+gives the same result. The engines ggc ships:
 
 ``thesis``
-    The scheduler of the thesis's Chapter 3 (SEMANTICS.md §4): attempts, a frame is N attempts.
+    The scheduler of the thesis's Chapter 3 (docs/semantics.md §4.1): attempts, a frame is N
+    attempts.
 ``ssa``
     The continuous-time Markov chain in which every matching module pair fires a rule at the
     rule's weight as rate constant (mass action), simulated network-free with Gillespie's direct
     method. Time is in the rate constants' time units.
+``kinematic``, ``kinematic-ps``
+    2D robots in an arena (:mod:`ggc.sim.kinematic`), with ggc's protocol or the thesis's
+    Player/Stage one; time in seconds.
 
-Both apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. Another engine (issue 5's 2D
-kinematic one) plugs in with :func:`register_engine`.
+All apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. The first two run on the kernels
+of :mod:`ggc.sim.kernel` and are defined here. Every engine is listed in one table, from which
+:func:`get_engine` builds it (importing the kinematic engine only when it is asked for);
+:func:`register_engine` adds one.
 """
 
 from __future__ import annotations
@@ -28,14 +34,17 @@ import numpy as np
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.asa import ASAParams, broadcast
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
+from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, PLAYER_STAGE
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
 
 __all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", "engine_names",
            "ThesisEngine", "SSAEngine", "DEFAULT_MAX_TIME"]
 
-#: Default time limits: frames for ``thesis``, time units for ``ssa``.
-DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0}
+#: Default time limits: frames for ``thesis``, time units for ``ssa``, seconds for the
+#: kinematic engines.
+DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0,
+                    "kinematic": DEFAULT_MAX_SECONDS, "kinematic-ps": DEFAULT_MAX_SECONDS}
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,7 +70,7 @@ class Engine(Protocol):
     """A seeded, reproducible simulator of one rule set."""
 
     name: str
-    #: What ``TrialResult.time`` counts: "frames" or "time units".
+    #: What ``TrialResult.time`` counts: "frames", "time units" or "seconds".
     time_unit: str
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
@@ -69,37 +78,20 @@ class Engine(Protocol):
         ...
 
 
-_REGISTRY: dict[str, Callable[[], Engine]] = {}
-
-
 def register_engine(name: str, factory: Callable[[], Engine]) -> None:
-    """Make an engine available by name (``ggc simulate --engine NAME``)."""
-    _REGISTRY[name] = factory
-
-
-#: Engines that live in their own packages and register themselves when imported.
-_BUILTIN_PACKAGES = ("ggc.sim.kinematic",)
-
-
-def _load_builtins() -> None:
-    # Imported on demand, in every process that asks (worker processes started by "spawn"
-    # know only what they import themselves).
-    import importlib
-
-    for name in _BUILTIN_PACKAGES:
-        importlib.import_module(name)
+    """Make an engine available by name (``ggc simulate --engine NAME``) in this process (and in
+    worker processes it forks; spawned ones know only the built-in engines)."""
+    _ENGINES[name] = factory
 
 
 def get_engine(name: str) -> Engine:
-    """The engine registered as ``name`` (KeyError if there is none)."""
-    if name not in _REGISTRY:
-        _load_builtins()
-    return _REGISTRY[name]()
+    """A new instance of the engine named ``name`` (KeyError if there is none)."""
+    return _ENGINES[name]()
 
 
 def engine_names() -> tuple[str, ...]:
-    _load_builtins()
-    return tuple(sorted(_REGISTRY))
+    """The names of every engine, sorted."""
+    return tuple(sorted(_ENGINES))
 
 
 @functools.lru_cache(maxsize=16)
@@ -179,7 +171,7 @@ def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: flo
 
 
 class ThesisEngine:
-    """The thesis's well-mixed scheduler (SEMANTICS.md §4); time in frames."""
+    """The thesis's well-mixed scheduler (docs/semantics.md §4.1); time in frames."""
 
     name = "thesis"
     time_unit = "frames"
@@ -243,5 +235,24 @@ class SSAEngine:
             messages_received=received, series=_series(st, end))
 
 
-register_engine("thesis", ThesisEngine)
-register_engine("ssa", SSAEngine)
+def _kinematic() -> Engine:
+    # Imported here, not above: the kinematic engine loads scipy, and most runs do not use it.
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine()
+
+
+def _kinematic_ps() -> Engine:
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine(PLAYER_STAGE, name="kinematic-ps")
+
+
+#: Every engine by name (name → factory): the built-in ones, and those added by
+#: :func:`register_engine`.
+_ENGINES: dict[str, Callable[[], Engine]] = {
+    "thesis": ThesisEngine,
+    "ssa": SSAEngine,
+    "kinematic": _kinematic,
+    "kinematic-ps": _kinematic_ps,
+}

@@ -1,26 +1,50 @@
-"""Engines: the registry, determinism, sampling, ASA with MPP 0, completion detection.
+"""Engines: the table of engines, determinism, sampling, ASA with MPP 0, completion detection.
 (The two kernels against each other: tests/sim/kernel/test_parity.py.)"""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
+import ggc.sim.engine
 from ggc.sim import ASAParams, Engine, SimParams, get_engine
-from ggc.sim.engine import engine_names, register_engine
+from ggc.sim.engine import DEFAULT_MAX_TIME, engine_names, register_engine
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, KernelState, pykernel
 from ggc.sim.model import build_model, tree_canonical
 from tests.sim.helpers import grammar, hand_ruleset
 
-
-def test_both_engines_registered_and_follow_the_protocol() -> None:
-    assert {"thesis", "ssa"} <= set(engine_names())
-    for name in ("thesis", "ssa"):
-        e = get_engine(name)
-        assert isinstance(e, Engine)
-        assert e.name == name
+ENGINES = ["kinematic", "kinematic-ps", "ssa", "thesis"]
 
 
-def test_registry_accepts_a_new_engine() -> None:
+@pytest.mark.parametrize("name", ENGINES)
+def test_every_engine_is_in_the_table_and_follows_the_protocol(name: str) -> None:
+    assert list(engine_names()) == ENGINES
+    e = get_engine(name)
+    assert isinstance(e, Engine)
+    assert e.name == name
+    assert DEFAULT_MAX_TIME[name] > 0
+
+
+def test_the_table_needs_no_import_and_importing_an_engine_registers_nothing() -> None:
+    # A fresh interpreter (the test process has imported everything already). The limits are
+    # read before anything asks for an engine, so a registration on import would show.
+    code = (
+        "import sys\n"
+        "from ggc.sim.engine import DEFAULT_MAX_TIME, engine_names\n"
+        "limits = dict(DEFAULT_MAX_TIME)\n"
+        "names = engine_names()\n"
+        "assert 'ggc.sim.kinematic.engine' not in sys.modules\n"
+        "import ggc.sim.kinematic.engine\n"
+        "assert engine_names() == names and DEFAULT_MAX_TIME == limits\n"
+        "print(' '.join(names))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ENGINES
+
+
+def test_register_engine_adds_an_engine(monkeypatch: pytest.MonkeyPatch) -> None:
     class Fake:
         name = "fake"
         time_unit = "ticks"
@@ -28,9 +52,17 @@ def test_registry_accepts_a_new_engine() -> None:
         def run(self, ruleset, n_modules, params, seed):  # type: ignore[no-untyped-def]
             return get_engine("thesis").run(ruleset, n_modules, params, seed)
 
+    # A copy of the table for this test, so that the fake engine does not outlive it.
+    monkeypatch.setattr(ggc.sim.engine, "_ENGINES", dict(ggc.sim.engine._ENGINES))
     register_engine("fake", Fake)
+    assert "fake" in engine_names()
     assert get_engine("fake").run(grammar("snake5"), 5, SimParams(), 3) == \
         get_engine("thesis").run(grammar("snake5"), 5, SimParams(), 3)
+
+
+def test_an_unknown_engine_is_a_key_error() -> None:
+    with pytest.raises(KeyError):
+        get_engine("fake")
 
 
 @pytest.mark.parametrize("engine", ["thesis", "ssa"])
