@@ -1,6 +1,8 @@
 """The thesis's Matlab experiments (Chapter 5, Figs. 5.2-5.7) on the 23-module hexapod, one
-function per figure. Each writes ``figN.png`` and its data (``.json`` ggc-sim/1 for runs,
-``.csv`` tidy rows for sweeps) into an output folder, and returns a one-paragraph summary.
+function per figure, and :data:`EXPERIMENTS`, the table of every experiment ``ggc experiment``
+runs (these and the kinematic engine's, :mod:`ggc.sim.kinematic.experiments`). Each writes
+``figN.png`` and its data (``.json`` ggc-sim/1 for runs, ``.csv`` tidy rows for sweeps) into an
+output folder, and returns a one-paragraph summary.
 
 All use the ``thesis`` engine (the Matlab scheduler) with N = 23 modules, as in the thesis.
 The FRR for the ASA figures is not stated in the thesis; we use 6, its Fig. 5.2 value.
@@ -16,6 +18,7 @@ from pathlib import Path
 from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
+from ggc.sim.kinematic import experiments as kinematic
 from ggc.sim.metrics import summarize
 from ggc.sim.plots import plot_histogram, plot_progress, plot_seeds, plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
@@ -151,4 +154,13 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     Experiment("fig5.5-ssa", "the same sweep with the CTMC engine (MSI in time units)", fig55_ssa),
     Experiment("fig5.6", "MSI 50: most completions in 1000-1750 frames", fig56),
     Experiment("fig5.7", "MSI 500: most completions in 4000-5500 frames", fig57),
+    Experiment("ps5.8", "Player/Stage Fig. 5.8: low MSI assembles the snake faster than high MSI",
+               kinematic.fig58),
+    Experiment("ps5.9", "Player/Stage Fig. 5.9: MSI 60 keeps seeds in check; with 180 they grow to ~3",
+               kinematic.fig59),
+    Experiment("ps5.10", "Player/Stage Fig. 5.10: parallel structures with MSI 180 s", kinematic.fig510),
+    Experiment("kin-hexapod23", "kinematic: the 23-module hexapod with 23 modules (ASA MSI 60 s)",
+               kinematic.hexapod23),
+    Experiment("kin-hexapod115", "kinematic: a hexapod among 115 modules (5 hexapods' worth)",
+               kinematic.hexapod115),
 )}

@@ -1,6 +1,7 @@
 """The thesis's Player/Stage experiments (section 5.1.2.2, Figs. 5.8-5.10) with the kinematic
-engine, and the hexapod runs Player/Stage could not do. Registered into
-``ggc.sim.experiments.EXPERIMENTS`` so that ``ggc experiment NAME`` runs them.
+engine, and the hexapod runs Player/Stage could not do, one function per figure.
+``ggc.sim.experiments.EXPERIMENTS`` lists them with their claims, so ``ggc experiment NAME``
+runs them.
 
 The scenario: the 5-module snake, 8 robots, ASA with MSI 60 s vs 180 s (Psplit varied), under
 the thesis's Player/Stage protocol (the ``kinematic-ps`` engine, params.PLAYER_STAGE): a
@@ -12,19 +13,22 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
-from ggc.sim.experiments import EXPERIMENTS, Experiment, ExperimentOptions
 from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
 from ggc.sim.metrics import summarize
 from ggc.sim.plots import _pyplot, _save, plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
 
-__all__ = ["PLAYER_STAGE", "snake5", "register"]
+if TYPE_CHECKING:  # ggc.sim.experiments imports this module to list its experiments
+    from ggc.sim.experiments import ExperimentOptions
+
+__all__ = ["snake5", "fig58", "fig59", "fig510", "hexapod23", "hexapod115"]
 
 N_ROBOTS = 8
 UNIT = "seconds"
@@ -127,7 +131,6 @@ def fig510(_: RuleSet, o: ExperimentOptions) -> str:
     return f"ps5.10: seed {seed}: {count} structures at once at t = {rec.times[k]:.0f} s (MSI 180); trial {outcome}"
 
 
-
 def _hexapod(o: ExperimentOptions, name: str, n: int, default_trials: int) -> str:
     rs = _grammar("hexapod")
     spec = RunSpec(rs, "kinematic", n, SimParams(max_time=o.max_time or 7200.0, asa=ASAParams(msi=60.0)),
@@ -147,20 +150,3 @@ def hexapod23(_: RuleSet, o: ExperimentOptions) -> str:
 
 def hexapod115(_: RuleSet, o: ExperimentOptions) -> str:
     return _hexapod(o, "kin-hexapod115", 115, 2)
-
-
-PLAYER_STAGE: tuple[Experiment, ...] = (
-    Experiment("ps5.8", "Player/Stage Fig. 5.8: low MSI assembles the snake faster than high MSI", fig58),
-    Experiment("ps5.9", "Player/Stage Fig. 5.9: MSI 60 keeps seeds in check; with 180 they grow to ~3", fig59),
-    Experiment("ps5.10", "Player/Stage Fig. 5.10: parallel structures with MSI 180 s", fig510),
-    Experiment("kin-hexapod23", "kinematic: the 23-module hexapod with 23 modules (ASA MSI 60 s)", hexapod23),
-    Experiment("kin-hexapod115", "kinematic: a hexapod among 115 modules (5 hexapods' worth)", hexapod115),
-)
-
-
-def register() -> None:
-    for e in PLAYER_STAGE:
-        EXPERIMENTS.setdefault(e.name, e)
-
-
-register()
