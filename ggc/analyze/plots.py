@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ggc.sim.plots import _pyplot, _save
+from ggc.plotting import pyplot as _pyplot
+from ggc.plotting import save_figure as _save
 
 __all__ = ["plot_curve", "plot_frr"]
 

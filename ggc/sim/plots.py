@@ -11,26 +11,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from ggc.plotting import pyplot, save_figure
 from ggc.sim.metrics import TrialResult
 
 __all__ = ["plot_progress", "plot_seeds", "plot_histogram", "plot_sweep", "plot_run"]
-
-_META = {"Software": None}
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    plt.rcParams["svg.hashsalt"] = "ggc"
-    return plt
-
-
-def _save(fig: Any, path: str) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=90, metadata=_META)
 
 
 def _progress_axes(ax: Any, trials: Sequence[TrialResult], target_size: int, unit: str) -> None:
@@ -46,17 +30,17 @@ def _progress_axes(ax: Any, trials: Sequence[TrialResult], target_size: int, uni
 def plot_progress(path: str, trials: Sequence[TrialResult], target_size: int, unit: str,
                   title: str = "Assembly progress") -> None:
     """Fig. 5.2: the largest structure, in % of the target, over time (first trial in colour)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.6))
     _progress_axes(ax, trials, target_size, unit)
     ax.set_title(title)
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
 def plot_seeds(path: str, trials: Sequence[TrialResult], unit: str, title: str = "Seeds") -> None:
     """Fig. 5.4: the number of live seeds (growing structures) over time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for i, r in enumerate(trials):
         ax.plot(r.series.time, r.series.seeds, drawstyle="steps-post",
@@ -65,14 +49,14 @@ def plot_seeds(path: str, trials: Sequence[TrialResult], unit: str, title: str =
     ax.set_ylabel("number of seeds")
     ax.yaxis.get_major_locator().set_params(integer=True)
     ax.set_title(title)
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
 def plot_histogram(path: str, trials: Sequence[TrialResult], unit: str, title: str = "Completion times",
                    bins: int = 20) -> None:
     """Figs. 5.6/5.7: histogram of completion times of the completed trials."""
-    plt = _pyplot()
+    plt = pyplot()
     times = [r.time for r in trials if r.time is not None]
     fig, ax = plt.subplots(figsize=(7, 3.6))
     if times:
@@ -82,7 +66,7 @@ def plot_histogram(path: str, trials: Sequence[TrialResult], unit: str, title: s
     ax.yaxis.get_major_locator().set_params(integer=True)
     done = len(times)
     ax.set_title(f"{title} ({done}/{len(trials)} completed)")
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -90,7 +74,7 @@ def plot_sweep(path: str, rows: Sequence[dict[str, Any]], x: str, group: str | N
                title: str = "Sweep", logy: bool = False) -> None:
     """Figs. 5.3/5.5: mean completion time ± standard deviation against ``x``, one line per
     value of ``group``. ``rows`` are summary rows (``x``, ``group``, mean, std, yield)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     groups: dict[Any, list[dict[str, Any]]] = {}
     for r in rows:
@@ -117,13 +101,13 @@ def plot_sweep(path: str, rows: Sequence[dict[str, Any]], x: str, group: str | N
     ax.set_title(title)
     if group:
         ax.legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
 def plot_run(path: str, trials: Sequence[TrialResult], target_size: int, unit: str, title: str) -> None:
     """The ``ggc simulate --plot`` figure: progress, seeds and the completion-time histogram."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7, 8.5))
     _progress_axes(axes[0], trials, target_size, unit)
     axes[0].set_title(title)
@@ -139,5 +123,5 @@ def plot_run(path: str, trials: Sequence[TrialResult], target_size: int, unit: s
     axes[2].set_xlabel(f"completion time ({unit})")
     axes[2].set_ylabel("trials")
     axes[2].set_title(f"{len(times)}/{len(trials)} completed")
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)

@@ -17,11 +17,12 @@ from typing import TYPE_CHECKING
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.output import write_output
+from ggc.plotting import pyplot, save_figure
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
 from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
 from ggc.sim.metrics import summarize
-from ggc.sim.plots import _pyplot, _save, plot_sweep
+from ggc.sim.plots import plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
 
@@ -80,7 +81,7 @@ def fig58(_: RuleSet, o: ExperimentOptions) -> str:
 def fig59(_: RuleSet, o: ExperimentOptions) -> str:
     """Seeds over time, MSI 60 (left) and 180 (right)."""
     rs = snake5()
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
     lines = ["ps5.9:"]
     for ax, msi in zip(axes, (60.0, 180.0)):
@@ -102,7 +103,7 @@ def fig59(_: RuleSet, o: ExperimentOptions) -> str:
     axes[0].set_ylabel("number of seeds")
     axes[0].yaxis.get_major_locator().set_params(integer=True)
     fig.suptitle("Fig. 5.9 (kinematic): seeds over time, snake5, 8 robots")
-    _save(fig, _path(o, "ps5.9.png"))
+    save_figure(fig, _path(o, "ps5.9.png"))
     plt.close(fig)
     return "\n".join(lines)
 
@@ -122,10 +123,10 @@ def fig510(_: RuleSet, o: ExperimentOptions) -> str:
             best = (counts[k], seed, k, rec, res)
     assert best is not None
     count, seed, k, rec, res = best
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5.3))
     draw_frame(ax, rec, k)
-    _save(fig, _path(o, "ps5.10.png"))
+    save_figure(fig, _path(o, "ps5.10.png"))
     plt.close(fig)
     outcome = f"completed at {res.time:g} s" if res.time is not None else "not completed"
     return f"ps5.10: seed {seed}: {count} structures at once at t = {rec.times[k]:.0f} s (MSI 180); trial {outcome}"
