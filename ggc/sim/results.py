@@ -21,7 +21,8 @@ from ggc.rules.ir import RuleSet
 from ggc.sim.engine import DEFAULT_MAX_TIME, SimParams, get_engine
 from ggc.sim.metrics import Summary, TrialResult, summarize
 
-__all__ = ["FORMAT", "RunSpec", "run_trials", "results_document", "dump_results", "load_results"]
+__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "results_document", "dump_results",
+           "load_results", "ProgressBar"]
 
 FORMAT = "ggc-sim/1"
 
@@ -45,21 +46,33 @@ class RunSpec:
         return DEFAULT_MAX_TIME.get(self.engine)
 
 
-def _one(args: tuple[RuleSet, str, int, SimParams, int]) -> TrialResult:
-    rs, engine, n, params, seed = args
-    return get_engine(engine).run(rs, n, params, seed)
+@dataclass(frozen=True, slots=True)
+class Trial:
+    """One seeded trial of an engine: the unit of work sent to worker processes."""
+
+    ruleset: RuleSet
+    engine: str
+    n_modules: int
+    params: SimParams
+    seed: int
+
+
+def run_trial(trial: Trial) -> TrialResult:
+    """The result of ``trial``, a pure function of it. (A module-level function, so that worker
+    processes and Dask can unpickle it.)"""
+    return get_engine(trial.engine).run(trial.ruleset, trial.n_modules, trial.params, trial.seed)
 
 
 def run_trials(spec: RunSpec, jobs: int = 1,
                progress: Callable[[int, int], None] | None = None) -> list[TrialResult]:
     """The trials of ``spec`` in seed order; ``jobs`` > 1 runs them in worker processes
     (the results do not depend on ``jobs``)."""
-    work = [(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i)
+    work = [Trial(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i)
             for i in range(spec.trials)]
     out: list[TrialResult] = []
     if jobs <= 1 or spec.trials <= 1:
         for i, w in enumerate(work):
-            out.append(_one(w))
+            out.append(run_trial(w))
             if progress is not None:
                 progress(i + 1, spec.trials)
         return out
@@ -67,7 +80,7 @@ def run_trials(spec: RunSpec, jobs: int = 1,
 
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        for i, r in enumerate(pool.map(_one, work, chunksize=1)):
+        for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
             out.append(r)
             if progress is not None:
                 progress(i + 1, spec.trials)

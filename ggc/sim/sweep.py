@@ -20,7 +20,7 @@ from typing import Any
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams, SimParams
 from ggc.sim.metrics import TrialResult, summarize
-from ggc.sim.results import _one
+from ggc.sim.results import Trial, run_trial
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS"]
 
@@ -71,7 +71,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
         prs = rs.reweighed(p["frr"])
         params = _params(p, max_time)
         for i in range(trials):
-            work.append((prs, engine, int(p["modules"]), params, seed + i))
+            work.append(Trial(prs, engine, int(p["modules"]), params, seed + i))
     total = len(work)
     results: list[TrialResult] = []
     if dask is not None:
@@ -79,14 +79,14 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
 
         client_cls: Any = distributed.Client  # untyped package
         with client_cls(dask, set_as_default=False) as client:
-            futures = client.map(_one, work, pure=False)
+            futures = client.map(run_trial, work, pure=False)
             for i, r in enumerate(client.gather(futures)):
                 results.append(r)
                 if progress is not None:
                     progress(i + 1, total)
     elif jobs <= 1:
         for i, w in enumerate(work):
-            results.append(_one(w))
+            results.append(run_trial(w))
             if progress is not None:
                 progress(i + 1, total)
     else:
@@ -94,7 +94,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
 
         ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            for i, r in enumerate(pool.map(_one, work, chunksize=1)):
+            for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
                 results.append(r)
                 if progress is not None:
                     progress(i + 1, total)
