@@ -31,12 +31,6 @@ class Series:
         return {"time": list(self.time), "largest": list(self.largest), "seeds": list(self.seeds),
                 "histogram": [[list(p) for p in h] for h in self.histogram]}
 
-    @staticmethod
-    def from_json(d: dict[str, Any]) -> Series:
-        return Series(tuple(float(x) for x in d["time"]), tuple(int(x) for x in d["largest"]),
-                      tuple(int(x) for x in d["seeds"]),
-                      tuple(tuple((int(a), int(b)) for a, b in h) for h in d["histogram"]))
-
 
 @dataclass(frozen=True, slots=True)
 class TrialResult:
@@ -62,14 +56,6 @@ class TrialResult:
         if with_series:
             d["series"] = self.series.to_json()
         return d
-
-    @staticmethod
-    def from_json(d: dict[str, Any]) -> TrialResult:
-        series = Series.from_json(d["series"]) if "series" in d else Series((), (), (), ())
-        return TrialResult(int(d["seed"]), bool(d["completed"]),
-                           None if d["time"] is None else float(d["time"]), float(d["end_time"]),
-                           int(d["steps"]), {str(k): int(v) for k, v in d["applications"].items()},
-                           int(d["messages"]["sent"]), int(d["messages"]["received"]), series)
 
 
 @dataclass(frozen=True, slots=True)

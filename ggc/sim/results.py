@@ -8,7 +8,6 @@ the same command gives a byte-identical file.
 from __future__ import annotations
 
 import json
-import os
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -19,7 +18,7 @@ from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import DEFAULT_MAX_TIME, SimParams, get_engine
-from ggc.sim.metrics import Summary, TrialResult, summarize
+from ggc.sim.metrics import TrialResult, summarize
 
 __all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "results_document", "dump_results",
            "load_results", "ProgressBar"]
@@ -157,15 +156,3 @@ def load_results(path: str) -> dict[str, Any]:
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", "bad-format", path=path))
     return doc
-
-
-def trial_results(doc: dict[str, Any]) -> list[TrialResult]:
-    return [TrialResult.from_json(t) for t in doc["trials"]]
-
-
-def summary_of(doc: dict[str, Any]) -> Summary:
-    return summarize(trial_results(doc))
-
-
-def default_jobs() -> int:
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))

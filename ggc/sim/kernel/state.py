@@ -9,8 +9,6 @@ free list, so at most ``n`` are ever in use.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ggc.sim.kernel.rng import next_double, seed_rng
@@ -151,7 +149,3 @@ class KernelState:
     def next_double(self) -> float:
         """One draw from the trial's generator (shared with the kernel)."""
         return next_double(self.rng)
-
-    def snapshot(self) -> dict[str, Any]:
-        """Scalars, for debugging and tests."""
-        return {name: getattr(self, name) for name, kind in FIELDS if kind in ("i64", "f64")}
