@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim import ASAParams, SimParams, get_engine
@@ -162,17 +163,9 @@ def minimal_thesis_asa(rs: RuleSet, n: int, rng: random.Random, max_frames: int,
 
 
 def ks_statistic(a: Sequence[float], b: Sequence[float]) -> float:
-    xs = sorted(set(a) | set(b))
-    sa, sb = sorted(a), sorted(b)
-    d = 0.0
-    ia = ib = 0
-    for x in xs:
-        while ia < len(sa) and sa[ia] <= x:
-            ia += 1
-        while ib < len(sb) and sb[ib] <= x:
-            ib += 1
-        d = max(d, abs(ia / len(sa) - ib / len(sb)))
-    return d
+    """The two-sample Kolmogorov-Smirnov distance sup |F_a - F_b| (the p-value is not used:
+    the decision is against :func:`ks_critical`)."""
+    return float(stats.ks_2samp(a, b, method="asymp").statistic)
 
 
 def ks_critical(n: int, m: int, c_alpha: float = 1.949) -> float:
