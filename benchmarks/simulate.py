@@ -36,7 +36,7 @@ from ggc.emit.bngl import Network, counter_abstraction, to_bngl  # noqa: E402
 from ggc.pipeline import compile_source  # noqa: E402
 from ggc.rules.ir import RuleSet  # noqa: E402
 from ggc.sim import SimParams, get_engine  # noqa: E402
-from ggc.sim.native import load  # noqa: E402
+from ggc.sim.kernel.native import load  # noqa: E402
 
 
 def hexapod(frr: float = 6.0) -> RuleSet:

@@ -125,7 +125,6 @@ def check_png(path: str) -> None:
 
 def check_engine(name: str) -> None:
     """UsageError unless ``--engine name`` names a registered simulation engine."""
-    import ggc.sim.kinematic  # noqa: F401  (importing it registers the kinematic engines)
     from ggc.sim.engine import engine_names
 
     if name not in engine_names():

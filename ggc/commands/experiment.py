@@ -13,8 +13,8 @@ from ggc.errorcodes import EXIT_OK
 
 __all__ = ["register", "run", "EXPERIMENT_NAMES"]
 
-#: The experiments of ggc.sim.experiments and ggc.sim.kinematic.experiments, named here so that
-#: building the parser imports neither (a test keeps the two in step): every ggc command builds
+#: The experiments of ggc.sim.experiments' table, named here so that
+#: building the parser imports no simulator (a test keeps the two in step): every ggc command builds
 #: this parser, and most of them never simulate.
 EXPERIMENT_NAMES = ("fig5.2", "fig5.3", "fig5.4", "fig5.5", "fig5.5-ssa", "fig5.6", "fig5.7",
                     "ps5.8", "ps5.9", "ps5.10", "kin-hexapod23", "kin-hexapod115")
@@ -38,7 +38,6 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the experiment(s) named; each prints its comparison with the thesis on stdout."""
-    import ggc.sim.kinematic.experiments  # noqa: F401  (importing it adds the Player/Stage experiments)
     from ggc.sim.experiments import EXPERIMENTS, ExperimentOptions, hexapod
 
     if args.name != "all" and args.name not in EXPERIMENTS:

@@ -33,7 +33,6 @@ def test_experiment_sweep_quick(tmp_path: Path) -> None:
 
 
 def test_experiment_names_match_the_registry() -> None:
-    import ggc.sim.kinematic.experiments  # noqa: F401
     from ggc.commands.experiment import EXPERIMENT_NAMES
     from ggc.sim.experiments import EXPERIMENTS
 

@@ -19,6 +19,11 @@ from ggc.emit.firmware import Event, build_tables, firmware_files, well_mixed_tr
 from ggc.pipeline import compile_source, compile_text
 from ggc.randtree import random_tree, tree_to_gg
 from ggc.rules.ir import RuleSet
+from ggc.sim.kernel import pykernel
+from ggc.sim.kernel.native import load
+from ggc.sim.kernel.rng import next_double, seed_rng
+from ggc.sim.kernel.state import RC_BUFFER, KernelState
+from ggc.sim.model import build_model
 from tests.conftest import GRAMMARS
 from tests.firmware.cbuild import harness, write_tables, xoshiro_uniforms
 
@@ -58,23 +63,18 @@ def check_against_sim(rs: RuleSet, n: int, attempts: int, seed: int, events: lis
                       states: list[tuple[int, ...]], labels: list[int], adj: list[list[int]],
                       python_kernel: bool) -> None:
     """Drive the sim engine's kernel from event to event and compare."""
-    state_mod = pytest.importorskip("ggc.sim.state", reason="the sim package (issue 4) is not present")
-    from ggc.sim import pykernel
-    from ggc.sim.model import build_model
-    from ggc.sim.native import load
-
     kernel = None if python_kernel else load()
     if not python_kernel and kernel is None:
         pytest.skip("the sim package's C kernel could not be built")
     model = build_model(rs)
-    st = state_mod.KernelState(model, n, seed)
+    st = KernelState(model, n, seed)
     st.next_sample = 1 << 62  # no sampling: it draws nothing, but it would stop the kernel
     index = {rid: i for i, rid in enumerate(model.rule_ids)}
 
     def run_to(stop: int) -> None:
         while st.t < stop:
             rc = kernel.thesis_run(st, stop) if kernel is not None else pykernel.thesis_run(st, stop)
-            if rc == pykernel.RC_BUFFER:
+            if rc == RC_BUFFER:
                 st.thin_samples()
 
     applied = 0
@@ -115,10 +115,7 @@ def differential(rs: RuleSet, n: int, attempts: int, seed: int, tmp: Path, pytho
 
 
 def test_stream_is_the_sims():
-    state_mod = pytest.importorskip("ggc.sim.state", reason="the sim package (issue 4) is not present")
-    from ggc.sim.pykernel import next_double
-
-    r = state_mod.seed_rng(12345)
+    r = seed_rng(12345)
     ours = xoshiro_uniforms(12345)
     assert [next_double(r) for _ in range(1000)] == [next(ours) for _ in range(1000)]
 
@@ -146,7 +143,8 @@ def test_parity_with_fractional_weights(tmp_path):
 def test_hexapod_parity_long(tmp_path):
     rs = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset
     for seed in range(3, 8):
-        differential(rs, 30, 400_000, seed, tmp_path)
+        # 400,000 attempts at FRR 6 apply thousands of rules; every one was compared above
+        assert differential(rs, 30, 400_000, seed, tmp_path) > 10_000
 
 
 def test_differential_test_can_fail(tmp_path):
