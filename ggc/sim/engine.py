@@ -1,18 +1,24 @@
-"""Simulation engines behind one small interface, and a registry by name.
+"""Simulation engines behind one small interface, and the table of engines by name.
 
 An :class:`Engine` runs one seeded trial of a rule set with ``n_modules`` modules and returns
 a :class:`~ggc.sim.metrics.TrialResult`; the same (rule set, n_modules, params, seed) always
-gives the same result. Two engines are built in:
+gives the same result. The engines ggc ships:
 
 ``thesis``
-    The scheduler of the thesis's Chapter 3 (SEMANTICS.md §4): attempts, a frame is N attempts.
+    The scheduler of the thesis's Chapter 3 (docs/semantics.md §4.1): attempts, a frame is N
+    attempts.
 ``ssa``
     The continuous-time Markov chain in which every matching module pair fires a rule at the
     rule's weight as rate constant (mass action), simulated network-free with Gillespie's direct
     method. Time is in the rate constants' time units.
+``kinematic``, ``kinematic-ps``
+    2D robots in an arena (:mod:`ggc.sim.kinematic`), with ggc's protocol or the thesis's
+    Player/Stage one; time in seconds.
 
-Both apply ASA (§5) when ``params.asa`` is set. Another engine (issue 5's 2D kinematic one)
-plugs in with :func:`register_engine`.
+All apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. The first two run on the kernels
+of :mod:`ggc.sim.kernel` and are defined here. Every engine is listed in one table, from which
+:func:`get_engine` builds it (importing the kinematic engine only when it is asked for);
+:func:`register_engine` adds one.
 """
 
 from __future__ import annotations
@@ -26,37 +32,19 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim import pykernel
+from ggc.sim.asa import ASAParams, broadcast
+from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
+from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, PLAYER_STAGE
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
-from ggc.sim.native import Kernel, load
-from ggc.sim.state import KernelState
 
 __all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", "engine_names",
            "ThesisEngine", "SSAEngine", "DEFAULT_MAX_TIME"]
 
-#: Default time limits: frames for ``thesis``, time units for ``ssa``.
-DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0}
-
-
-@dataclass(frozen=True, slots=True)
-class ASAParams:
-    """Accelerated Self-Assembly (SEMANTICS.md §5).
-
-    ``msi``: message sending interval (frames, or time units for ``ssa``); ``mpp``: message
-    propagation probability; ``psplit``: probability that a receiver of equal size decomposes.
-    """
-
-    msi: float = 50.0
-    mpp: float = 1.0
-    psplit: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not (self.msi > 0 and math.isfinite(self.msi)):
-            raise ValueError(f"MSI must be a positive number, not {self.msi}")
-        for name, p in (("MPP", self.mpp), ("Psplit", self.psplit)):
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"{name} is a probability in [0, 1], not {p}")
+#: Default time limits: frames for ``thesis``, time units for ``ssa``, seconds for the
+#: kinematic engines.
+DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0,
+                    "kinematic": DEFAULT_MAX_SECONDS, "kinematic-ps": DEFAULT_MAX_SECONDS}
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,7 +70,7 @@ class Engine(Protocol):
     """A seeded, reproducible simulator of one rule set."""
 
     name: str
-    #: What ``TrialResult.time`` counts: "frames" or "time units".
+    #: What ``TrialResult.time`` counts: "frames", "time units" or "seconds".
     time_unit: str
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
@@ -90,37 +78,20 @@ class Engine(Protocol):
         ...
 
 
-_REGISTRY: dict[str, Callable[[], Engine]] = {}
-
-
 def register_engine(name: str, factory: Callable[[], Engine]) -> None:
-    """Make an engine available by name (``ggc simulate --engine NAME``)."""
-    _REGISTRY[name] = factory
-
-
-#: Engines that live in their own packages and register themselves when imported.
-_BUILTIN_PACKAGES = ("ggc.sim.kinematic",)
-
-
-def _load_builtins() -> None:
-    # Imported on demand, in every process that asks (worker processes started by "spawn"
-    # know only what they import themselves).
-    import importlib
-
-    for name in _BUILTIN_PACKAGES:
-        importlib.import_module(name)
+    """Make an engine available by name (``ggc simulate --engine NAME``) in this process (and in
+    worker processes it forks; spawned ones know only the built-in engines)."""
+    _ENGINES[name] = factory
 
 
 def get_engine(name: str) -> Engine:
-    """The engine registered as ``name`` (KeyError if there is none)."""
-    if name not in _REGISTRY:
-        _load_builtins()
-    return _REGISTRY[name]()
+    """A new instance of the engine named ``name`` (KeyError if there is none)."""
+    return _ENGINES[name]()
 
 
 def engine_names() -> tuple[str, ...]:
-    _load_builtins()
-    return tuple(sorted(_REGISTRY))
+    """The names of every engine, sorted."""
+    return tuple(sorted(_ENGINES))
 
 
 @functools.lru_cache(maxsize=16)
@@ -141,35 +112,6 @@ def _complete(st: KernelState, model: SimModel) -> bool:
         if is_target_shape(model, members, edges):
             return True
     return False
-
-
-def _broadcast(st: KernelState, asa: ASAParams) -> tuple[int, int]:
-    """Every live seed broadcasts its size; returns (messages sent, messages received).
-
-    Sizes are those at the broadcast instant. Draws happen only for probabilities strictly
-    between 0 and 1, so that MPP = 0 leaves the trajectory exactly that of plain RSGP.
-    """
-    n = st.n
-    seeds = [c for c in range(n) if st.cseed[c] and st.csize[c] >= 2]
-    sizes = {c: int(st.csize[c]) for c in seeds}
-    sent = received = 0
-    decompose: set[int] = set()
-    for s in seeds:
-        sent += 1
-        for r in seeds:
-            if r == s:
-                continue
-            if asa.mpp < 1.0 and not (asa.mpp > 0.0 and st.next_double() < asa.mpp):
-                continue
-            received += 1
-            if sizes[s] > sizes[r]:
-                decompose.add(r)
-            elif sizes[s] == sizes[r]:
-                if asa.psplit >= 1.0 or (asa.psplit > 0.0 and st.next_double() < asa.psplit):
-                    decompose.add(r)
-    for r in decompose:
-        st.cdecomp[r] = 1
-    return sent, received
 
 
 def _kinds(model: SimModel, st: KernelState) -> dict[str, int]:
@@ -211,17 +153,17 @@ def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: flo
     sent = received = 0
     while True:
         rc = advance(horizon if next_b is None else min(horizon, next_b))
-        if rc == pykernel.RC_BUFFER:
+        if rc == RC_BUFFER:
             st.thin_samples()
             continue
-        if rc == pykernel.RC_CHECK:
+        if rc == RC_CHECK:
             if _complete(st, model):
                 return True, sent, received
             continue
         if finished():
             return False, sent, received
         assert asa is not None
-        s_, r_ = _broadcast(st, asa)
+        s_, r_ = broadcast(st, asa)
         sent += s_
         received += r_
         k += 1
@@ -229,7 +171,7 @@ def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: flo
 
 
 class ThesisEngine:
-    """The thesis's well-mixed scheduler (SEMANTICS.md §4); time in frames."""
+    """The thesis's well-mixed scheduler (docs/semantics.md §4.1); time in frames."""
 
     name = "thesis"
     time_unit = "frames"
@@ -293,5 +235,24 @@ class SSAEngine:
             messages_received=received, series=_series(st, end))
 
 
-register_engine("thesis", ThesisEngine)
-register_engine("ssa", SSAEngine)
+def _kinematic() -> Engine:
+    # Imported here, not above: the kinematic engine loads scipy, and most runs do not use it.
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine()
+
+
+def _kinematic_ps() -> Engine:
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine(PLAYER_STAGE, name="kinematic-ps")
+
+
+#: Every engine by name (name → factory): the built-in ones, and those added by
+#: :func:`register_engine`.
+_ENGINES: dict[str, Callable[[], Engine]] = {
+    "thesis": ThesisEngine,
+    "ssa": SSAEngine,
+    "kinematic": _kinematic,
+    "kinematic-ps": _kinematic_ps,
+}

@@ -20,7 +20,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from ggc.sim.state import FIELDS, KernelState
+from ggc.sim.kernel.state import FIELDS, KernelState
 
 __all__ = ["Kernel", "load", "kernel_source"]
 

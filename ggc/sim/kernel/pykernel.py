@@ -11,34 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from ggc.sim.state import GROUP, MASK64, KernelState
+from ggc.sim.kernel.rng import next_double
+from ggc.sim.kernel.state import GROUP, RC_BUFFER, RC_CHECK, RC_STOP, KernelState
 
-__all__ = ["RC_STOP", "RC_CHECK", "RC_BUFFER", "next_u64", "next_double", "thesis_run", "ssa_run"]
-
-RC_STOP, RC_CHECK, RC_BUFFER = 0, 1, 2
-_TWO53 = 2.0 ** -53
-
-
-def _rotl(x: int, k: int) -> int:
-    return ((x << k) | (x >> (64 - k))) & MASK64
-
-
-def next_u64(r: list[int]) -> int:
-    """xoshiro256** on the 4-word state ``r`` (updated in place)."""
-    result = (_rotl((r[1] * 5) & MASK64, 7) * 9) & MASK64
-    t = (r[1] << 17) & MASK64
-    r[2] ^= r[0]
-    r[3] ^= r[1]
-    r[1] ^= r[2]
-    r[0] ^= r[3]
-    r[2] ^= t
-    r[3] = _rotl(r[3], 45)
-    return result
-
-
-def next_double(r: list[int]) -> float:
-    """A uniform double in [0, 1) with 53 random bits."""
-    return float(next_u64(r) >> 11) * _TWO53
+__all__ = ["thesis_run", "ssa_run"]
 
 
 class _S:
