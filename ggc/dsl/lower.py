@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
+from ggc.ports import PORTS
 
 __all__ = [
-    "PORTS",
     "MAX_MODULES",
     "Edge",
     "Settings",
@@ -20,8 +20,6 @@ __all__ = [
     "target_names",
 ]
 
-#: The docking ports of a module, counter-clockwise (SEMANTICS.md §1).
-PORTS: tuple[str, ...] = ("N", "E", "S", "W")
 #: A guard against runaway ranges: no target may expand to more modules than this.
 MAX_MODULES = 2_000_000
 

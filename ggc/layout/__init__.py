@@ -1,10 +1,19 @@
 """Grid layout of a target with z3: cells, orientations and facing docking ports.
 
-``problem_from_tree``/``problem_from_target`` make a :class:`LayoutProblem`, :func:`solve`
-returns a :class:`Layout` (or raises a located ``GgcError`` saying why there is none),
-:func:`validate` checks one independently, :func:`to_svg` draws it.
+``problem_from_target`` (or, for a lowered .gg tree, ``problem_from_tree``) makes a
+:class:`LayoutProblem`, :func:`solve` returns a :class:`Layout` (or raises a located
+``GgcError`` saying why there is none), :func:`validate` checks one independently, :func:`to_svg`
+draws it. The grid's geometry is :mod:`ggc.layout.grid`.
+
+The solver's names load on first use: the kinematic engine takes the grid geometry and the
+depth-first search from this package without paying for z3 unless it solves a layout.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ggc._lazy import lazy_getattr
 from ggc.layout.draw import to_svg
 from ggc.layout.model import (
     FORMAT,
@@ -17,8 +26,10 @@ from ggc.layout.model import (
     problem_from_target,
     problem_from_tree,
 )
-from ggc.layout.solver import packing_witness, solve
 from ggc.layout.validate import validate
+
+if TYPE_CHECKING:
+    from ggc.layout.solver import packing_witness, solve
 
 __all__ = [
     "FORMAT",
@@ -35,3 +46,6 @@ __all__ = [
     "to_svg",
     "validate",
 ]
+
+__getattr__ = lazy_getattr("ggc.layout", {"packing_witness": "ggc.layout.solver",
+                                          "solve": "ggc.layout.solver"})

@@ -9,7 +9,9 @@ from __future__ import annotations
 from html import escape
 
 from ggc import __version__
-from ggc.layout.model import PORTS, STEP, Layout
+from ggc.layout.grid import STEP
+from ggc.layout.model import Layout
+from ggc.ports import PORTS
 
 __all__ = ["to_svg"]
 

@@ -1,12 +1,12 @@
 """The values of grid layout: the problem (a tree, its port annotations, where they are written)
 and a layout (a cell and an orientation per module, a pair of docking ports per edge).
 
-Geometry (our convention, documented in docs/layout.md): the grid's x axis points east and its
-y axis north; cell (0, 0) is the south-west corner of the bounding box. The four world
-directions are indexed N=0, E=1, S=2, W=3 (a quarter turn clockwise adds 1). A module's
-*orientation* is the world direction its own N port faces; its port of index p then faces world
-direction (p + orientation) mod 4. Two modules dock when their cells are neighbours and the
-ports they use face each other (world directions differ by 2).
+Geometry (:mod:`ggc.layout.grid`, documented in docs/layout.md): the grid's x axis points east
+and its y axis north; cell (0, 0) is the south-west corner of the bounding box. The four world
+directions are indexed like :data:`ggc.ports.PORTS`, N=0, E=1, S=2, W=3 (a quarter turn
+clockwise adds 1). A module's *orientation* is the world direction its own N port faces; its
+port of index p then faces world direction (p + orientation) mod 4. Two modules dock when their
+cells are neighbours and the ports they use face each other (world directions differ by 2).
 """
 
 from __future__ import annotations
@@ -18,15 +18,13 @@ from typing import Any
 
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
-from ggc.dsl.lower import PORTS, TargetTree
+from ggc.dsl.lower import TargetTree
+from ggc.ports import PORTS
 from ggc.rules.ir import Target
 
 __all__ = [
     "FORMAT",
     "PORTS",
-    "STEP",
-    "opposite",
-    "port_index",
     "Annotation",
     "LayoutProblem",
     "Placement",
@@ -38,18 +36,6 @@ __all__ = [
 ]
 
 FORMAT = "ggc-layout/1"
-
-#: Unit step (dx, dy) of each world direction, indexed as :data:`PORTS`.
-STEP: tuple[tuple[int, int], ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
-
-
-def port_index(port: str) -> int:
-    return PORTS.index(port)
-
-
-def opposite(port: str) -> str:
-    return PORTS[(PORTS.index(port) + 2) % 4]
-
 
 @dataclass(frozen=True, slots=True)
 class Annotation:

@@ -16,7 +16,9 @@ from __future__ import annotations
 import random
 import sys
 
-from ggc.layout.model import PORTS, STEP, Layout, LayoutProblem, Placement
+from ggc.layout.grid import STEP
+from ggc.layout.model import Layout, LayoutProblem, Placement
+from ggc.ports import PORTS
 
 __all__ = ["greedy_layout"]
 

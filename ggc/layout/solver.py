@@ -35,8 +35,9 @@ from dataclasses import dataclass
 import z3  # type: ignore[import-untyped]
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.layout.model import PORTS, Annotation, Layout, LayoutProblem, Placement
+from ggc.layout.model import Annotation, Layout, LayoutProblem, Placement
 from ggc.layout.search import greedy_layout
+from ggc.ports import PORTS
 
 __all__ = ["LayoutError", "MAX_LAYOUT_MODULES", "PackingWitness", "packing_witness", "solve", "DEFAULT_TIMEOUT", "DEFAULT_OPTIMISE_TIME"]
 

@@ -8,7 +8,9 @@ module is used twice, and every annotation holds.
 
 from __future__ import annotations
 
-from ggc.layout.model import PORTS, STEP, Layout, LayoutProblem
+from ggc.layout.grid import STEP
+from ggc.layout.model import Layout, LayoutProblem
+from ggc.ports import PORTS
 
 __all__ = ["validate"]
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import random
 
+from ggc.layout.grid import STEP
 from ggc.layout.model import Annotation, LayoutProblem
-
-STEPS = ((0, 1), (1, 0), (0, -1), (-1, 0))
 
 
 def grid_grown_tree(n: int, seed: int) -> tuple[list[str], list[tuple[str, str]]]:
@@ -18,7 +17,7 @@ def grid_grown_tree(n: int, seed: int) -> tuple[list[str], list[tuple[str, str]]
     edges: list[tuple[str, str]] = []
     while len(pos) < n:
         i = rng.randrange(len(pos))
-        dx, dy = rng.choice(STEPS)
+        dx, dy = rng.choice(STEP)
         c = (pos[i][0] + dx, pos[i][1] + dy)
         if c in cells:
             continue
@@ -87,7 +86,7 @@ def brute_force_embeds(p: LayoutProblem, budget: int = 3_000_000) -> bool | None
         v = order[i]
         px, py = pos[parent[v]]
         # Symmetry: the whole layout may be turned, so the first edge may point east.
-        for dx, dy in (STEPS[1:2] if i == 1 else STEPS):
+        for dx, dy in (STEP[1:2] if i == 1 else STEP):
             c = (px + dx, py + dy)
             if c in taken:
                 continue

@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.layout.grid import direction_between as port_between
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim.kinematic.embedding import Embedding, port_between
+from ggc.sim.kinematic.embedding import Embedding
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.state import DOCKED, F64, B, Modules
 from ggc.sim.model import SimModel, is_target_shape

@@ -17,9 +17,9 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
+from ggc.layout.grid import STEP
 from ggc.sim.kinematic.assembly import Assembly, RuleTables
 from ggc.sim.kinematic.collision import R_DISC, cell_occupied_by_structure, disc_touches_structure
-from ggc.sim.kinematic.embedding import STEP
 from ggc.sim.kinematic.params import DOCK_ROOM, KinematicParams
 from ggc.sim.kinematic.planning import PathField, plan_path
 from ggc.sim.kinematic.state import APPROACH, DOCKIN, F64, B, Modules, W, X

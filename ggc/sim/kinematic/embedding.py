@@ -16,15 +16,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.layout.grid import STEP, direction_between
+from ggc.ports import PORTS
 from ggc.rules.ir import Target
 
-__all__ = ["PORTS", "STEP", "Embedding", "embed", "embed_backtracking", "embedding_from_layout",
-           "port_between"]
-
-#: Port names in counter-clockwise order from north, as in SEMANTICS.md §1 and ggc.layout.
-PORTS: tuple[str, ...] = ("N", "E", "S", "W")
-#: Unit step (dx, dy) of each world direction, indexed as :data:`PORTS`.
-STEP: tuple[tuple[int, int], ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
+__all__ = ["STEP", "Embedding", "embed", "embed_backtracking", "embedding_from_layout"]
 
 #: Seconds the z3 layout may take before the backtracking embedding is used.
 LAYOUT_BUDGET = 10.0
@@ -43,12 +39,6 @@ class Embedding:
 
     def cell_of(self, node: str) -> tuple[int, int]:
         return self.cells[self.nodes.index(node)]
-
-
-def port_between(a: tuple[int, int], b: tuple[int, int]) -> int:
-    """The direction index of the port of cell ``a`` that faces neighbouring cell ``b``."""
-    d = (b[0] - a[0], b[1] - a[1])
-    return STEP.index(d)
 
 
 def _bad(target: Target, message: str, code: str = "no-embedding") -> GgcError:
@@ -199,7 +189,7 @@ def check_embedding(target: Target, emb: Embedding) -> str | None:
         a, b = emb.cell_of(u), emb.cell_of(v)
         if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
             return f"edge {u} -- {v} does not join neighbouring cells"
-        d = port_between(a, b)
+        d = direction_between(a, b)
         du, dv = notes[k]
         if (du is not None and du != d) or (dv is not None and dv != d):
             return f"edge {u} -- {v} is not at its annotated ports"

@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
+from ggc.layout.grid import STEP
 from ggc.sim.kinematic.collision import R_DISC, footprint_clear
 from ggc.sim.kinematic.docking import APPROACH_OFFSET, Docking
-from ggc.sim.kinematic.embedding import STEP
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.state import APPROACH, DOCKIN, F64, LEAVE, B, Modules, W, X
 

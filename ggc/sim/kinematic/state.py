@@ -13,7 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ggc.sim.kinematic.embedding import STEP
+from ggc.layout.grid import STEP
 
 __all__ = ["Modules", "BEHAVIOUR_NAMES", "X", "W", "APPROACH", "DOCKIN", "LEAVE", "DOCKED"]
 

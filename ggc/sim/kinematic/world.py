@@ -39,13 +39,14 @@ import math
 
 import numpy as np
 
+from ggc.layout.grid import direction_between as port_between
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import ASAParams
 from ggc.sim.kinematic.asa import SeedBroadcasts
 from ggc.sim.kinematic.assembly import Assembly, Structure, compile_rule_tables
 from ggc.sim.kinematic.collision import overlapping_pairs, place_modules, reject_overlapping_moves
 from ggc.sim.kinematic.docking import Docking
-from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking, port_between
+from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking
 from ggc.sim.kinematic.motion import Motion
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.state import F64, I64, B, Modules
