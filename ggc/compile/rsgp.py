@@ -9,11 +9,12 @@ Everything is linear in the number of modules and iterative (deep trees do not r
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 from ggc.dsl.lower import Edge, TargetTree
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
-__all__ = ["DEFAULT_FRR", "compile_tree", "default_start", "growth_plan"]
+__all__ = ["DEFAULT_FRR", "compile_tree", "default_start", "growth_plan", "target_of"]
 
 #: The thesis's sample run (Fig. 5.2) uses FRR 6; so does ggc unless told otherwise.
 DEFAULT_FRR = 6
@@ -147,7 +148,8 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
         the reversal of each forward rule but the last, in the same order.
     """
     nodes = tree.nodes
-    pairs = [(e.u, e.v) for e in tree.edges]
+    target = target_of(tree)
+    pairs = target.edges
     weight = frr if frr is not None else tree.settings.frr if tree.settings.frr is not None else DEFAULT_FRR
     if start is None:
         start = tree.settings.start
@@ -203,8 +205,19 @@ def compile_tree(tree: TargetTree, frr: float | int | None = None, start: str | 
         reversals.append(Rule(next_id, destroy if r.kind is construct else communicate, r.rhs,
                               r.lhs, 1, r.id, False, r.ports, Provenance(step_rev, p.edge, p.span)))
         next_id += 1
-    edge_ports = tuple((e.port_u, e.port_v) for e in tree.edges)
+    return RuleSet(replace(target, final_labels=tuple(current)), tuple(forward) + tuple(reversals),
+                   FREE_LABEL, weight, modules, start)
+
+
+def target_of(tree: TargetTree) -> Target:
+    """The IR's view of a checked target tree: its modules, edges and annotated ports, with the
+    source spans of the target, its modules, edges and port annotations (no final labels: those
+    come from compiling it)."""
+    edges = tree.edges
+    edge_ports = tuple((e.port_u, e.port_v) for e in edges)
+    port_spans = tuple(e.port_spans for e in edges)
     if all(p == (None, None) for p in edge_ports):
-        edge_ports = ()  # the canonical "no ports given" (rules.json leaves the key out)
-    target = Target(tree.name, tuple(nodes), tuple(pairs), edge_ports, tuple(current))
-    return RuleSet(target, tuple(forward) + tuple(reversals), FREE_LABEL, weight, modules, start)
+        # The canonical "no ports given" (rules.json leaves the key out).
+        edge_ports, port_spans = (), ()
+    return Target(tree.name, tree.nodes, tuple((e.u, e.v) for e in edges), edge_ports, None,
+                  tree.span, tree.node_spans, tuple(e.span for e in edges), port_spans)

@@ -28,13 +28,15 @@ _SETTINGS = ("frr", "modules", "start")
 
 @dataclass(frozen=True, slots=True)
 class Edge:
-    """A target edge ``u -- v`` with the docking port each end uses (None: not specified)."""
+    """A target edge ``u -- v`` with the docking port each end uses (None: not specified),
+    where the edge is written and where each end's port is written (None: no port)."""
 
     u: str
     v: str
     port_u: str | None
     port_v: str | None
     span: Span
+    port_spans: tuple[Span | None, Span | None] = (None, None)
 
 
 @dataclass(frozen=True, slots=True)
@@ -418,7 +420,8 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
         adj[iu].append(iv)
         adj[iv].append(iu)
         if not bad_port:
-            edges.append(Edge(u, v, pu if pu in PORTS else None, pv if pv in PORTS else None, span))
+            edges.append(Edge(u, v, pu if pu in PORTS else None, pv if pv in PORTS else None, span,
+                              (pspan_u, pspan_v)))
         else:
             edges.append(Edge(u, v, None, None, span))
 

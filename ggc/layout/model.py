@@ -111,44 +111,42 @@ def _orientations(names: Sequence[str], orient: dict[str, str] | None) -> list[A
 
 def problem_from_tree(tree: TargetTree, rotations: bool = False,
                       orient: dict[str, str] | None = None) -> LayoutProblem:
-    """The layout problem of a checked .gg target (its port annotations, located)."""
-    index = {n: i for i, n in enumerate(tree.nodes)}
-    edges: list[tuple[int, int]] = []
-    notes: list[Annotation] = []
-    for k, e in enumerate(tree.edges):
-        edges.append((index[e.u], index[e.v]))
-        if e.port_u is not None:
-            notes.append(Annotation(index[e.u], e.port_u, k, 0, e.span))
-        if e.port_v is not None:
-            notes.append(Annotation(index[e.v], e.port_v, k, 1, e.span))
-    if orient and not rotations:
-        raise GgcError(Diagnostic("--orient needs --rotate: without it every module faces N",
-                                  "bad-orientation"), exit_code=2)
-    notes.extend(_orientations(tree.nodes, orient))
-    return LayoutProblem(tree.name, tree.nodes, tuple(edges), tuple(notes), rotations,
-                         tree.node_spans, tuple(e.span for e in tree.edges), tree.span,
-                         tree.span.file)
+    """The layout problem of a lowered .gg target: :func:`problem_from_target` of its
+    :func:`ggc.compile.rsgp.target_of` (for callers that hold the tree, not a rule set)."""
+    from ggc.compile.rsgp import target_of
+
+    return problem_from_target(target_of(tree), rotations, orient)
 
 
 def problem_from_target(target: Target, rotations: bool = False,
                         orient: dict[str, str] | None = None, source: str | None = None) -> LayoutProblem:
-    """The layout problem of a target read from a rules.json (annotations without locations)."""
+    """The layout problem of a target: its port annotations, ``orient`` as orientation
+    annotations (only with ``rotations``).
+
+    A target compiled from a .gg file keeps its spans, so the diagnostics of the problem are
+    located (each port annotation at the edge that carries it) and ``source`` defaults to that
+    file; a target read from a rules.json has none.
+    """
     index = {n: i for i, n in enumerate(target.nodes)}
     edges = [(index[u], index[v]) for u, v in target.edges]
+    edge_spans = target.edge_spans
     notes: list[Annotation] = []
     for k, ports in enumerate(target.edge_ports):
+        span = edge_spans[k] if k < len(edge_spans) else None
         for end, port in enumerate(ports):
             if port is not None:
                 if port not in PORTS:
                     raise GgcError(Diagnostic(f"unknown port '{port}' in the target's edge_ports",
                                               "unknown-port", path=source))
-                notes.append(Annotation(edges[k][end], port, k, end))
+                notes.append(Annotation(edges[k][end], port, k, end, span))
     if orient and not rotations:
         raise GgcError(Diagnostic("--orient needs --rotate: without it every module faces N",
                                   "bad-orientation"), exit_code=2)
     notes.extend(_orientations(target.nodes, orient))
+    if source is None and target.span is not None:
+        source = target.span.file
     return LayoutProblem(target.name, target.nodes, tuple(edges), tuple(notes), rotations,
-                         source=source)
+                         target.node_spans, edge_spans, target.span, source)
 
 
 @dataclass(frozen=True, slots=True)

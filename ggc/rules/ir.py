@@ -126,7 +126,14 @@ class Rule:
 
 @dataclass(frozen=True, slots=True)
 class Target:
-    """The target tree a rule set assembles, as recorded in rules.json."""
+    """The target tree a rule set assembles, as recorded in rules.json, and where the source
+    writes it.
+
+    The spans are known for a target compiled from a .gg file and empty for one read from a
+    rules.json (which does not record them). They say where things are, not what the target
+    is: they take no part in equality or hashing, so the same tree compares equal however it
+    was read.
+    """
 
     name: str
     nodes: tuple[str, ...]
@@ -135,6 +142,16 @@ class Target:
     edge_ports: tuple[tuple[str | None, str | None], ...] = ()
     #: Per node (same order), its label once the target is complete (None: not recorded).
     final_labels: tuple[str, ...] | None = None
+    #: The target's definition in the source (None: not known).
+    span: Span | None = field(default=None, compare=False, repr=False)
+    #: Per node (same order), where it is first mentioned; () when not known.
+    node_spans: tuple[Span, ...] = field(default=(), compare=False, repr=False)
+    #: Per edge (same order), where it is written; () when not known.
+    edge_spans: tuple[Span, ...] = field(default=(), compare=False, repr=False)
+    #: Per edge (same order, like ``edge_ports``), where each end's port annotation is written
+    #: (None: that end has none); () when no port is annotated or the places are not known.
+    port_spans: tuple[tuple[Span | None, Span | None], ...] = field(default=(), compare=False,
+                                                                    repr=False)
 
     def adjacency(self) -> dict[str, list[str]]:
         adj: dict[str, list[str]] = {n: [] for n in self.nodes}

@@ -18,7 +18,7 @@ from ggc.layout import (
     Placement,
     layout_from_json,
     layout_to_json,
-    problem_from_tree,
+    problem_from_target,
     solve,
     to_svg,
     validate,
@@ -41,16 +41,14 @@ GG = sorted(p for p in GRAMMARS.glob("*.gg") if p.name != "snakes.gg")
 @pytest.mark.parametrize("path", GG, ids=lambda p: p.stem)
 @pytest.mark.parametrize("rotations", [False, True], ids=["fixed", "rotate"])
 def test_grammars_have_valid_layouts(path, rotations):
-    tree = compile_source(str(path)).tree
-    p = problem_from_tree(tree, rotations=rotations)
+    p = problem_from_target(compile_source(str(path)).ruleset.target, rotations=rotations)
     layout = solve(p)
     assert validate(p, layout) == []
     assert layout.width * layout.height >= p.size
 
 
 def test_hexapod_fast_and_honours_annotations():
-    tree = compile_source(str(GRAMMARS / "hexapod.gg")).tree
-    p = problem_from_tree(tree)
+    p = problem_from_target(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset.target)
     t0 = time.perf_counter()
     layout = solve(p)
     assert time.perf_counter() - t0 < 1.0
@@ -149,8 +147,8 @@ def test_contradictory_annotations_are_located(tmp_path, capsys):
     src = "target loop {\n  a.E -- b.W\n  b.N -- c.S\n  c.W -- d.E\n  d.S -- e.N\n}\n"
     path = tmp_path / "loop.gg"
     path.write_text(src)
-    tree = compile_text(src, str(path)).tree
-    p = problem_from_tree(tree)
+    target = compile_text(src, str(path)).ruleset.target
+    p = problem_from_target(target)
     with pytest.raises(LayoutError) as exc:
         solve(p)
     err = exc.value
@@ -165,7 +163,7 @@ def test_contradictory_annotations_are_located(tmp_path, capsys):
     assert out.count("note:") == 4
     # Turning modules does not help: b, c and d each use two adjacent ports, so each turns the
     # chain by a quarter turn the same way; the core is then both ports of b, c and d.
-    pr = problem_from_tree(tree, rotations=True)
+    pr = problem_from_target(target, rotations=True)
     with pytest.raises(LayoutError) as exc:
         solve(pr)
     assert len(exc.value.core) == 6
@@ -220,8 +218,8 @@ def test_cli_layout_json_and_svg(tmp_path):
     out, svg = tmp_path / "hex.json", tmp_path / "hex.svg"
     assert main(["layout", str(GRAMMARS / "hexapod.gg"), "-o", str(out), "--draw", str(svg), "-q"]) == 0
     layout = layout_from_json(out.read_text())
-    tree = compile_source(str(GRAMMARS / "hexapod.gg")).tree
-    assert validate(problem_from_tree(tree), layout) == []
+    target = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset.target
+    assert validate(problem_from_target(target), layout) == []
     doc = json.loads(out.read_text())
     assert doc["format"] == "ggc-layout/1" and doc["generator"].startswith("ggc ")
     text = svg.read_text()
@@ -299,8 +297,7 @@ def test_too_large_is_refused_cleanly():
 
 def test_long_chain_is_fast():
     # z3 alone needs more than a minute for a 100-module chain; the depth-first search does not.
-    tree = compile_source(str(GRAMMARS / "snakes.gg"), target="snake100").tree
-    p = problem_from_tree(tree)
+    p = problem_from_target(compile_source(str(GRAMMARS / "snakes.gg"), target="snake100").ruleset.target)
     t0 = time.perf_counter()
     layout = solve(p, optimise_time=1)
     assert time.perf_counter() - t0 < 10
@@ -310,8 +307,7 @@ def test_long_chain_is_fast():
 def test_search_honours_annotations_or_defers():
     from ggc.layout.search import greedy_layout
 
-    tree = compile_source(str(GRAMMARS / "hexapod.gg")).tree
-    p = problem_from_tree(tree)
+    p = problem_from_target(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset.target)
     layout = greedy_layout(p)
     assert layout is not None and validate(p, layout) == []
     # Ports that cannot both hold with every module facing north: the search gives up.
