@@ -1,7 +1,9 @@
-"""Grid embeddings, animation files and the ``--engine kinematic`` command line."""
+"""The kinematic engine's grid embeddings (ggc.layout's, checked for its needs), animation files
+and the ``--engine kinematic`` command line."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -10,21 +12,56 @@ import pytest
 
 from ggc.cli import main
 from ggc.diagnostics import GgcError
+from ggc.layout import Layout, problem_from_target, solve
+from ggc.layout.search import backtracking_layout
 from ggc.rules.ir import Target
 from ggc.sim.engine import SimParams
 from ggc.sim.kinematic.animation import record_trial, to_gif, to_html
-from ggc.sim.kinematic.embedding import check_embedding, embed_backtracking, embedding_from_layout
+from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking, embedding_from_layout
 from tests.sim.helpers import GRAMMARS, grammar
 
 SNAKE = str(GRAMMARS / "snake5.gg")
 
 
-@pytest.mark.parametrize("name", ["snake5", "hexapod", "star", "comb", "deeptree"])
-def test_backtracking_embedding_is_valid(name: str) -> None:
+SHIPPED = ["snake5", "hexapod", "star", "comb", "deeptree"]
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_backtracking_embedding_is_ggc_layouts(name: str) -> None:
     t = grammar(name).target
     emb = embed_backtracking(t)
-    assert check_embedding(t, emb) is None
-    assert len(set(emb.cells)) == t.size
+    layout = backtracking_layout(problem_from_target(t)).layout
+    assert layout is not None
+    assert emb == Embedding.of(layout, "backtracking") and len(set(emb.cells)) == t.size
+    assert embed(t, use_layout=False) == emb
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_layout_embedding_is_the_solvers_first_layout(name: str) -> None:
+    # ggc.layout is part of ggc: a failure there must show, not turn into a skip or a fallback.
+    t = grammar(name).target
+    emb = embedding_from_layout(t)
+    assert emb is not None and emb.source == "layout"
+    first = solve(problem_from_target(t), optimise_time=0.0)
+    assert emb == Embedding.of(first, "layout") and embed(t) == emb
+
+
+def test_layout_failures_are_not_hidden(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ggc.layout.solver
+
+    t = grammar("snake5").target
+
+    def crash(*args: object, **kwargs: object) -> Layout:
+        raise ZeroDivisionError("a bug in the solver")
+
+    monkeypatch.setattr(ggc.layout.solver, "solve", crash)
+    with pytest.raises(ZeroDivisionError):
+        embedding_from_layout(t)
+    good = solve(problem_from_target(t), optimise_time=0.0)
+    broken = dataclasses.replace(good, modules=(good.modules[1],) + good.modules[1:])
+    monkeypatch.setattr(ggc.layout.solver, "solve", lambda *a, **k: broken)
+    with pytest.raises(RuntimeError, match="invalid layout"):
+        embedding_from_layout(t)
 
 
 def test_hexapod_embedding_honours_ports() -> None:
@@ -33,21 +70,6 @@ def test_hexapod_embedding_honours_ports() -> None:
     b1, m1, l1 = emb.cell_of("b1"), emb.cell_of("m1"), emb.cell_of("l1_hip")
     assert (m1[0] - b1[0], m1[1] - b1[1]) == (1, 0)  # b1.E -- m1.W
     assert (l1[0] - b1[0], l1[1] - b1[1]) == (0, 1)  # b1.N -- l1.S
-
-
-def test_layout_embedding_when_available() -> None:
-    t = grammar("hexapod").target
-    emb = embedding_from_layout(t)
-    if emb is None:
-        pytest.skip("ggc.layout is not available or did not solve the target")
-    assert emb.source == "layout" and check_embedding(t, emb) is None
-
-
-def test_check_embedding_rejects_a_bad_one() -> None:
-    t = grammar("snake5").target
-    emb = embed_backtracking(t)
-    broken = type(emb)(emb.nodes, (emb.cells[1],) + emb.cells[1:], "test")
-    assert check_embedding(t, broken) is not None
 
 
 def test_no_embedding_is_reported() -> None:
@@ -61,6 +83,17 @@ def test_no_embedding_is_reported() -> None:
     facing = Target("facing", ("u", "v"), (("u", "v"),), (("N", "N"),))
     with pytest.raises(GgcError, match="face"):
         embed_backtracking(facing)
+    apart = Target("apart", ("a", "b", "c", "d"), (("a", "b"), ("c", "d")))
+    with pytest.raises(GgcError, match="not connected"):
+        embed_backtracking(apart)
+    # Four annotated turns to the left: e would land on a.
+    loop = Target("loop", ("a", "b", "c", "d", "e"), (("a", "b"), ("b", "c"), ("c", "d"), ("d", "e")),
+                  (("E", "W"), ("N", "S"), ("W", "E"), ("S", "N")))
+    with pytest.raises(GgcError, match="no collision-free grid embedding exists") as exc:
+        embed_backtracking(loop)
+    assert exc.value.diagnostics[0].code == "no-embedding"
+    with pytest.raises(GgcError, match="within 2 search steps"):
+        embed_backtracking(grammar("snake5").target, limit=2)
 
 
 def test_html_is_self_contained_and_plays_the_trial() -> None:

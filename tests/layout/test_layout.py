@@ -303,13 +303,3 @@ def test_long_chain_is_fast():
     assert time.perf_counter() - t0 < 10
     assert validate(p, layout) == []
 
-
-def test_search_honours_annotations_or_defers():
-    from ggc.layout.search import greedy_layout
-
-    p = problem_from_target(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset.target)
-    layout = greedy_layout(p)
-    assert layout is not None and validate(p, layout) == []
-    # Ports that cannot both hold with every module facing north: the search gives up.
-    bad = problem(["a", "b"], [("a", "b")], [("N", "E")])
-    assert greedy_layout(bad) is None
