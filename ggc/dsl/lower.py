@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
+from ggc.ports import PORTS
 
 __all__ = [
-    "PORTS",
     "MAX_MODULES",
     "Edge",
     "Settings",
@@ -20,8 +20,6 @@ __all__ = [
     "target_names",
 ]
 
-#: The docking ports of a module, counter-clockwise (SEMANTICS.md §1).
-PORTS: tuple[str, ...] = ("N", "E", "S", "W")
 #: A guard against runaway ranges: no target may expand to more modules than this.
 MAX_MODULES = 2_000_000
 
@@ -30,13 +28,15 @@ _SETTINGS = ("frr", "modules", "start")
 
 @dataclass(frozen=True, slots=True)
 class Edge:
-    """A target edge ``u -- v`` with the docking port each end uses (None: not specified)."""
+    """A target edge ``u -- v`` with the docking port each end uses (None: not specified),
+    where the edge is written and where each end's port is written (None: no port)."""
 
     u: str
     v: str
     port_u: str | None
     port_v: str | None
     span: Span
+    port_spans: tuple[Span | None, Span | None] = (None, None)
 
 
 @dataclass(frozen=True, slots=True)
@@ -420,7 +420,8 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
         adj[iu].append(iv)
         adj[iv].append(iu)
         if not bad_port:
-            edges.append(Edge(u, v, pu if pu in PORTS else None, pv if pv in PORTS else None, span))
+            edges.append(Edge(u, v, pu if pu in PORTS else None, pv if pv in PORTS else None, span,
+                              (pspan_u, pspan_v)))
         else:
             edges.append(Edge(u, v, None, None, span))
 
