@@ -41,9 +41,9 @@ except ImportError as exc:  # the library works without hypothesis; only this mo
         "pip install 'ggc-robotics[testing]' (or pip install hypothesis)", name=exc.name) from exc
 from lark import Lark
 
-from ggc.dsl.lower import PORTS
 from ggc.dsl.parser import grammar_text
 from ggc.pipeline import compile_text
+from ggc.ports import PORTS
 from ggc.randtree import random_ports, random_tree, tree_to_gg
 from ggc.rules.ir import Rule, RuleKind, RuleSet, Target
 
