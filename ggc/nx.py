@@ -27,6 +27,7 @@ target; :func:`reachable_structures` gives every structure the rules can build f
 
 from __future__ import annotations
 
+import heapq
 import math
 import re
 from collections.abc import Hashable, Mapping
@@ -53,8 +54,10 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 def to_gg(graph: nx.Graph[Any], name: str | None = None, *, frr: float | int | None = None,
           modules: int | None = None, start: str | None = None) -> str:
     """The .gg text of ``graph``: one target with its settings, every module on a line of its
-    own (in the graph's node order, which the compiler keeps), then one line per edge with its
-    ports. The text is written as given: whether it is a target is for the compiler to say.
+    own (in the graph's node order), then one line per edge with its ports, in an order that
+    keeps each node's neighbour order. The compiler keeps both orders, and RSGP breaks its ties
+    by them, so the text compiles to the rules the graph's own order implies. The text is
+    written as given: whether it is a target is for the compiler to say.
 
     Raises
     ------
@@ -68,7 +71,7 @@ def to_gg(graph: nx.Graph[Any], name: str | None = None, *, frr: float | int | N
     lines = [f"target {target} {{"]
     lines += [f"    {key} = {value}" for key, value in settings]
     lines += [f"    {names[node]}" for node in graph.nodes]
-    for u, v, data in graph.edges(data=True):
+    for u, v, data in _edges_in_neighbour_order(graph):
         pu, pv = _edge_ports(data.get("ports"), u, v, names)
         lines.append(f"    {_end(names[u], pu)} -- {_end(names[v], pv)}")
     lines.append("}")
@@ -166,8 +169,8 @@ def reachable_structures(ruleset: RuleSet, modules: int | None = None, *,
     n = modules if modules is not None else ruleset.modules or ruleset.target.size
     if n < 1:
         raise ValueError(f"modules={n}: at least one module is needed")
-    model = Model(ruleset)
-    ex = explore(model, n, max_states=max_states)
+    types = Model(ruleset)
+    ex = explore(types, n, max_states=max_states)
     if ex.truncated:
         raise GgcError(Diagnostic(
             f"N = {n}: more than {max_states:,} reachable states; raise max_states or use fewer "
@@ -179,10 +182,10 @@ def reachable_structures(ruleset: RuleSet, modules: int | None = None, *,
                 seen.setdefault(t, None)
     out: list[nx.Graph[int]] = []
     for t in seen:
-        g: nx.Graph[int] = nx.Graph(complete=model.complete[t])
-        for i, code in enumerate(model.labels[t]):
-            g.add_node(i, label=model.label(code))
-        g.add_edges_from((i, j) for i, nbrs in enumerate(model.adj[t]) for j in nbrs if i < j)
+        g: nx.Graph[int] = nx.Graph(complete=types.complete[t])
+        for i, code in enumerate(types.labels[t]):
+            g.add_node(i, label=types.label(code))
+        g.add_edges_from((i, j) for i, nbrs in enumerate(types.adj[t]) for j in nbrs if i < j)
         out.append(g)
     return out
 
@@ -201,6 +204,45 @@ def _module_names(graph: nx.Graph[Any]) -> dict[Hashable, str]:
         owner[name] = node
         names[node] = name
     return names
+
+
+def _edges_in_neighbour_order(graph: nx.Graph[Any]) -> list[tuple[Any, Any, dict[str, Any]]]:
+    """The graph's edges in an order in which every node meets its neighbours in the order of
+    ``graph.adj``: a topological order of "this node's edge to its i-th neighbour comes before
+    its edge to the (i+1)-th", ties (and any contradiction) broken by ``graph.edges``' order.
+    A graph built by adding edges has one order that satisfies every node (the order they were
+    added in), so this finds one; ``graph.edges`` itself lists edges node by node, not so."""
+    edges = list(graph.edges(data=True))
+    rank: dict[frozenset[Any], int] = {}
+    for i, (u, v, _) in enumerate(edges):
+        rank.setdefault(frozenset((u, v)), i)
+    after: dict[frozenset[Any], set[frozenset[Any]]] = {k: set() for k in rank}
+    for x in graph.nodes:
+        previous = None
+        for y in graph.adj[x]:
+            k = frozenset((x, y))
+            if previous is not None and k != previous and k not in after[previous] and k in rank:
+                after[previous].add(k)
+            previous = k if k in rank else previous
+    waiting = {k: 0 for k in rank}
+    for ks in after.values():
+        for k in ks:
+            waiting[k] += 1
+    ready = [rank[k] for k, w in waiting.items() if w == 0]
+    heapq.heapify(ready)
+    by_rank = {i: k for k, i in rank.items()}
+    order: list[int] = []
+    while ready:
+        i = heapq.heappop(ready)
+        order.append(i)
+        for k in after[by_rank[i]]:
+            waiting[k] -= 1
+            if waiting[k] == 0:
+                heapq.heappush(ready, rank[k])
+    placed = set(order)
+    order += sorted(i for i in by_rank if i not in placed)  # neighbour orders that contradict
+    position = {by_rank[i]: n for n, i in enumerate(order)}
+    return sorted(edges, key=lambda e: position[frozenset((e[0], e[1]))])
 
 
 def _target_name(graph: nx.Graph[Any], name: str | None) -> str:

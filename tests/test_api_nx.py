@@ -15,6 +15,7 @@ from networkx.algorithms.isomorphism import GraphMatcher
 from ggc import compile_source, compile_text
 from ggc.diagnostics import GgcError, render_error
 from ggc.nx import compile_graph, reachable_structures, target_graph, to_gg
+from ggc.randtree import random_tree, tree_to_gg
 from ggc.rules.ir import RuleSet
 from ggc.testing import WrittenTree, target_trees
 from ggc.verify import Model, verify_run
@@ -78,6 +79,19 @@ def test_random_trees_round_trip_with_their_ports(tree: WrittenTree) -> None:
     assert rules(compile_graph(g).ruleset) == rules(compiled.ruleset)
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_the_text_keeps_every_nodes_neighbour_order(seed: int) -> None:
+    """RSGP breaks ties by a node's neighbour order; graph.edges lists edges node by node, which
+    reorders some node's neighbours for some of these shuffled spellings."""
+    _, edges = random_tree(20, seed)
+    compiled = compile_text(tree_to_gg("t", edges, seed=seed), "t.gg")
+    again = compile_graph(target_graph(compiled.ruleset))
+    assert rules(again.ruleset) == rules(compiled.ruleset)
+    adjacency = {x: [e.v if e.u == x else e.u for e in compiled.tree.edges if x in (e.u, e.v)]
+                 for x in compiled.tree.nodes}
+    assert again.tree.adjacency() == adjacency
+
+
 def test_nodes_of_any_kind_take_their_names_from_the_name_attribute() -> None:
     g = nx.balanced_tree(2, 2)
     nx.set_node_attributes(g, {n: f"m{n}" for n in g}, "name")
@@ -110,8 +124,8 @@ def test_a_graph_that_is_no_tree_gets_the_languages_diagnostics(code: str, edges
     g: nx.Graph[str] = nx.Graph(name="t")
     g.add_edges_from(edges)
     error = _refusal(g)
-    # The same mistakes, in the same words, as the same edges written in a .gg file.
-    written = "\n".join(f" {u} -- {v}" for u, v in g.edges)
+    # The same mistakes, in the same words, as the graph's edges written in a .gg file by hand.
+    written = "\n".join(line for line in to_gg(g).splitlines() if " -- " in line)
     assert [(d.code, d.message) for d in error.diagnostics] == _language(f"target t {{\n{written}\n}}\n")
     assert [d.code for d in error.diagnostics] == [code]
     for d in error.diagnostics:
@@ -126,7 +140,9 @@ def test_a_graph_that_is_no_tree_gets_the_languages_diagnostics(code: str, edges
 def test_the_cycle_diagnostic_names_every_edge_of_the_cycle() -> None:
     error = _refusal(nx.cycle_graph(["a", "b", "c", "d"]))
     (d,) = error.diagnostics
-    assert d.code == "cycle" and "a -- b" in d.message and "b -- c" in d.message and "c -- d" in d.message
+    assert d.code == "cycle"
+    for u, v in [("a", "b"), ("b", "c"), ("c", "d"), ("d", "a")]:
+        assert f"{u} -- {v}" in d.message or f"{v} -- {u}" in d.message
     assert len(d.notes) == 3
 
 
