@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.model.canon import Canon
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.verify.canon import Canon
 
 __all__ = ["Species", "Reaction", "Network", "counter_abstraction", "to_bngl", "to_kappa"]
 
@@ -88,7 +88,7 @@ def _components(labels: list[str], edges: list[tuple[int, int]]) -> list[Species
 def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -> Network:
     """Species and reactions reachable from ``n_modules`` free modules (GgcError past
     ``max_species``)."""
-    # Species are labelled trees up to isomorphism: one intern table (ggc.verify.canon) per call.
+    # Species are labelled trees up to isomorphism: one intern table (ggc.model.canon) per call.
     canon = Canon()
     label_ids: dict[str, int] = {}
 

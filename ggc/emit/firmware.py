@@ -23,7 +23,8 @@ from typing import Any
 
 from ggc import __version__
 from ggc.layout.model import PORTS, Layout
-from ggc.rules.ir import RuleKind, RuleSet
+from ggc.model.tables import FREE_CODE, rule_tables
+from ggc.rules.ir import Rule, RuleKind, RuleSet
 
 __all__ = [
     "FORMAT",
@@ -168,36 +169,33 @@ def _palette(n: int, free: int) -> tuple[tuple[int, int, int], ...]:
 
 
 def build_tables(rs: RuleSet, layout: Layout | None = None, source: str | None = None) -> FirmwareTables:
-    """The firmware tables of ``rs``. With a ``layout``, every rule that concerns a target edge
-    gets the ports the layout gives that edge; without, only the annotated ports are known."""
-    labels = rs.labels
-    code = {lab: i for i, lab in enumerate(labels)}
+    """The firmware tables of ``rs``: the shared rule tables' rows (:mod:`ggc.model.tables`),
+    each with the ports of its two modules. With a ``layout``, every rule that concerns a target
+    edge gets the ports the layout gives that edge; without, only the annotated ports are known."""
+    tables = rule_tables(rs)
     edge_ports = layout.edge_ports() if layout is not None else {}
-    rows: list[list[Entry]] = [[] for _ in labels]
-    for r in rs.rules:
-        ports: tuple[str | None, str | None] = r.ports
+
+    def ports_of(r: Rule) -> tuple[str | None, str | None]:
         edge = r.provenance.edge
-        if edge is not None and edge in edge_ports:
-            ports = edge_ports[edge]
-        for side in (0, 1):
-            other = 1 - side
-            own_port = ports[side]
-            partner_port = ports[other]
-            rows[code[r.lhs[side]]].append(Entry(
-                own=code[r.lhs[side]], rule=r.id, role=side, partner=code[r.lhs[other]],
-                connected=r.lhs_connected, new_own=code[r.rhs[side]], new_partner=code[r.rhs[other]],
-                action=_ACTION_OF[r.kind],
-                own_port=PORTS.index(own_port) if own_port in PORTS else PORT_NONE,
-                partner_port=PORTS.index(partner_port) if partner_port in PORTS else PORT_NONE,
-                weight=r.weight, reversal=r.reverse_of is not None, final=r.irreversible))
-    # Rows of a state in rule order, side 0 first: rs.rules is walked in order, so they are.
+        return edge_ports[edge] if edge is not None and edge in edge_ports else r.ports
+
+    def port_code(port: str | None) -> int:
+        return PORTS.index(port) if port in PORTS else PORT_NONE
+
+    ports = [ports_of(r) for r in rs.rules]
     first = [0]
     entries: list[Entry] = []
-    for block in rows:
-        entries.extend(block)
+    for rows in tables.sides:  # a state's rows in rule order, side 0 first
+        for s in rows:
+            r = rs.rules[s.rule]
+            entries.append(Entry(
+                own=s.own, rule=r.id, role=s.side, partner=s.partner, connected=r.lhs_connected,
+                new_own=s.new_own, new_partner=s.new_partner, action=_ACTION_OF[r.kind],
+                own_port=port_code(ports[s.rule][s.side]), partner_port=port_code(ports[s.rule][1 - s.side]),
+                weight=r.weight, reversal=r.reverse_of is not None, final=r.irreversible))
         first.append(len(entries))
-    free = code[rs.free_label]
-    return FirmwareTables(rs.target.name, labels, free, _palette(len(labels), free), tuple(first),
+    free = FREE_CODE
+    return FirmwareTables(rs.target.name, tables.labels, free, _palette(tables.n_labels, free), tuple(first),
                           tuple(entries), len(rs.rules), max((r.id for r in rs.rules), default=0),
                           source, layout is not None)
 

@@ -1,4 +1,4 @@
-"""A rule set compiled for the simulators: integer-coded labels and per-label rule tables.
+"""A rule set compiled for the simulators: the shared rule tables as the kernels' arrays.
 
 Both well-mixed engines (SEMANTICS.md §4 and the CTMC) work on these tables; nothing here
 assumes RSGP structure beyond the ggc-rules/1 format. Completion is "some component is
@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ggc.model.canon import Canon
+from ggc.model.tables import FREE_CODE, rule_tables
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.verify.canon import Canon
 
 __all__ = ["KIND_CODE", "SimModel", "build_model", "tree_canonical", "is_target_shape"]
 
@@ -76,59 +77,56 @@ class SimModel:
 
 
 def build_model(rs: RuleSet) -> SimModel:
-    """Compile ``rs`` into :class:`SimModel` tables (deterministic: rule order, label order)."""
-    labels = rs.labels
-    code = {lab: i for i, lab in enumerate(labels)}
-    rules = rs.rules
-    r_kind = np.array([KIND_CODE[r.kind] for r in rules], dtype=np.int32)
-    r_lhs0 = np.array([code[r.lhs[0]] for r in rules], dtype=np.int32)
-    r_lhs1 = np.array([code[r.lhs[1]] for r in rules], dtype=np.int32)
-    r_rhs0 = np.array([code[r.rhs[0]] for r in rules], dtype=np.int32)
-    r_rhs1 = np.array([code[r.rhs[1]] for r in rules], dtype=np.int32)
-    r_rev = np.array([0 if r.reverse_of is None else 1 for r in rules], dtype=np.int32)
-    r_weight = np.array([float(r.weight) for r in rules], dtype=np.float64)
+    """Compile ``rs`` into :class:`SimModel` tables (deterministic: rule order, label order):
+    the arrays of the shared rule tables (:func:`ggc.model.tables.rule_tables`)."""
+    tables = rule_tables(rs)
+    i32 = np.int32
+    weights = [float(w) for w in tables.weights]
 
-    def table(only_reversals: bool) -> tuple[list[int], list[int], list[int], list[int], list[float], list[float]]:
+    def block(only_reversals: bool) -> tuple[list[int], list[int], list[int], list[int], list[float], list[float]]:
+        # Per label, its (rule, side) candidates with cumulative weights within the label.
         start: list[int] = []
         count: list[int] = []
         c_rule: list[int] = []
         c_side: list[int] = []
         c_cum: list[float] = []
         totals: list[float] = []
-        for lab in range(len(labels)):
+        for rows in tables.sides:
             start.append(len(c_rule))
             acc = 0.0
-            for i, r in enumerate(rules):
-                if only_reversals and r.reverse_of is None:
+            for s in rows:
+                if only_reversals and not tables.reversal[s.rule]:
                     continue
-                for side in (0, 1):
-                    if code[r.lhs[side]] == lab:
-                        acc += float(r.weight)
-                        c_rule.append(i)
-                        c_side.append(side)
-                        c_cum.append(acc)
+                acc += weights[s.rule]
+                c_rule.append(s.rule)
+                c_side.append(s.side)
+                c_cum.append(acc)
             count.append(len(c_rule) - start[-1])
             totals.append(acc)
         return start, count, c_rule, c_side, c_cum, totals
 
-    s1, n1, rule1, side1, cum1, tot1 = table(False)
-    s2, n2, rule2, side2, cum2, tot2 = table(True)
+    s1, n1, rule1, side1, cum1, tot1 = block(False)
+    s2, n2, rule2, side2, cum2, tot2 = block(True)
     offset = len(rule1)
-    i32 = np.int32
     lab_rule_start = [0]
     lab_rules: list[int] = []
-    for lab in range(len(labels)):
-        lab_rules.extend(i for i, r in enumerate(rules) if lab in (code[r.lhs[0]], code[r.lhs[1]]))
+    for rows in tables.sides:
+        # A rule whose two sides both hold the label is listed once (its sides are adjacent).
+        lab_rules.extend(dict.fromkeys(s.rule for s in rows))
         lab_rule_start.append(len(lab_rules))
     return SimModel(
-        labels=labels,
-        free=code[rs.free_label],
-        rule_ids=tuple(r.id for r in rules),
-        kinds=tuple(r.kind for r in rules),
+        labels=tables.labels,
+        free=FREE_CODE,
+        rule_ids=tables.rule_ids,
+        kinds=tables.kinds,
         target_size=rs.target.size,
         target_canonical=tree_canonical(list(range(rs.target.size)), _target_edges(rs)),
-        r_kind=r_kind, r_lhs0=r_lhs0, r_lhs1=r_lhs1, r_rhs0=r_rhs0, r_rhs1=r_rhs1,
-        r_reversal=r_rev, r_weight=r_weight,
+        r_kind=np.array([KIND_CODE[k] for k in tables.kinds], dtype=i32),
+        r_lhs0=np.array([a for a, _b in tables.lhs], dtype=i32),
+        r_lhs1=np.array([b for _a, b in tables.lhs], dtype=i32),
+        r_rhs0=np.array([a for a, _b in tables.rhs], dtype=i32),
+        r_rhs1=np.array([b for _a, b in tables.rhs], dtype=i32),
+        r_reversal=np.array(tables.reversal, dtype=i32), r_weight=np.array(weights, dtype=np.float64),
         cand_start=np.array(s1, dtype=i32), cand_count=np.array(n1, dtype=i32),
         rev_start=np.array([s + offset for s in s2], dtype=i32), rev_count=np.array(n2, dtype=i32),
         cand_rule=np.array(rule1 + rule2, dtype=i32), cand_side=np.array(side1 + side2, dtype=i32),
@@ -149,7 +147,7 @@ _SHAPES = Canon()
 
 
 def tree_canonical(nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> int:
-    """The canonical id of an unlabelled tree (AHU rooted at its centre(s), ggc.verify.canon).
+    """The canonical id of an unlabelled tree (AHU rooted at its centre(s), ggc.model.canon).
 
     Two trees get the same id exactly when they are isomorphic. A graph that is not a tree
     (wrong edge count or disconnected) gets -1, which no tree has.

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ggc.model.canon import Canon, SubtreeOracle
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.verify.canon import Canon, SubtreeOracle
 
 __all__ = ["Model", "Transition", "Witness", "FREE"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ggc.verify.canon import centres
+from ggc.model.canon import centres
 from ggc.verify.explore import Exploration, State, successors
 from ggc.verify.model import FREE, Model, Witness
 

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from networkx.algorithms import isomorphism
 
-from ggc.verify.canon import Canon, SubtreeOracle, centres
+from ggc.model.canon import Canon, SubtreeOracle, centres
 
 
 @st.composite
