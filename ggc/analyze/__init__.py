@@ -10,9 +10,9 @@ from __future__ import annotations
 from ggc._lazy import lazy_getattr
 
 _EXPORTS = {
-    "Chain": "ggc.analyze.chain",
-    "ChainTooLarge": "ggc.analyze.chain",
-    "build_chain": "ggc.analyze.chain",
+    "Chain": "ggc.model.chain",
+    "ChainTooLarge": "ggc.model.chain",
+    "build_chain": "ggc.model.chain",
     "Analysis": "ggc.analyze.solve",
     "analyse": "ggc.analyze.solve",
     "completion_curve": "ggc.analyze.solve",

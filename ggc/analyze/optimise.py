@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 from scipy.optimize import minimize_scalar  # type: ignore[import-untyped]
 
-from ggc.analyze.chain import Chain
 from ggc.analyze.solve import expected_time
+from ggc.model.chain import Chain
 
 __all__ = ["FrrOptimum", "optimise_frr", "frr_scan"]
 

@@ -2,7 +2,7 @@
 completion-time distribution.
 
 Let T be the transient (non-goal) states and ``A = diag(exit) − M_TT`` where ``M`` is the
-off-diagonal matrix of :meth:`Chain.matrix` and ``exit`` its row sums (goal states included in
+off-diagonal matrix of :func:`transition_matrix` and ``exit`` its row sums (goal states included in
 the sums). For ``thesis`` A is ``I − P_TT`` (self-loops cancel), for ``ctmc`` it is ``−Q_TT``.
 Then, with one factorisation of A (a sparse LU; or, for large reversible chains, a multigrid
 hierarchy, :class:`_Multigrid`):
@@ -34,10 +34,11 @@ import scipy.sparse.linalg as spla  # type: ignore[import-untyped]
 from scipy import stats
 from scipy.sparse import csgraph
 
-from ggc.analyze.chain import KIND_NAMES, Chain
-from ggc.verify.explore import backward_reach
+from ggc.model.chain import KIND_NAMES, Chain
+from ggc.model.graph import backward_reach
 
-__all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time", "CurveTooLong", "SOLVERS"]
+__all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time", "transition_matrix",
+           "CurveTooLong", "SOLVERS"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -98,8 +99,20 @@ class _System:
     reach: npt.NDArray[np.bool_]
 
 
+def transition_matrix(chain: Chain, w: F64) -> sp.csr_matrix:
+    """The off-diagonal transition matrix of ``chain`` under rule weights ``w`` (probabilities
+    per attempt, or rates), self-loops dropped, duplicates summed. Goal rows are empty
+    (absorbing)."""
+    n = chain.n_states
+    cw = chain.contribution_weights(w)
+    keep = chain.src != chain.dst
+    m = sp.csr_matrix((cw[keep], (chain.src[keep], chain.dst[keep])), shape=(n, n))
+    m.sum_duplicates()
+    return m
+
+
 def _system(chain: Chain, w: F64) -> _System:
-    off = chain.matrix(w)
+    off = transition_matrix(chain, w)
     exit_ = np.asarray(off.sum(axis=1)).ravel()
     goal = chain.goal
     transient = np.flatnonzero(~goal)
@@ -117,7 +130,7 @@ def _system(chain: Chain, w: F64) -> _System:
 
 
 def _reverse_rows(rows: npt.NDArray[np.int32], cols: npt.NDArray[np.int32], n: int) -> tuple[array[int], array[int]]:
-    """Predecessor rows (offsets, sources) in the layout of ggc.verify.explore."""
+    """Predecessor rows (offsets, sources) in the layout of ggc.model.graph."""
     order = np.argsort(cols, kind="stable")
     counts = np.bincount(cols, minlength=n)
     offsets = np.concatenate(([0], np.cumsum(counts)))

@@ -2,7 +2,7 @@
 PRISM or Storm.
 
 The model is a CTMC with one counter per reachable component type (``f`` for free modules,
-``c<t>`` for type t) and one command per type transition of the analyser's tables, whose rate
+``c<t>`` for type t) and one command per weighted type transition (:mod:`ggc.model.weighted`), whose rate
 is the transition's weight times the number of ways the counts offer it (``c_t`` for a rule on
 an edge of a type-t component, ``c_t·c_u`` or ``c_t·(c_t − 1)`` for a construct between two
 components). Storm explores the same symmetry-reduced states as ``ggc analyze``.
@@ -24,9 +24,10 @@ from collections import defaultdict
 from dataclasses import dataclass
 from typing import Any
 
-from ggc.analyze.chain import Chain
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.model.chain import Chain, ChainTooLarge, build_chain
+from ggc.model.types import FREE
 from ggc.rules.ir import RuleSet
-from ggc.verify.model import FREE
 
 __all__ = ["to_prism", "to_jani", "export_prism", "export_jani"]
 
@@ -62,8 +63,8 @@ class _Abstraction:
 
 
 def _abstraction(chain: Chain, frr: float | None) -> _Abstraction:
-    model = chain.model
-    tables = chain.tables
+    types = chain.types
+    weighted = chain.weighted
     w = chain.weights(frr)
     n = chain.modules
     thesis = chain.semantics == "thesis"
@@ -76,7 +77,7 @@ def _abstraction(chain: Chain, frr: float | None) -> _Abstraction:
     present: set[int] = set()
     for s in chain.states:
         present.update(s[1:])
-    types = sorted(present)
+    present_types = sorted(present)
     commands: list[_Command] = []
 
     def command(consumed: list[int], produced: dict[int, int], guard: tuple[tuple[int, int], ...],
@@ -90,11 +91,11 @@ def _abstraction(chain: Chain, frr: float | None) -> _Abstraction:
         if changes:  # a no-op application is a self-loop, with no effect on CTMC times
             commands.append(_Command(guard, rate, same, k, changes))
 
-    for t in sorted(tables.unary):
+    for t in sorted(weighted.unary):
         if t not in present:
             continue
         groups: dict[tuple[int, tuple[int, ...]], float] = defaultdict(float)
-        for ri, lab, c, df, prod in tables.unary[t]:
+        for ri, lab, c, df, prod in weighted.unary[t]:
             groups[(df, prod)] += weight(ri, lab, c)
         for (df, prod), k in sorted(groups.items()):
             produced: dict[int, int] = defaultdict(int)
@@ -103,17 +104,17 @@ def _abstraction(chain: Chain, frr: float | None) -> _Abstraction:
             for p in prod:
                 produced[p] += 1
             command([t], produced, ((t, 1),), (t,), False, k)
-    for (t, u) in sorted(tables.binary):
+    for (t, u) in sorted(weighted.binary):
         bgroups: dict[int, float] = defaultdict(float)
-        for ri, lab, c, tid in tables.binary[(t, u)]:
+        for ri, lab, c, tid in weighted.binary[(t, u)]:
             bgroups[tid] += weight(ri, lab, c)
         for tid, k in sorted(bgroups.items()):
             if t == u:
                 command([t, u], {tid: 1}, ((t, 2),), (t,), True, k)
             else:
                 command([t, u], {tid: 1}, ((t, 1), (u, 1)), (t, u), False, k)
-    return _Abstraction(n, types, [t for t in types if model.complete[t]],
-                        {t: model.size[t] for t in types}, commands)
+    return _Abstraction(n, present_types, [t for t in present_types if types.complete[t]],
+                        {t: types.size[t] for t in present_types}, commands)
 
 
 def _header(chain: Chain, frr: float | None) -> str:
@@ -205,9 +206,6 @@ def to_jani(chain: Chain, frr: float | None = None, source: str = "") -> str:
 
 
 def _chain(rs: RuleSet, modules: int, semantics: str, max_states: int | None, source: str) -> Chain:
-    from ggc.analyze.chain import ChainTooLarge, build_chain
-    from ggc.diagnostics import Diagnostic, GgcError
-
     try:
         return build_chain(rs, modules, semantics, max_states)
     except ChainTooLarge as exc:

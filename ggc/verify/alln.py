@@ -23,7 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from ggc.verify.model import FREE, Model, Transition, undo_sites
+from ggc.model.types import FREE, ComponentTypes, Transition
+from ggc.verify.undo import undo_failures, undo_sites
 
 __all__ = ["Claim", "AllN", "prove_all_n"]
 
@@ -73,41 +74,41 @@ class AllN:
 Arc = tuple[tuple[int, ...], Transition]
 
 
-def _closure(model: Model, limit: int) -> tuple[list[int], list[Arc], bool]:
+def _closure(types: ComponentTypes, limit: int) -> tuple[list[int], list[Arc], bool]:
     """The types any N can form, every transition among them, and whether the closure is
     complete (not cut short by ``limit`` or by structures larger than the target)."""
-    types = [FREE]
+    places = [FREE]
     known = {FREE}
     arcs: list[Arc] = []
     complete = True
     i = 0
-    while i < len(types):
-        t = types[i]
+    while i < len(places):
+        t = places[i]
         i += 1
-        if model.size[t] > model.target_size:
+        if types.size[t] > types.target_size:
             complete = False  # unsafe anyway; do not follow it
             continue
-        new: list[Arc] = [((t,), tr) for tr in model.unary_of(t)]
-        for u in types[:i]:
-            if model.size[u] > model.target_size:
+        new: list[Arc] = [((t,), tr) for tr in types.unary_of(t)]
+        for u in places[:i]:
+            if types.size[u] > types.target_size:
                 continue
             a, b = (u, t) if u <= t else (t, u)
-            if model.interacts(a, b):
-                new.extend(((a, b), tr) for tr in model.binary_of(a, b))
+            if types.interacts(a, b):
+                new.extend(((a, b), tr) for tr in types.binary_of(a, b))
         for arc in new:
             arcs.append(arc)
             for p in arc[1][2]:
                 if p not in known:
                     known.add(p)
-                    types.append(p)
-        if len(types) > limit:
-            return types, arcs, False
-    return types, arcs, complete
+                    places.append(p)
+        if len(places) > limit:
+            return places, arcs, False
+    return places, arcs, complete
 
 
-def _costs(model: Model, types: list[int], arcs: list[Arc]) -> dict[int, int]:
+def _costs(types: ComponentTypes, places: list[int], arcs: list[Arc]) -> dict[int, int]:
     inf = 1 << 60
-    cost = {t: inf for t in types}
+    cost = {t: inf for t in places}
     cost[FREE] = 1
     changed = True
     while changed:
@@ -128,33 +129,31 @@ def _produced(tr: Transition) -> list[int]:
     return sorted(list(tr[2]) + [FREE] * tr[1])
 
 
-def prove_all_n(model: Model, timeout_ms: int = 20000) -> AllN:
+def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000) -> AllN:
     """Decide, for all N, what the counter abstraction can decide (see the module docstring)."""
-    from ggc.verify.properties import undo_failures  # one definition of "undone"
-
-    types, arcs, closed = _closure(model, MAX_TYPES)
-    cost = _costs(model, types, arcs)
-    res = AllN(len(types), len(arcs))
-    V = model.target_size
+    places, arcs, closed = _closure(types, MAX_TYPES)
+    cost = _costs(types, places, arcs)
+    res = AllN(len(places), len(arcs))
+    V = types.target_size
 
     def need(ts: tuple[int, ...]) -> int:
         return sum(cost[t] for t in ts)
 
     # safety
-    unsafe = [t for t in types if not model.safe[t]]
+    unsafe = [t for t in places if not types.safe[t]]
     if unsafe:
         worst = min(unsafe, key=lambda t: (cost[t], t))
-        res.claims.append(Claim("safety", "fail", f"a malformed structure ({model.size[worst]} modules, not a "
+        res.claims.append(Claim("safety", "fail", f"a malformed structure ({types.size[worst]} modules, not a "
                                 f"subtree of the target) forms for every N >= {cost[worst]}", cost[worst]))
     elif not closed:
         res.claims.append(Claim("safety", "unproved", f"the closure of component types exceeds {MAX_TYPES}"))
     else:
-        res.claims.append(Claim("safety", "proved", f"for every N, the {len(types)} component types any "
+        res.claims.append(Claim("safety", "proved", f"for every N, the {len(places)} component types any "
                                 f"number of modules can form are subtrees of the target"))
     proper = [(c, tr) for c, tr in arcs if sorted(c) != _produced(tr)]
     # stability
-    changes = [(c, tr) for c, tr in arcs if any(model.complete[t] for t in c)
-               and any(rid == tr[0] for rid, _undo in undo_sites(model, c))]
+    changes = [(c, tr) for c, tr in arcs if any(types.complete[t] for t in c)
+               and any(rid == tr[0] for rid, _undo in undo_sites(types, c))]
     if changes:
         c, tr = min(changes, key=lambda a: need(a[0]))
         res.claims.append(Claim("stability", "fail", f"rule r{tr[0]} changes a complete target for every "
@@ -165,8 +164,8 @@ def prove_all_n(model: Model, timeout_ms: int = 20000) -> AllN:
         res.claims.append(Claim("stability", "proved", "for every N, no rule applies to a complete target"))
     # single irreversible rule (semantic)
     consumed_sets = sorted({c for c, _tr in arcs})
-    bad = [(need(c), why) for c, _rid, why in undo_failures(model, consumed_sets)]
-    if model.final_rule is None:
+    bad = [(need(c), why) for c, _rid, why in undo_failures(types, consumed_sets)]
+    if types.final_rule is None:
         res.claims.append(Claim("single-irreversible", "fail", "no rule is declared irreversible"))
     elif bad:
         n, why = min(bad)
@@ -175,9 +174,9 @@ def prove_all_n(model: Model, timeout_ms: int = 20000) -> AllN:
         res.claims.append(Claim("single-irreversible", "unproved", "the closure of component types is incomplete"))
     else:
         res.claims.append(Claim("single-irreversible", "proved", f"for every N, every one of the {len(proper)} "
-                                f"transitions but r{model.final_rule}'s is undone by one transition"))
+                                f"transitions but r{types.final_rule}'s is undone by one transition"))
     # a complete target forms
-    goal = [t for t in types if model.complete[t]]
+    goal = [t for t in places if types.complete[t]]
     best = min((cost[t] for t in goal), default=None)
     if best is not None and best <= V:
         res.claims.append(Claim("target-reachable", "proved", f"a complete target is reachable for every "
@@ -192,7 +191,7 @@ def prove_all_n(model: Model, timeout_ms: int = 20000) -> AllN:
     if not closed:
         res.claims.append(Claim("deadlock-freedom", "unproved", "the closure of component types is incomplete"))
     else:
-        res.claims.append(_deadlock(model, types, proper, V, timeout_ms, res))
+        res.claims.append(_deadlock(types, places, proper, V, timeout_ms, res))
     res.claims.append(Claim("completion", "unproved", "probability-1 completion needs reachability from every "
                             "state; the state equation over-approximates reachability, so it cannot prove it "
                             "for all N (decided explicitly for the N explored)"))
@@ -201,13 +200,13 @@ def prove_all_n(model: Model, timeout_ms: int = 20000) -> AllN:
     return res
 
 
-def _deadlock(model: Model, types: list[int], arcs: list[Arc], V: int, timeout_ms: int, res: AllN) -> Claim:
+def _deadlock(types: ComponentTypes, places: list[int], arcs: list[Arc], V: int, timeout_ms: int, res: AllN) -> Claim:
     import z3  # type: ignore[import-untyped]
 
     # A fresh context per question: z3's answers (the witness) then do not depend on what
     # was asked before in the same process, so reports stay byte-identical.
     ctx = z3.Context()
-    M = {t: z3.Int(f"m{t}", ctx) for t in types}
+    M = {t: z3.Int(f"m{t}", ctx) for t in places}
     X = [z3.Int(f"x{j}", ctx) for j in range(len(arcs))]
     N = z3.Int("N", ctx)
     opt = z3.Optimize(ctx=ctx)
@@ -215,7 +214,7 @@ def _deadlock(model: Model, types: list[int], arcs: list[Arc], V: int, timeout_m
     opt.add(N >= V)
     for v in list(M.values()) + X:
         opt.add(v >= 0)
-    delta: dict[int, list[tuple[int, int]]] = {t: [] for t in types}
+    delta: dict[int, list[tuple[int, int]]] = {t: [] for t in places}
     for j, (c, tr) in enumerate(arcs):
         net: dict[int, int] = {}
         for t in c:
@@ -225,12 +224,12 @@ def _deadlock(model: Model, types: list[int], arcs: list[Arc], V: int, timeout_m
         for t, k in net.items():
             if k:
                 delta[t].append((j, k))
-    for t in types:
+    for t in places:
         rhs = z3.Sum([k * X[j] for j, k in delta[t]]) if delta[t] else z3.IntVal(0, ctx)
         opt.add(M[t] == (N if t == FREE else 0) + rhs)
-    opt.add(z3.Sum([model.size[t] * M[t] for t in types]) == N)
-    for t in types:
-        if model.complete[t]:
+    opt.add(z3.Sum([types.size[t] * M[t] for t in places]) == N)
+    for t in places:
+        if types.complete[t]:
             opt.add(M[t] == 0)
     for c, _tr in arcs:
         if len(c) == 2 and c[0] == c[1]:
@@ -245,7 +244,7 @@ def _deadlock(model: Model, types: list[int], arcs: list[Arc], V: int, timeout_m
     if verdict == z3.sat:
         mdl = opt.model()
         n = mdl.eval(N).as_long()
-        marking = {t: mdl.eval(M[t]).as_long() for t in types}
+        marking = {t: mdl.eval(M[t]).as_long() for t in places}
         marking = {t: k for t, k in marking.items() if k}
         res.witness = (n, marking)
         return Claim("deadlock-freedom", "unproved", f"z3: the state equation allows a dead marking without a "

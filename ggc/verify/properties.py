@@ -1,4 +1,4 @@
-"""The properties ``ggc verify`` decides on an explored state graph (issue 3, SEMANTICS.md §1–3).
+"""The properties ``ggc verify`` decides on an explored state graph (SEMANTICS.md §1–3).
 
 Each property gives a :class:`Finding`: a verdict (``pass``, ``fail``, ``unknown`` when the state
 limit stopped exploration before a verdict, ``warn`` for lint findings), a one-line figure, and
@@ -17,19 +17,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ggc.model.explore import Exploration, Progress, State, explore
+from ggc.model.graph import backward_reach, bottom_sccs, reverse_rows
+from ggc.model.types import FREE, ComponentTypes, Transition
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
-from ggc.verify.explore import (
-    Exploration,
-    Progress,
-    State,
-    backward_reach,
-    bottom_sccs,
-    explore,
-    reverse_rows,
-)
-from ggc.verify.model import FREE, Model, Transition, undo_sites
 from ggc.verify.trace import Trace, render_state, trace_to
+from ggc.verify.undo import undo_failures, undo_sites
 
 __all__ = ["PROPERTIES", "Finding", "RunResult", "verify_run", "label_collisions"]
 
@@ -126,20 +120,6 @@ def _produced(tr: Transition) -> list[int]:
     return sorted(list(tr[2]) + [FREE] * tr[1])
 
 
-def undo_failures(model: Model, consumed_sets: Iterable[tuple[int, ...]]) -> list[tuple[tuple[int, ...], int, str]]:
-    """Rule applications on these consumed types that break the single irreversible rule:
-    a non-final rule that no one application on the same modules undoes, or an undone final rule."""
-    out: list[tuple[tuple[int, ...], int, str]] = []
-    for c in consumed_sets:
-        for rid, undo in undo_sites(model, c):
-            if rid == model.final_rule:
-                if undo is not None:
-                    out.append((c, rid, f"the irreversible rule r{rid} is undone by rule r{undo}"))
-            elif undo is None:
-                out.append((c, rid, f"an application of rule r{rid} is not undone by any one rule application"))
-    return out
-
-
 def _seen_transitions(ex: Exploration) -> list[tuple[tuple[int, ...], Transition]]:
     out: list[tuple[tuple[int, ...], Transition]] = []
     for t, trs in ex.unary_seen.items():
@@ -153,12 +133,12 @@ def _is_self_loop(consumed: tuple[int, ...], tr: Transition) -> bool:
     return sorted(consumed) == _produced(tr)
 
 
-def verify_run(model: Model, modules: int, max_states: int | None = None, strict: bool = False,
+def verify_run(types: ComponentTypes, modules: int, max_states: int | None = None, strict: bool = False,
                progress: Progress | None = None) -> RunResult:
     """Explore ``modules`` modules and decide every property."""
-    rs = model.ruleset
+    rs = types.ruleset
     t0 = time.perf_counter()
-    ex = explore(model, modules, max_states, progress)
+    ex = explore(types, modules, max_states, progress)
     n = len(ex.states)
     trans = _seen_transitions(ex)
     reached = set(ex.unary_seen)
@@ -171,18 +151,18 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
     def attach(f: Finding, state: int | None) -> Finding:
         if state is not None:
             f.state = state
-            f.trace = trace_to(model, ex, state)
+            f.trace = trace_to(types, ex, state)
         return f
 
     # -- safety --
-    unsafe = sorted(t for t in reached if not model.safe[t])
+    unsafe = sorted(t for t in reached if not types.safe[t])
     if unsafe:
         bad = set(unsafe)
         where = _first_state(ex, lambda s: any(t in bad for t in s[1:]))
         f = Finding("safety", "fail", f"{len(unsafe)} of {len(reached) + 1} reachable component types "
                     f"are not subtrees of the target", numbers={"types": len(reached) + 1,
                                                                 "unsafe_types": len(unsafe)})
-        f.details.append("malformed: " + render_state(model, (0, unsafe[0]))[0])
+        f.details.append("malformed: " + render_state(types, (0, unsafe[0]))[0])
         findings.append(attach(f, where))
     else:
         findings.append(Finding("safety", "unknown" if ex.truncated else "pass",
@@ -195,7 +175,7 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
     if ex.truncated:
         findings.append(Finding("completion", "unknown", "not decided: the state limit stopped exploration"))
     else:
-        rows = reverse_rows(ex)
+        rows = reverse_rows(ex.offsets, ex.succ)
         can = backward_reach(rows, goals, n)
         stuck = n - sum(can)
         if stuck == 0:
@@ -204,7 +184,7 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
                                     numbers={"states": n, "goal_states": len(goals), "stuck_states": 0}))
         else:
             within = bytearray(1 - c for c in can)
-            bottoms = bottom_sccs(ex, within)
+            bottoms = bottom_sccs(ex.offsets, ex.succ, within)
             nearest = min(bottoms, key=lambda m: m[0])
             where = nearest[0]
             dead = len(nearest) == 1 and ex.offsets[where] == ex.offsets[where + 1]
@@ -215,17 +195,17 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
                         f"is {what} at depth {ex.depth(where)}",
                         numbers={"states": n, "goal_states": len(goals), "stuck_states": stuck,
                                  "traps": len(bottoms), "trap_states": len(nearest)})
-            if modules < model.target_size:
-                f.details.append(f"N = {modules} is less than the target's {model.target_size} modules: "
+            if modules < types.target_size:
+                f.details.append(f"N = {modules} is less than the target's {types.target_size} modules: "
                                  f"no complete target can form")
             findings.append(attach(f, where))
 
     # -- stability --
     # Any application that changes a label or a connection counts, even when the result is
     # isomorphic to the complete target again.
-    changes = [(c, tr) for c, tr in trans if any(model.complete[t] for t in c)
-               and any(rid == tr[0] for rid, _undo in undo_sites(model, c))]
-    ncomplete = sum(1 for t in reached if model.complete[t])
+    changes = [(c, tr) for c, tr in trans if any(types.complete[t] for t in c)
+               and any(rid == tr[0] for rid, _undo in undo_sites(types, c))]
+    ncomplete = sum(1 for t in reached if types.complete[t])
     if changes:
         c, tr = changes[0]
         f = Finding("stability", "fail", f"rule r{tr[0]} changes a complete target "
@@ -244,7 +224,7 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
             problems.append(str(v))
     reversed_ids = {r.reverse_of for r in rs.rules if r.reverse_of is not None}
     unreversed = [r.id for r in rs.forward_rules if r.id not in reversed_ids]
-    if len(unreversed) != 1 or (model.final_rule is not None and unreversed != [model.final_rule]):
+    if len(unreversed) != 1 or (types.final_rule is not None and unreversed != [types.final_rule]):
         shown = ", ".join("r" + str(x) for x in unreversed[:8]) or "none"
         if len(unreversed) > 8:
             shown += f" and {len(unreversed) - 8} more"
@@ -252,9 +232,9 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
                         f"(exactly one, the irreversible rule, should have none)")
     consumed_sets = [(t,) for t in ex.unary_seen] + [k for k, trs in ex.binary_seen.items() if trs]
     checked = sum(1 for c, tr in trans if not _is_self_loop(c, tr))
-    semantic_bad = undo_failures(model, consumed_sets)
+    semantic_bad = undo_failures(types, consumed_sets)
     numbers = {"transitions_checked": checked, "declared_problems": len(problems),
-               "not_undone": len(semantic_bad), "final_rule": model.final_rule}
+               "not_undone": len(semantic_bad), "final_rule": types.final_rule}
     if problems or semantic_bad:
         parts = []
         if problems:
@@ -272,7 +252,7 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
         findings.append(attach(f, where))
     else:
         findings.append(Finding("single-irreversible", "unknown" if ex.truncated else "pass",
-                                f"only r{model.final_rule} has no reversal; all {checked} other reachable "
+                                f"only r{types.final_rule} has no reversal; all {checked} other reachable "
                                 f"transitions are undone by one transition{partial}", numbers=numbers))
 
     # -- reversibility --
@@ -300,15 +280,15 @@ def verify_run(model: Model, modules: int, max_states: int | None = None, strict
     enabled = {tr[0] for _c, tr in trans}
     dead_rules = [r.id for r in rs.rules if r.id not in enabled]
     collisions = label_collisions(rs)
-    growth = sorted(t for t in reached if not model.complete[t] and model.size[t] >= 2
-                    and model.growth_sites(t) > 1)
+    growth = sorted(t for t in reached if not types.complete[t] and types.size[t] >= 2
+                    and types.growth_sites(t) > 1)
     lint: list[str] = []
     if dead_rules and not ex.truncated:
         lint.append("dead rules (never enabled): " + ", ".join(f"r{x}" for x in dead_rules))
     lint.extend(collisions)
     if growth:
         lint.append(f"{len(growth)} reachable partial structure type(s) with more than one growth point, "
-                    f"e.g. {render_state(model, (0, growth[0]))[0]}")
+                    f"e.g. {render_state(types, (0, growth[0]))[0]}")
     lnum = {"dead_rules": dead_rules if not ex.truncated else None, "label_collisions": len(collisions), "multi_growth_types": len(growth)}
     if lint:
         f = Finding("lint", "fail" if strict else "warn", f"{len(lint)} finding(s){partial}", lint, lnum)

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
+from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleSet
 from ggc.verify.alln import AllN
-from ggc.verify.model import Model
 from ggc.verify.properties import RunResult
 from ggc.verify.trace import render_state, state_dot, state_json
 
@@ -28,7 +28,7 @@ class Report:
 
     input: str
     ruleset: RuleSet
-    model: Model
+    types: ComponentTypes
     runs: list[RunResult]
     all_n: AllN | None
     strict: bool
@@ -79,7 +79,7 @@ def text_report(rep: Report, timing: bool = False) -> str:
                 for k, st in enumerate(steps, 1):
                     out.append(f"              {k:>3}. {st.text()}")
                 out.append("            offending state:")
-                for line in render_state(rep.model, f.trace.state):
+                for line in render_state(rep.types, f.trace.state):
                     out.append(f"              {line}")
         if r.truncated:
             undecided = [f.name for f in r.findings if f.verdict == "unknown"]
@@ -106,7 +106,7 @@ def _run_json(rep: Report, r: RunResult) -> dict[str, Any]:
                              "details": list(f.details), "numbers": f.numbers, "trace": None}
         if f.trace is not None:
             d["trace"] = {"steps": [s.to_json() for s in f.trace.steps],
-                          "state": state_json(rep.model, f.trace.state)}
+                          "state": state_json(rep.types, f.trace.state)}
         props.append(d)
     return {"modules": r.modules, "status": _status(r), "states": r.states, "transitions": r.transitions,
             "component_types": r.types, "truncated": r.truncated, "expanded": r.expanded,
@@ -143,7 +143,7 @@ def junit_report(rep: Report) -> str:
             text = "\n".join(f.details)
             if f.trace is not None:
                 text += "\n" + "\n".join(s.text() for s in f.trace.steps)
-                text += "\n" + "\n".join(render_state(rep.model, f.trace.state))
+                text += "\n" + "\n".join(render_state(rep.types, f.trace.state))
             if f.verdict == "fail":
                 nf += 1
                 body = f"<failure message={quoteattr(f.figure)}>{escape(text.strip())}</failure>"
@@ -187,7 +187,7 @@ def dot_files(rep: Report) -> dict[str, str]:
             if f.trace is None or f.verdict not in ("fail", "warn"):
                 continue
             title = f"{rep.ruleset.target.name}, N = {r.modules}: {f.name} {f.verdict.upper()}: {f.figure}"
-            out[f"N{r.modules}-{f.name}.dot"] = state_dot(rep.model, f.trace.state, title, f.trace.steps)
+            out[f"N{r.modules}-{f.name}.dot"] = state_dot(rep.types, f.trace.state, title, f.trace.steps)
     return out
 
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.model.canon import centres
-from ggc.verify.explore import Exploration, State, successors
-from ggc.verify.model import FREE, Model, Witness
+from ggc.model.explore import Exploration, State, successors
+from ggc.model.types import FREE, ComponentTypes, Witness
 
 __all__ = ["Step", "Trace", "trace_to", "render_state", "state_json", "tree_text"]
 
@@ -46,15 +46,15 @@ class Trace:
     steps: tuple[Step, ...]
 
 
-def trace_to(model: Model, ex: Exploration, target: int) -> Trace:
+def trace_to(types: ComponentTypes, ex: Exploration, target: int) -> Trace:
     path = ex.path(target)
     steps: list[Step] = []
-    kinds = {r.id: r.kind.value for r in model.ruleset.rules}
+    kinds = {r.id: r.kind.value for r in types.ruleset.rules}
     for a, b in zip(path, path[1:]):
         want = ex.states[b]
         rid = ex.parent_rule[b]
         found: Witness | None = None
-        for new, r, wit in successors(model, ex.states[a]):
+        for new, r, wit in successors(types, ex.states[a]):
             if new == want and r == rid:
                 found = wit
                 break
@@ -64,9 +64,9 @@ def trace_to(model: Model, ex: Exploration, target: int) -> Trace:
     return Trace(target, ex.states[target], tuple(steps))
 
 
-def tree_text(model: Model, t: int) -> str:
+def tree_text(types: ComponentTypes, t: int) -> str:
     """A type as ``label(child, child)``, rooted at its (first) centre, children sorted."""
-    labels, adj = model.labels[t], model.adj[t]
+    labels, adj = types.labels[t], types.adj[t]
     root = centres(adj)[0]
     parent = [-2] * len(labels)
     parent[root] = -1
@@ -80,7 +80,7 @@ def tree_text(model: Model, t: int) -> str:
     kids: list[list[str]] = [[] for _ in labels]
     for v in reversed(order):
         ks = sorted(kids[v])
-        name = model.label(labels[v])
+        name = types.label(labels[v])
         text[v] = f"{name}({', '.join(ks)})" if ks else name
         if parent[v] >= 0:
             kids[parent[v]].append(text[v])
@@ -94,34 +94,34 @@ def _components(s: State) -> list[tuple[int, int]]:
     return sorted(counts.items())
 
 
-def render_state(model: Model, s: State) -> list[str]:
+def render_state(types: ComponentTypes, s: State) -> list[str]:
     """One line per component type of a state (free modules last)."""
     out = []
     for t, c in _components(s):
         flags = []
-        if model.complete[t]:
+        if types.complete[t]:
             flags.append("complete")
-        if not model.safe[t]:
+        if not types.safe[t]:
             flags.append("not a subtree of the target")
         note = f"  [{', '.join(flags)}]" if flags else ""
-        out.append(f"{c} x ({model.size[t]} modules) {tree_text(model, t)}{note}")
+        out.append(f"{c} x ({types.size[t]} modules) {tree_text(types, t)}{note}")
     if s[0]:
-        out.append(f"{s[0]} x free {model.label(0)}")
+        out.append(f"{s[0]} x free {types.label(0)}")
     return out
 
 
-def state_json(model: Model, s: State) -> dict[str, Any]:
+def state_json(types: ComponentTypes, s: State) -> dict[str, Any]:
     comps = []
     for t, c in _components(s):
-        labels, adj = model.labels[t], model.adj[t]
-        comps.append({"count": c, "size": model.size[t], "complete": model.complete[t],
-                      "subtree_of_target": model.safe[t], "tree": tree_text(model, t),
-                      "labels": [model.label(x) for x in labels],
+        labels, adj = types.labels[t], types.adj[t]
+        comps.append({"count": c, "size": types.size[t], "complete": types.complete[t],
+                      "subtree_of_target": types.safe[t], "tree": tree_text(types, t),
+                      "labels": [types.label(x) for x in labels],
                       "edges": sorted([u, v] for u in range(len(adj)) for v in adj[u] if u < v)})
     return {"free": s[0], "components": comps}
 
 
-def state_dot(model: Model, s: State, title: str, steps: tuple[Step, ...]) -> str:
+def state_dot(types: ComponentTypes, s: State, title: str, steps: tuple[Step, ...]) -> str:
     """A Graphviz drawing of a state's components, with the trace as the graph's caption."""
     def q(x: str) -> str:
         return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
@@ -130,10 +130,10 @@ def state_dot(model: Model, s: State, title: str, steps: tuple[Step, ...]) -> st
              "  labeljust=l; node [shape=circle, fontsize=10];"]
     k = 0
     for ci, (t, c) in enumerate(_components(s) + ([(FREE, s[0])] if s[0] else [])):
-        labels, adj = model.labels[t], model.adj[t]
+        labels, adj = types.labels[t], types.adj[t]
         lines.append(f"  subgraph cluster_{ci} {{ label={q(f'{c} x')};")
         for u, lab in enumerate(labels):
-            lines.append(f"    n{k + u} [label={q(model.label(lab))}];")
+            lines.append(f"    n{k + u} [label={q(types.label(lab))}];")
         for u in range(len(adj)):
             for v in adj[u]:
                 if u < v:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from ggc.analyze import analyse, build_chain
-from ggc.analyze.chain import ChainTooLarge
 from ggc.analyze.optimise import optimise_frr
-from ggc.analyze.solve import completion_curve
+from ggc.analyze.solve import completion_curve, transition_matrix
+from ggc.model.chain import ChainTooLarge
 from tests.analyze.helpers import dimer, grammar, random_tree_rules, trimer
 
 
@@ -92,7 +92,7 @@ def test_trimer_with_a_spare_module_thesis() -> None:
     ch = build_chain(trimer(2.0), 4, "thesis")
     a = analyse(ch)
     assert math.isfinite(a.expected) and a.expected > 0
-    m = ch.matrix(ch.weights())
+    m = transition_matrix(ch, ch.weights())
     assert m[0].sum() == pytest.approx(2 / 3)
 
 
@@ -106,12 +106,12 @@ def test_construct_minus_destroy_is_the_target_edges_at_n_equal_v() -> None:
 
 
 def test_chain_matches_the_verifier_state_count() -> None:
-    from ggc.verify.explore import explore
-    from ggc.verify.model import Model
+    from ggc.model.explore import explore
+    from ggc.model.types import ComponentTypes
 
     for name, n in (("hexapod", 23), ("star", 10), ("snake5", 6)):
         rs = grammar(name)
-        ex = explore(Model(rs), n)
+        ex = explore(ComponentTypes(rs), n)
         ch = build_chain(rs, n, "thesis")
         assert ch.n_states == len(ex.states)
         assert set(ch.states) == set(ex.states)
@@ -120,11 +120,11 @@ def test_chain_matches_the_verifier_state_count() -> None:
 def test_thesis_rows_are_substochastic_and_ctmc_rates_are_mass_action() -> None:
     rs = random_tree_rules(6, 3)
     ch = build_chain(rs, 7, "thesis")
-    rows = np.asarray(ch.matrix(ch.weights(4)).sum(axis=1)).ravel()
+    rows = np.asarray(transition_matrix(ch, ch.weights(4)).sum(axis=1)).ravel()
     assert rows.max() <= 1 + 1e-12 and rows[~ch.goal].min() > 0
     ct = build_chain(rs, 7, "ctmc")
     # all free: only A A, at rate w · C(7, 2)
-    assert ct.matrix(ct.weights(4))[0].sum() == pytest.approx(4 * 21)
+    assert transition_matrix(ct, ct.weights(4))[0].sum() == pytest.approx(4 * 21)
 
 
 def test_frr_to_infinity_with_n_equal_v_thesis_limit_and_monotone() -> None:

@@ -6,6 +6,7 @@ import pytest
 
 from ggc.emit.firmware import build_tables
 from ggc.model.tables import FREE_CODE, rule_tables
+from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.model import build_model
 from tests.analyze.helpers import random_tree_rules
@@ -91,3 +92,21 @@ def test_the_firmware_rows_are_the_tables(rs: RuleSet) -> None:
     rows = [s for rows in t.sides for s in rows]
     assert [(e.own, e.rule, e.role, e.partner, e.new_own, e.new_partner) for e in fw.entries] == \
         [(s.own, t.rule_ids[s.rule], s.side, s.partner, s.new_own, s.new_partner) for s in rows]
+
+
+@pytest.mark.parametrize("rs", _sets())
+def test_component_types_index_each_rule_both_ways_once(rs: RuleSet) -> None:
+    types = ComponentTypes(rs)
+    t = types.tables
+    for i, r in enumerate(rs.rules):
+        (a, b), (x, y) = t.lhs[i], t.rhs[i]
+        if r.kind is RuleKind.CONSTRUCT:
+            assert (r.id, x, y) in types.construct_rules[(a, b)]
+            assert (r.id, y, x) in types.construct_rules[(b, a)]
+        else:
+            keep = r.kind is RuleKind.COMMUNICATE
+            assert (r.id, x, y, keep) in types.edge_rules[(a, b)]
+            assert (r.id, y, x, keep) in types.edge_rules[(b, a)]
+    for table in (types.construct_rules, types.edge_rules):
+        for entries in table.values():
+            assert len(set(entries)) == len(entries)

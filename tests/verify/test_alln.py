@@ -10,16 +10,16 @@ from hypothesis import strategies as st
 from test_mutations import MUTATIONS, mutate
 from verify_helpers import random_tree_edges, rsgp
 
+from ggc.model.explore import explore
+from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleSet
 from ggc.verify.alln import prove_all_n
-from ggc.verify.explore import explore
-from ggc.verify.model import Model
 from ggc.verify.properties import verify_run
 
 GRAMMARS = Path(__file__).resolve().parents[2] / "grammars"
 
 
-def _deadlocks(model: Model, n: int) -> int:
+def _deadlocks(model: ComponentTypes, n: int) -> int:
     ex = explore(model, n, max_states=200_000)
     assert not ex.truncated
     return sum(1 for i in range(len(ex.states))
@@ -27,7 +27,7 @@ def _deadlocks(model: Model, n: int) -> int:
 
 
 def cross_check(rs: RuleSet, extra: int = 2) -> None:
-    model = Model(rs)
+    model = ComponentTypes(rs)
     proof = prove_all_n(model)
     v = rs.target.size
     explored = range(2, v + extra + 1)
@@ -58,7 +58,7 @@ def cross_check(rs: RuleSet, extra: int = 2) -> None:
 @given(st.integers(2, 8), st.integers(0, 10**6))
 def test_rsgp_is_proved_for_all_n_and_the_explorer_agrees(n: int, seed: int) -> None:
     rs = rsgp(random_tree_edges(n, seed))
-    proof = prove_all_n(Model(rs))
+    proof = prove_all_n(ComponentTypes(rs))
     for name in ("safety", "stability", "single-irreversible", "target-reachable", "deadlock-freedom"):
         assert proof.claim(name).verdict == "proved", (name, proof.claim(name).text)
     assert proof.claim("completion").verdict == "unproved"
@@ -69,7 +69,7 @@ def test_rsgp_is_proved_for_all_n_and_the_explorer_agrees(n: int, seed: int) -> 
 @given(st.integers(3, 7), st.integers(0, 10**6))
 def test_forward_only_deadlocks_are_seen_by_both(n: int, seed: int) -> None:
     rs = rsgp(random_tree_edges(n, seed)).without_reversals()
-    model = Model(rs)
+    model = ComponentTypes(rs)
     proof = prove_all_n(model)
     assert proof.claim("single-irreversible").verdict == "fail"
     dead = proof.claim("deadlock-freedom")
@@ -91,13 +91,13 @@ def test_the_hexapod_proof() -> None:
     from ggc.pipeline import compile_source
 
     rs = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset
-    proof = prove_all_n(Model(rs))
+    proof = prove_all_n(ComponentTypes(rs))
     assert proof.places == 35
     assert {c.name: c.verdict for c in proof.claims} == {
         "safety": "proved", "stability": "proved", "single-irreversible": "proved",
         "target-reachable": "proved", "deadlock-freedom": "proved",
         "completion": "unproved", "reversibility": "unproved"}
-    fwd = prove_all_n(Model(rs.without_reversals()))
+    fwd = prove_all_n(ComponentTypes(rs.without_reversals()))
     assert fwd.claim("deadlock-freedom").verdict == "unproved" and fwd.witness is not None
     assert fwd.witness[0] == 23
 

@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from networkx.algorithms import isomorphism
 from verify_helpers import random_tree_edges, rsgp
 
+from ggc.model.types import ComponentTypes
 from ggc.rules.ir import Rule, RuleKind, RuleSet
-from ggc.verify.model import Model
 from ggc.verify.properties import verify_run
 
 Config = tuple[tuple[str, ...], frozenset[tuple[int, int]]]
@@ -149,7 +149,7 @@ def naive(rs: RuleSet, n: int, limit: int = 150_000) -> dict[str, object] | None
 
 
 def explorer(rs: RuleSet, n: int) -> dict[str, object]:
-    res = verify_run(Model(rs), n)
+    res = verify_run(ComponentTypes(rs), n)
     by = {f.name: f for f in res.findings}
     out: dict[str, object] = {name: by[name].verdict == "pass"
                               for name in ("safety", "completion", "stability", "reversibility")}

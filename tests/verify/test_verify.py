@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from verify_helpers import has_branch, random_tree_edges, rsgp
 
+from ggc.model.explore import explore
+from ggc.model.types import ComponentTypes
 from ggc.pipeline import compile_source
-from ggc.verify.explore import explore
-from ggc.verify.model import Model
 from ggc.verify.properties import PROPERTIES, verify_run
 
 GRAMMARS = sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "..", "grammars", "*.gg")))
@@ -36,13 +36,13 @@ def _load(path: str, target: str) -> object:
 
 
 def verdicts(rs: object, n: int) -> dict[str, str]:
-    res = verify_run(Model(rs), n)  # type: ignore[arg-type]
+    res = verify_run(ComponentTypes(rs), n)  # type: ignore[arg-type]
     return {f.name: f.verdict for f in res.findings}
 
 
 def test_the_hexapod_has_the_thesis_state_count() -> None:
     rs = compile_source(os.path.join(os.path.dirname(GRAMMARS[0]), "hexapod.gg")).ruleset
-    res = verify_run(Model(rs), 23)
+    res = verify_run(ComponentTypes(rs), 23)
     assert res.states == 2445
     assert [f.verdict for f in res.findings] == ["pass"] * len(PROPERTIES)
 
@@ -59,7 +59,7 @@ def test_every_grammar_passes_from_v_to_v_plus_3(path: str, target: str) -> None
 @pytest.mark.parametrize("path,target", _targets(), ids=lambda x: os.path.basename(str(x)))
 def test_every_forward_only_grammar_fails_completion_at_v(path: str, target: str) -> None:
     rs = _load(path, target).without_reversals()  # type: ignore[attr-defined]
-    model = Model(rs)
+    model = ComponentTypes(rs)
     res = verify_run(model, rs.target.size)
     completion = next(f for f in res.findings if f.name == "completion")
     assert completion.verdict == "fail"
@@ -84,10 +84,10 @@ def test_random_trees_pass_and_their_forward_only_variant_fails_if_branched(n: i
 
 
 def test_fast_and_slow_successor_paths_agree() -> None:
-    from ggc.verify.explore import successors
+    from ggc.model.explore import successors
 
     rs = rsgp(random_tree_edges(8, 3))
-    model = Model(rs)
+    model = ComponentTypes(rs)
     ex = explore(model, 9)
     for i, s in enumerate(ex.states):
         fast = {ex.states[j] for j in ex.succ[ex.offsets[i]:ex.offsets[i + 1]]}
@@ -97,7 +97,7 @@ def test_fast_and_slow_successor_paths_agree() -> None:
 
 def test_states_are_multisets_of_types_covering_all_modules() -> None:
     rs = rsgp(random_tree_edges(9, 11))
-    model = Model(rs)
+    model = ComponentTypes(rs)
     ex = explore(model, 10)
     assert len(set(ex.states)) == len(ex.states)
     for s in ex.states:
@@ -107,7 +107,7 @@ def test_states_are_multisets_of_types_covering_all_modules() -> None:
 
 def test_the_state_limit_truncates_and_decides_nothing_it_cannot() -> None:
     rs = rsgp(random_tree_edges(10, 5))
-    res = verify_run(Model(rs), 10, max_states=50)
+    res = verify_run(ComponentTypes(rs), 10, max_states=50)
     assert res.truncated and res.states == 50
     by = {f.name: f.verdict for f in res.findings}
     assert by["completion"] == "unknown" and by["reversibility"] == "unknown"
@@ -122,7 +122,7 @@ def test_a_construct_joining_two_structures_is_explored() -> None:
              Rule(2, RuleKind.CONSTRUCT, ("y", "y"), ("z", "z"), 1, irreversible=True),
              Rule(3, RuleKind.DESTROY, ("x", "y"), ("A", "A"), 1, reverse_of=1))
     rs = RuleSet(t, rules)
-    res = verify_run(Model(rs), 4)
+    res = verify_run(ComponentTypes(rs), 4)
     by = {f.name: f.verdict for f in res.findings}
     assert by["safety"] == "pass" and by["completion"] == "pass" and by["stability"] == "pass"
     # With 5 modules a dimer and a free module can be left over: still completes.
