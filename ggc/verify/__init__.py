@@ -13,6 +13,6 @@ See docs/verify.md.
 """
 
 from ggc.verify.alln import AllN, Claim, prove_all_n
-from ggc.verify.properties import PROPERTIES, Finding, RunResult, verify_run
+from ggc.verify.properties import CHECKS, PROPERTIES, Finding, RunResult, verify_run
 
-__all__ = ["verify_run", "RunResult", "Finding", "PROPERTIES", "prove_all_n", "AllN", "Claim"]
+__all__ = ["verify_run", "RunResult", "Finding", "PROPERTIES", "CHECKS", "prove_all_n", "AllN", "Claim"]

@@ -1,8 +1,10 @@
 """The properties ``ggc verify`` decides on an explored state graph (SEMANTICS.md §1–3).
 
-Each property gives a :class:`Finding`: a verdict (``pass``, ``fail``, ``unknown`` when the state
-limit stopped exploration before a verdict, ``warn`` for lint findings), a one-line figure, and
-for a failure the offending state with the shortest trace to it from the all-free state.
+Each property is one function from the :class:`Evidence` of one run to a :class:`Finding`: a
+verdict (``pass``, ``fail``, ``unknown`` when the state limit stopped exploration before a
+verdict, ``warn`` for lint findings), a one-line figure, and for a failure the offending state
+with the shortest trace to it from the all-free state. :data:`CHECKS` names them in report
+order; :func:`verify_run` explores once and decides each.
 
 Type-level facts (safety, stability, the undoing of transitions) are decided on the cached
 transitions of the component types met in reachable states: a transition is enabled in some
@@ -13,6 +15,7 @@ is enabled in the state it leads to. Only completion and reversibility need the 
 from __future__ import annotations
 
 import time
+from array import array
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,10 +28,7 @@ from ggc.rules.ir import RuleSet
 from ggc.verify.trace import Trace, render_state, trace_to
 from ggc.verify.undo import undo_failures, undo_sites
 
-__all__ = ["PROPERTIES", "Finding", "RunResult", "verify_run", "label_collisions"]
-
-#: The properties in report order.
-PROPERTIES = ("safety", "completion", "stability", "single-irreversible", "reversibility", "lint")
+__all__ = ["CHECKS", "PROPERTIES", "Evidence", "Finding", "RunResult", "verify_run", "label_collisions"]
 
 
 @dataclass(slots=True)
@@ -94,11 +94,46 @@ def label_collisions(rs: RuleSet) -> list[str]:
     return out
 
 
-def _first_state(ex: Exploration, pred: Callable[[State], bool]) -> int | None:
-    for i, s in enumerate(ex.states):
-        if pred(s):
-            return i
-    return None
+@dataclass(slots=True)
+class Evidence:
+    """What the properties of one run read: the component types, the explored graph, every
+    type transition met in reachable states with what it consumed, and the types reached."""
+
+    types: ComponentTypes
+    modules: int
+    ex: Exploration
+    strict: bool
+    transitions: list[tuple[tuple[int, ...], Transition]]
+    reached: set[int]
+    #: The reversed state graph's rows, built on first use (``reverse()``).
+    _reverse: tuple[array[int], array[int]] | None = None
+
+    @property
+    def partial(self) -> str:
+        """The qualifier of a figure that holds only within the explored states."""
+        return " (within the explored states)" if self.ex.truncated else ""
+
+    def reverse(self) -> tuple[array[int], array[int]]:
+        if self._reverse is None:
+            self._reverse = reverse_rows(self.ex.offsets, self.ex.succ)
+        return self._reverse
+
+    def goals(self) -> list[int]:
+        return [i for i in range(len(self.ex.states)) if self.ex.goal[i]]
+
+    def first_state(self, pred: Callable[[State], bool]) -> int | None:
+        """The first explored state (the nearest, in breadth-first order) satisfying ``pred``."""
+        for i, s in enumerate(self.ex.states):
+            if pred(s):
+                return i
+        return None
+
+    def attach(self, f: Finding, state: int | None) -> Finding:
+        """``f`` with ``state`` and the shortest trace to it (if there is such a state)."""
+        if state is not None:
+            f.state = state
+            f.trace = trace_to(self.types, self.ex, state)
+        return f
 
 
 def _holds(types: Iterable[int]) -> Callable[[State], bool]:
@@ -120,104 +155,81 @@ def _produced(tr: Transition) -> list[int]:
     return sorted(list(tr[2]) + [FREE] * tr[1])
 
 
-def _seen_transitions(ex: Exploration) -> list[tuple[tuple[int, ...], Transition]]:
-    out: list[tuple[tuple[int, ...], Transition]] = []
-    for t, trs in ex.unary_seen.items():
-        out.extend(((t,), tr) for tr in trs)
-    for (a, b), trs in ex.binary_seen.items():
-        out.extend(((a, b), tr) for tr in trs)
-    return out
-
-
 def _is_self_loop(consumed: tuple[int, ...], tr: Transition) -> bool:
     return sorted(consumed) == _produced(tr)
 
 
-def verify_run(types: ComponentTypes, modules: int, max_states: int | None = None, strict: bool = False,
-               progress: Progress | None = None) -> RunResult:
-    """Explore ``modules`` modules and decide every property."""
-    rs = types.ruleset
-    t0 = time.perf_counter()
-    ex = explore(types, modules, max_states, progress)
-    n = len(ex.states)
-    trans = _seen_transitions(ex)
-    reached = set(ex.unary_seen)
-    for _c, tr in trans:
-        reached.update(tr[2])
-    reached.discard(FREE)
-    findings: list[Finding] = []
-    partial = " (within the explored states)" if ex.truncated else ""
-
-    def attach(f: Finding, state: int | None) -> Finding:
-        if state is not None:
-            f.state = state
-            f.trace = trace_to(types, ex, state)
-        return f
-
-    # -- safety --
+def safety(ev: Evidence) -> Finding:
+    """Every reachable component type is a subtree of the target."""
+    types, reached = ev.types, ev.reached
     unsafe = sorted(t for t in reached if not types.safe[t])
     if unsafe:
         bad = set(unsafe)
-        where = _first_state(ex, lambda s: any(t in bad for t in s[1:]))
+        where = ev.first_state(lambda s: any(t in bad for t in s[1:]))
         f = Finding("safety", "fail", f"{len(unsafe)} of {len(reached) + 1} reachable component types "
                     f"are not subtrees of the target", numbers={"types": len(reached) + 1,
                                                                 "unsafe_types": len(unsafe)})
         f.details.append("malformed: " + render_state(types, (0, unsafe[0]))[0])
-        findings.append(attach(f, where))
-    else:
-        findings.append(Finding("safety", "unknown" if ex.truncated else "pass",
-                                f"all {len(reached) + 1} reachable component types are subtrees of the "
-                                f"target{partial}", numbers={"types": len(reached) + 1, "unsafe_types": 0}))
+        return ev.attach(f, where)
+    return Finding("safety", "unknown" if ev.ex.truncated else "pass",
+                   f"all {len(reached) + 1} reachable component types are subtrees of the "
+                   f"target{ev.partial}", numbers={"types": len(reached) + 1, "unsafe_types": 0})
 
-    # -- completion and reversibility need the whole graph --
-    rows = None
-    goals = [i for i in range(n) if ex.goal[i]]
+
+def completion(ev: Evidence) -> Finding:
+    """A complete target is reachable from every reachable state (probability-1 completion);
+    otherwise the nearest trap (a bottom SCC without a complete target) is shown."""
+    ex = ev.ex
     if ex.truncated:
-        findings.append(Finding("completion", "unknown", "not decided: the state limit stopped exploration"))
-    else:
-        rows = reverse_rows(ex.offsets, ex.succ)
-        can = backward_reach(rows, goals, n)
-        stuck = n - sum(can)
-        if stuck == 0:
-            findings.append(Finding("completion", "pass",
-                                    f"a complete target is reachable from all {n:,} states",
-                                    numbers={"states": n, "goal_states": len(goals), "stuck_states": 0}))
-        else:
-            within = bytearray(1 - c for c in can)
-            bottoms = bottom_sccs(ex.offsets, ex.succ, within)
-            nearest = min(bottoms, key=lambda m: m[0])
-            where = nearest[0]
-            dead = len(nearest) == 1 and ex.offsets[where] == ex.offsets[where + 1]
-            what = "a deadlock" if dead else f"a trap of {len(nearest):,} states"
-            f = Finding("completion", "fail",
-                        f"{stuck:,} of {n:,} states cannot reach a complete target; "
-                        f"{len(bottoms):,} trap(s) (bottom SCCs without a complete target), the nearest "
-                        f"is {what} at depth {ex.depth(where)}",
-                        numbers={"states": n, "goal_states": len(goals), "stuck_states": stuck,
-                                 "traps": len(bottoms), "trap_states": len(nearest)})
-            if modules < types.target_size:
-                f.details.append(f"N = {modules} is less than the target's {types.target_size} modules: "
-                                 f"no complete target can form")
-            findings.append(attach(f, where))
+        return Finding("completion", "unknown", "not decided: the state limit stopped exploration")
+    n = len(ex.states)
+    goals = ev.goals()
+    can = backward_reach(ev.reverse(), goals, n)
+    stuck = n - sum(can)
+    if stuck == 0:
+        return Finding("completion", "pass", f"a complete target is reachable from all {n:,} states",
+                       numbers={"states": n, "goal_states": len(goals), "stuck_states": 0})
+    bottoms = bottom_sccs(ex.offsets, ex.succ, bytearray(1 - c for c in can))
+    nearest = min(bottoms, key=lambda m: m[0])
+    where = nearest[0]
+    dead = len(nearest) == 1 and ex.offsets[where] == ex.offsets[where + 1]
+    what = "a deadlock" if dead else f"a trap of {len(nearest):,} states"
+    f = Finding("completion", "fail",
+                f"{stuck:,} of {n:,} states cannot reach a complete target; "
+                f"{len(bottoms):,} trap(s) (bottom SCCs without a complete target), the nearest "
+                f"is {what} at depth {ex.depth(where)}",
+                numbers={"states": n, "goal_states": len(goals), "stuck_states": stuck,
+                         "traps": len(bottoms), "trap_states": len(nearest)})
+    if ev.modules < ev.types.target_size:
+        f.details.append(f"N = {ev.modules} is less than the target's {ev.types.target_size} modules: "
+                         f"no complete target can form")
+    return ev.attach(f, where)
 
-    # -- stability --
+
+def stability(ev: Evidence) -> Finding:
+    """No rule changes a complete target."""
+    types = ev.types
     # Any application that changes a label or a connection counts, even when the result is
     # isomorphic to the complete target again.
-    changes = [(c, tr) for c, tr in trans if any(types.complete[t] for t in c)
+    changes = [(c, tr) for c, tr in ev.transitions if any(types.complete[t] for t in c)
                and any(rid == tr[0] for rid, _undo in undo_sites(types, c))]
-    ncomplete = sum(1 for t in reached if types.complete[t])
+    ncomplete = sum(1 for t in ev.reached if types.complete[t])
     if changes:
         c, tr = changes[0]
         f = Finding("stability", "fail", f"rule r{tr[0]} changes a complete target "
                     f"({len({tr[0] for _c, tr in changes})} rule(s) do)",
                     numbers={"complete_types": ncomplete, "changing_rules": sorted({tr[0] for _c, tr in changes})})
-        findings.append(attach(f, _first_state(ex, _holds(c))))
-    else:
-        findings.append(Finding("stability", "unknown" if ex.truncated else "pass",
-                                f"no rule changes a complete target ({ncomplete} complete type(s) reachable)"
-                                f"{partial}", numbers={"complete_types": ncomplete, "changing_rules": []}))
+        return ev.attach(f, ev.first_state(_holds(c)))
+    return Finding("stability", "unknown" if ev.ex.truncated else "pass",
+                   f"no rule changes a complete target ({ncomplete} complete type(s) reachable)"
+                   f"{ev.partial}", numbers={"complete_types": ncomplete, "changing_rules": []})
 
-    # -- single irreversible rule: declared and semantic --
+
+def single_irreversible(ev: Evidence) -> Finding:
+    """Exactly one rule, the final one, has no reversal: declared (``reverse_of``) and
+    semantic (every other reachable application is undone by one application)."""
+    types, ex = ev.types, ev.ex
+    rs = types.ruleset
     problems: list[str] = []
     for v in check(rs):
         if v.code in ("reverse-of", "inexact-reversal", "irreversible"):
@@ -231,7 +243,7 @@ def verify_run(types: ComponentTypes, modules: int, max_states: int | None = Non
         problems.append(f"{len(unreversed)} forward rule(s) without a declared reversal: {shown} "
                         f"(exactly one, the irreversible rule, should have none)")
     consumed_sets = [(t,) for t in ex.unary_seen] + [k for k, trs in ex.binary_seen.items() if trs]
-    checked = sum(1 for c, tr in trans if not _is_self_loop(c, tr))
+    checked = sum(1 for c, tr in ev.transitions if not _is_self_loop(c, tr))
     semantic_bad = undo_failures(types, consumed_sets)
     numbers = {"transitions_checked": checked, "declared_problems": len(problems),
                "not_undone": len(semantic_bad), "final_rule": types.final_rule}
@@ -248,57 +260,88 @@ def verify_run(types: ComponentTypes, modules: int, max_states: int | None = Non
         f.details.extend(why for _r, why in whys[:5])
         if len(whys) > 5:
             f.details.append(f"… and {len(whys) - 5} more rule(s) like these")
-        where = _first_state(ex, _holds(semantic_bad[0][0])) if semantic_bad else None
-        findings.append(attach(f, where))
-    else:
-        findings.append(Finding("single-irreversible", "unknown" if ex.truncated else "pass",
-                                f"only r{types.final_rule} has no reversal; all {checked} other reachable "
-                                f"transitions are undone by one transition{partial}", numbers=numbers))
+        where = ev.first_state(_holds(semantic_bad[0][0])) if semantic_bad else None
+        return ev.attach(f, where)
+    return Finding("single-irreversible", "unknown" if ex.truncated else "pass",
+                   f"only r{types.final_rule} has no reversal; all {checked} other reachable "
+                   f"transitions are undone by one transition{ev.partial}", numbers=numbers)
 
-    # -- reversibility --
-    if ex.truncated or rows is None:
-        findings.append(Finding("reversibility", "unknown", "not decided: the state limit stopped exploration"))
-    else:
-        back = backward_reach(rows, [0], n)
-        where = None
-        count = 0
-        for i in range(n):
-            if not back[i] and not ex.goal[i]:
-                count += 1
-                if where is None:
-                    where = i
-        partials = n - len(goals)
-        if where is None:
-            findings.append(Finding("reversibility", "pass", f"all {partials:,} states without a complete "
-                                    f"target can return to all-free", numbers={"states": partials, "stuck": 0}))
-        else:
-            f = Finding("reversibility", "fail", f"{count:,} of {partials:,} states without a complete target "
-                        f"cannot return to all-free", numbers={"states": partials, "stuck": count})
-            findings.append(attach(f, where))
 
-    # -- lint --
-    enabled = {tr[0] for _c, tr in trans}
+def reversibility(ev: Evidence) -> Finding:
+    """Every reachable state without a complete target can return to all-free."""
+    ex = ev.ex
+    if ex.truncated:
+        return Finding("reversibility", "unknown", "not decided: the state limit stopped exploration")
+    n = len(ex.states)
+    back = backward_reach(ev.reverse(), [0], n)
+    stuck = [i for i in range(n) if not back[i] and not ex.goal[i]]
+    partials = n - sum(ex.goal)
+    if not stuck:
+        return Finding("reversibility", "pass", f"all {partials:,} states without a complete "
+                       f"target can return to all-free", numbers={"states": partials, "stuck": 0})
+    count = len(stuck)
+    f = Finding("reversibility", "fail", f"{count:,} of {partials:,} states without a complete target "
+                f"cannot return to all-free", numbers={"states": partials, "stuck": count})
+    return ev.attach(f, stuck[0])
+
+
+def lint(ev: Evidence) -> Finding:
+    """Dead rules, label collisions and partial structures with more than one growth point
+    (``fail`` with ``strict``, else ``warn``)."""
+    types, ex, rs = ev.types, ev.ex, ev.types.ruleset
+    enabled = {tr[0] for _c, tr in ev.transitions}
     dead_rules = [r.id for r in rs.rules if r.id not in enabled]
     collisions = label_collisions(rs)
-    growth = sorted(t for t in reached if not types.complete[t] and types.size[t] >= 2
+    growth = sorted(t for t in ev.reached if not types.complete[t] and types.size[t] >= 2
                     and types.growth_sites(t) > 1)
-    lint: list[str] = []
+    found: list[str] = []
     if dead_rules and not ex.truncated:
-        lint.append("dead rules (never enabled): " + ", ".join(f"r{x}" for x in dead_rules))
-    lint.extend(collisions)
+        found.append("dead rules (never enabled): " + ", ".join(f"r{x}" for x in dead_rules))
+    found.extend(collisions)
     if growth:
-        lint.append(f"{len(growth)} reachable partial structure type(s) with more than one growth point, "
-                    f"e.g. {render_state(types, (0, growth[0]))[0]}")
-    lnum = {"dead_rules": dead_rules if not ex.truncated else None, "label_collisions": len(collisions), "multi_growth_types": len(growth)}
-    if lint:
-        f = Finding("lint", "fail" if strict else "warn", f"{len(lint)} finding(s){partial}", lint, lnum)
+        found.append(f"{len(growth)} reachable partial structure type(s) with more than one growth point, "
+                     f"e.g. {render_state(types, (0, growth[0]))[0]}")
+    lnum = {"dead_rules": dead_rules if not ex.truncated else None, "label_collisions": len(collisions),
+            "multi_growth_types": len(growth)}
+    if found:
+        f = Finding("lint", "fail" if ev.strict else "warn", f"{len(found)} finding(s){ev.partial}", found, lnum)
         if growth:
-            attach(f, _first_state(ex, _holds((growth[0],))))
-        findings.append(f)
-    else:
-        findings.append(Finding("lint", "pass", f"no dead rules, label collisions or extra growth points"
-                                f"{partial}", numbers=lnum))
+            ev.attach(f, ev.first_state(_holds((growth[0],))))
+        return f
+    return Finding("lint", "pass", f"no dead rules, label collisions or extra growth points"
+                   f"{ev.partial}", numbers=lnum)
 
-    depth = ex.depth(len(ex.states) - 1) if ex.states else 0
+
+#: Every property, by name, in report order.
+CHECKS: dict[str, Callable[[Evidence], Finding]] = {
+    "safety": safety,
+    "completion": completion,
+    "stability": stability,
+    "single-irreversible": single_irreversible,
+    "reversibility": reversibility,
+    "lint": lint,
+}
+#: The properties in report order.
+PROPERTIES = tuple(CHECKS)
+
+
+def verify_run(types: ComponentTypes, modules: int, max_states: int | None = None, strict: bool = False,
+               progress: Progress | None = None) -> RunResult:
+    """Explore ``modules`` modules and decide every property."""
+    t0 = time.perf_counter()
+    ex = explore(types, modules, max_states, progress)
+    transitions: list[tuple[tuple[int, ...], Transition]] = []
+    for t, trs in ex.unary_seen.items():
+        transitions.extend(((t,), tr) for tr in trs)
+    for (a, b), trs in ex.binary_seen.items():
+        transitions.extend(((a, b), tr) for tr in trs)
+    reached = set(ex.unary_seen)
+    for _c, tr in transitions:
+        reached.update(tr[2])
+    reached.discard(FREE)
+    ev = Evidence(types, modules, ex, strict, transitions, reached)
+    findings = [decide(ev) for decide in CHECKS.values()]
+    n = len(ex.states)
+    depth = ex.depth(n - 1) if ex.states else 0
     return RunResult(modules, n, ex.transitions, len(reached) + 1, ex.truncated, ex.expanded,
                      n - ex.expanded, depth, time.perf_counter() - t0, findings)
