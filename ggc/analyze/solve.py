@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import time
-from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +34,7 @@ from scipy import stats
 from scipy.sparse import csgraph
 
 from ggc.model.chain import KIND_NAMES, Chain
-from ggc.model.graph import backward_reach
+from ggc.model.graph import can_reach
 
 __all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time", "transition_matrix",
            "CurveTooLong", "SOLVERS"]
@@ -119,22 +118,11 @@ def _system(chain: Chain, w: F64) -> _System:
     pos = np.full(chain.n_states, -1, dtype=np.int64)
     pos[transient] = np.arange(len(transient))
     # States that can complete: backward reachability from the goals on the graph.
-    coo = off.tocoo()
-    rows = _reverse_rows(coo.row, coo.col, chain.n_states)
-    reach = np.frombuffer(backward_reach(rows, [int(g) for g in np.flatnonzero(goal)],
-                                         chain.n_states), dtype=np.uint8).astype(bool)
+    reach = can_reach(off, np.flatnonzero(goal).tolist())
     certain = bool(reach.all())
     sub = off[transient][:, transient]
     a = (sp.diags(exit_[transient]) - sub).tocsc()
     return _System(transient, pos, a, off, exit_, certain, reach)
-
-
-def _reverse_rows(rows: npt.NDArray[np.int32], cols: npt.NDArray[np.int32], n: int) -> tuple[array[int], array[int]]:
-    """Predecessor rows (offsets, sources) in the layout of ggc.model.graph."""
-    order = np.argsort(cols, kind="stable")
-    counts = np.bincount(cols, minlength=n)
-    offsets = np.concatenate(([0], np.cumsum(counts)))
-    return array("q", offsets.tolist()), array("i", rows[order].tolist())
 
 
 #: Up to this many transient states ``auto`` always uses the sparse LU (exact, and quick).

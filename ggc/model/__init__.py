@@ -7,7 +7,8 @@ transitions, states as count vectors, and one exploration of the reachable state
     ex = explore(types, n)                      # the verifier's view: distinct successors, parents
     chain = build_chain(ruleset, n, "thesis")   # the analyser's view: every move, weighted
 
-The chain (numpy arrays) loads on first use; the rest is pure Python.
+The chain (numpy arrays) and the graph analyses (scipy) load on first use; the rest is pure
+Python.
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ _LAZY = {
     "Chain": "ggc.model.chain",
     "ChainTooLarge": "ggc.model.chain",
     "build_chain": "ggc.model.chain",
+    "state_graph": "ggc.model.graph",
+    "can_reach": "ggc.model.graph",
+    "bottom_sccs": "ggc.model.graph",
 }
 
 __all__ = [

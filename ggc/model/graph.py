@@ -1,118 +1,69 @@
-"""Graph analyses of an explored state space, on its compressed sparse rows.
+"""Graph analyses of an explored state space, on its compressed sparse rows (scipy.sparse.csgraph).
 
-A graph is given by ``offsets`` and ``succ`` (node i has the edges
-``i → succ[offsets[i]:offsets[i + 1]]``), as :mod:`ggc.model.explore` keeps it; the backward
-analyses run on the reversed rows; nothing recurses.
+A graph is a ``scipy.sparse.csr_matrix`` whose stored entries are its edges (row → column);
+:func:`state_graph` makes one from an exploration's ``offsets`` and ``succ`` without copying
+them. scipy is imported on first use: exploring needs only the standard library.
 """
 
 from __future__ import annotations
 
 from array import array
+from collections.abc import Sequence
+from typing import Any
 
-__all__ = ["reverse_rows", "backward_reach", "bottom_sccs"]
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["state_graph", "can_reach", "bottom_sccs"]
+
+Bools = npt.NDArray[np.bool_]
 
 
-def reverse_rows(offsets: array[int], succ: array[int]) -> tuple[array[int], array[int]]:
-    """The predecessor rows (offsets, sources) of a graph."""
+def state_graph(offsets: array[int], succ: array[int]) -> Any:
+    """The graph whose node i has the edges ``i → succ[offsets[i]:offsets[i + 1]]``."""
+    import scipy.sparse as sp  # type: ignore[import-untyped]
+
     n = len(offsets) - 1
-    count = array("q", bytes(8 * (n + 1)))
-    for v in succ:
-        count[v + 1] += 1
-    for v in range(n):
-        count[v + 1] += count[v]
-    pos = array("q", count)
-    pred = array("i", bytes(4 * len(succ)))
-    for u in range(n):
-        for e in range(offsets[u], offsets[u + 1]):
-            v = succ[e]
-            pred[pos[v]] = u
-            pos[v] += 1
-    return count, pred
+    indptr = np.frombuffer(offsets, dtype=np.int64)
+    indices = np.frombuffer(succ, dtype=np.int32)
+    return sp.csr_matrix((np.ones(len(indices), dtype=np.int8), indices, indptr), shape=(n, n))
 
 
-def backward_reach(rows: tuple[array[int], array[int]], sources: list[int], n: int) -> bytearray:
-    """Which states can reach one of ``sources`` (a flag per state)."""
-    offsets, pred = rows
-    mark = bytearray(n)
-    stack = []
-    for s in sources:
-        if not mark[s]:
-            mark[s] = 1
-            stack.append(s)
-    while stack:
-        v = stack.pop()
-        for e in range(offsets[v], offsets[v + 1]):
-            u = pred[e]
-            if not mark[u]:
-                mark[u] = 1
-                stack.append(u)
-    return mark
+def can_reach(graph: Any, targets: Sequence[int]) -> Bools:
+    """Which nodes have a path (possibly empty) to one of ``targets``: a breadth-first search
+    of the reversed graph from a node added in front of every target."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order  # type: ignore[import-untyped]
+
+    n = graph.shape[0]
+    reverse = graph.T.tocsr()
+    start = np.asarray(targets, dtype=reverse.indices.dtype)
+    indptr = np.concatenate([reverse.indptr, [reverse.indptr[-1] + len(start)]])
+    indices = np.concatenate([reverse.indices, start])
+    fronted = sp.csr_matrix((np.ones(len(indices), dtype=np.int8), indices, indptr), shape=(n + 1, n + 1))
+    order = breadth_first_order(fronted, n, directed=True, return_predecessors=False)
+    mark = np.zeros(n + 1, dtype=bool)
+    mark[order] = True
+    return mark[:n]
 
 
-def bottom_sccs(offsets: array[int], succ: array[int], within: bytearray) -> list[list[int]]:
-    """The bottom strongly connected components of the sub-graph of states flagged ``within``
-    (which must be closed under successors). Iterative Tarjan; components in discovery order."""
-    n = len(offsets) - 1
-    idx = array("i", [-1]) * n
-    low = array("i", [0]) * n
-    comp = array("i", [-1]) * n
-    on_stack = bytearray(n)
-    stack: list[int] = []
-    counter = 0
-    bottoms: list[list[int]] = []
-    ncomp = 0
-    for root in range(n):
-        if not within[root] or idx[root] >= 0:
-            continue
-        work = [(root, offsets[root])]
-        idx[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack[root] = 1
-        while work:
-            v, e = work[-1]
-            end = offsets[v + 1]
-            pushed = False
-            while e < end:
-                w = succ[e]
-                e += 1
-                if idx[w] < 0:
-                    work[-1] = (v, e)
-                    idx[w] = low[w] = counter
-                    counter += 1
-                    stack.append(w)
-                    on_stack[w] = 1
-                    work.append((w, offsets[w]))
-                    pushed = True
-                    break
-                if on_stack[w] and idx[w] < low[v]:
-                    low[v] = idx[w]
-            if pushed:
-                continue
-            work.pop()
-            if work:
-                u = work[-1][0]
-                if low[v] < low[u]:
-                    low[u] = low[v]
-            if low[v] == idx[v]:
-                members = []
-                while True:
-                    w = stack.pop()
-                    on_stack[w] = 0
-                    comp[w] = ncomp
-                    members.append(w)
-                    if w == v:
-                        break
-                bottom = True
-                for m in members:
-                    for e2 in range(offsets[m], offsets[m + 1]):
-                        if comp[succ[e2]] != ncomp:
-                            bottom = False
-                            break
-                    if not bottom:
-                        break
-                ncomp += 1
-                if bottom:
-                    members.sort()
-                    bottoms.append(members)
-    return bottoms
+def bottom_sccs(graph: Any, within: Bools) -> list[list[int]]:
+    """The bottom strongly connected components of the sub-graph of nodes flagged ``within``,
+    which must be closed under successors (so each component lies wholly inside or outside
+    it): each component's nodes ascending, the components by their first node."""
+    from scipy.sparse.csgraph import connected_components
+
+    n = graph.shape[0]
+    count, comp = connected_components(graph, directed=True, connection="strong")
+    rows = np.repeat(np.arange(n), np.diff(graph.indptr))
+    leaving = comp[rows] != comp[graph.indices]
+    bottom = np.ones(count, dtype=bool)
+    bottom[comp[rows[leaving]]] = False
+    inside = np.zeros(count, dtype=bool)
+    inside[comp[within]] = True
+    keep = np.flatnonzero((bottom & inside)[comp])
+    members = keep[np.argsort(comp[keep], kind="stable")]
+    cuts = np.flatnonzero(np.diff(comp[members])) + 1
+    groups = [g.tolist() for g in np.split(members, cuts)] if len(members) else []
+    groups.sort(key=lambda g: g[0])
+    return groups

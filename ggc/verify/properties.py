@@ -15,13 +15,14 @@ is enabled in the state it leads to. Only completion and reversibility need the 
 from __future__ import annotations
 
 import time
-from array import array
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ggc.model.explore import Exploration, Progress, State, explore
-from ggc.model.graph import backward_reach, bottom_sccs, reverse_rows
+from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
@@ -105,18 +106,18 @@ class Evidence:
     strict: bool
     transitions: list[tuple[tuple[int, ...], Transition]]
     reached: set[int]
-    #: The reversed state graph's rows, built on first use (``reverse()``).
-    _reverse: tuple[array[int], array[int]] | None = None
+    #: The state graph as a scipy matrix, built on first use (``graph()``).
+    _graph: Any = None
 
     @property
     def partial(self) -> str:
         """The qualifier of a figure that holds only within the explored states."""
         return " (within the explored states)" if self.ex.truncated else ""
 
-    def reverse(self) -> tuple[array[int], array[int]]:
-        if self._reverse is None:
-            self._reverse = reverse_rows(self.ex.offsets, self.ex.succ)
-        return self._reverse
+    def graph(self) -> Any:
+        if self._graph is None:
+            self._graph = state_graph(self.ex.offsets, self.ex.succ)
+        return self._graph
 
     def goals(self) -> list[int]:
         return [i for i in range(len(self.ex.states)) if self.ex.goal[i]]
@@ -184,13 +185,13 @@ def completion(ev: Evidence) -> Finding:
         return Finding("completion", "unknown", "not decided: the state limit stopped exploration")
     n = len(ex.states)
     goals = ev.goals()
-    can = backward_reach(ev.reverse(), goals, n)
-    stuck = n - sum(can)
+    can = can_reach(ev.graph(), goals)
+    stuck = n - int(np.count_nonzero(can))
     if stuck == 0:
         return Finding("completion", "pass", f"a complete target is reachable from all {n:,} states",
                        numbers={"states": n, "goal_states": len(goals), "stuck_states": 0})
-    bottoms = bottom_sccs(ex.offsets, ex.succ, bytearray(1 - c for c in can))
-    nearest = min(bottoms, key=lambda m: m[0])
+    bottoms = bottom_sccs(ev.graph(), ~can)
+    nearest = bottoms[0]  # the one holding the state found first
     where = nearest[0]
     dead = len(nearest) == 1 and ex.offsets[where] == ex.offsets[where + 1]
     what = "a deadlock" if dead else f"a trap of {len(nearest):,} states"
@@ -273,16 +274,17 @@ def reversibility(ev: Evidence) -> Finding:
     if ex.truncated:
         return Finding("reversibility", "unknown", "not decided: the state limit stopped exploration")
     n = len(ex.states)
-    back = backward_reach(ev.reverse(), [0], n)
-    stuck = [i for i in range(n) if not back[i] and not ex.goal[i]]
-    partials = n - sum(ex.goal)
-    if not stuck:
+    back = can_reach(ev.graph(), [0])
+    goal = np.frombuffer(ex.goal, dtype=np.uint8).astype(bool)
+    stuck = np.flatnonzero(~back & ~goal)
+    partials = n - int(np.count_nonzero(goal))
+    if not len(stuck):
         return Finding("reversibility", "pass", f"all {partials:,} states without a complete "
                        f"target can return to all-free", numbers={"states": partials, "stuck": 0})
     count = len(stuck)
     f = Finding("reversibility", "fail", f"{count:,} of {partials:,} states without a complete target "
                 f"cannot return to all-free", numbers={"states": partials, "stuck": count})
-    return ev.attach(f, stuck[0])
+    return ev.attach(f, int(stuck[0]))
 
 
 def lint(ev: Evidence) -> Finding:
