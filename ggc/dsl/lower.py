@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
+from ggc.rules.check import DisjointSets
 
 __all__ = [
     "PORTS",
@@ -351,14 +352,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
     nodes = list(index)
 
     # Edges: self-loops, duplicates, ports, cycles (union-find).
-    parent = list(range(len(nodes)))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
+    joined = DisjointSets(len(nodes))
     edge_at: dict[tuple[int, int], Span] = {}
     port_use: dict[tuple[int, str], Span] = {}
     adj: list[list[int]] = [[] for _ in nodes]
@@ -404,8 +398,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
                 continue
             port_use[(idx, port)] = pspan or span
         edge_at[key] = span
-        ru, rv = find(iu), find(iv)
-        if ru == rv:
+        if not joined.union(iu, iv):
             path = _path(adj, iv, iu)
             cyc = [f"{nodes[a]} -- {nodes[b]}" for a, b in zip(path, path[1:])]
             diags.append(Diagnostic(
@@ -416,7 +409,6 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
                     for a, b in zip(path, path[1:]))[:4],
                 hint="remove one of the edges of the cycle"))
             continue
-        parent[ru] = rv
         adj[iu].append(iv)
         adj[iv].append(iu)
         if not bad_port:
@@ -446,7 +438,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
     else:
         comps: dict[int, list[int]] = {}
         for i in range(len(nodes)):
-            comps.setdefault(find(i), []).append(i)
+            comps.setdefault(joined.find(i), []).append(i)
         if len(comps) > 1 and not any(d.code == "cycle" for d in diags):
             groups = sorted(comps.values(), key=lambda g: g[0])
             desc = " and ".join(_fmt_names([nodes[i] for i in g]) for g in groups[:4])

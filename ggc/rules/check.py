@@ -8,7 +8,41 @@ from dataclasses import dataclass
 
 from ggc.rules.ir import RuleKind, RuleSet
 
-__all__ = ["Violation", "check", "check_rsgp", "is_exact_reversal"]
+__all__ = ["DisjointSets", "Violation", "check", "check_rsgp", "is_exact_reversal"]
+
+
+class DisjointSets:
+    """Union–find over the elements 0 … n − 1 (path halving), to tell whether edges close a
+    cycle and which elements they connect."""
+
+    __slots__ = ("_parent",)
+
+    def __init__(self, n: int) -> None:
+        self._parent = list(range(n))
+
+    def find(self, x: int) -> int:
+        """The representative of x's set."""
+        parent = self._parent
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def union(self, a: int, b: int) -> bool:
+        """Join the sets of a and b; False when they were one set already (the edge a–b closes
+        a cycle)."""
+        parent = self._parent
+        # find() twice, written out: lowering calls this once per edge of targets of 10^5 modules.
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a == b:
+            return False
+        parent[a] = b
+        return True
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,22 +94,14 @@ def check(rs: RuleSet) -> list[Violation]:
     if len(t.edges) != len(t.nodes) - 1:
         out.append(Violation("target-tree", f"a tree on {len(t.nodes)} modules has "
                                             f"{len(t.nodes) - 1} edges, not {len(t.edges)}"))
-    parent = {n: n for n in t.nodes}
-
-    def find(x: str) -> str:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    index = {n: i for i, n in enumerate(t.nodes)}
+    joined = DisjointSets(len(t.nodes))
     for u, v in t.edges:
         if u not in names or v not in names:
             out.append(Violation("target-edge", f"edge {u} -- {v} names a module not in the target"))
             continue
-        ru, rv = find(u), find(v)
-        if ru == rv:
+        if not joined.union(index[u], index[v]):
             out.append(Violation("target-tree", f"edge {u} -- {v} closes a cycle"))
-        parent[ru] = rv
     if t.edge_ports and len(t.edge_ports) != len(t.edges):
         out.append(Violation("target-ports", "edge_ports does not list one pair per edge"))
     if t.final_labels is not None and len(t.final_labels) != len(t.nodes):

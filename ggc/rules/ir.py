@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ggc.diagnostics import Span
 
@@ -112,12 +112,6 @@ class Rule:
         """Forward rules propel assembly: every rule that is not a reversal."""
         return self.reverse_of is None
 
-    def mirrored(self) -> Rule:
-        """The same relation written the other way round."""
-        return Rule(self.id, self.kind, (self.lhs[1], self.lhs[0]), (self.rhs[1], self.rhs[0]),
-                    self.weight, self.reverse_of, self.irreversible,
-                    (self.ports[1], self.ports[0]), self.provenance)
-
     def __str__(self) -> str:
         left = f"{self.lhs[0]} {'-' if self.lhs_connected else ' '} {self.lhs[1]}"
         right = f"{self.rhs[0]} {'-' if self.rhs_connected else ' '} {self.rhs[1]}"
@@ -199,10 +193,8 @@ class RuleSet:
 
     def reweighed(self, frr: float | int) -> RuleSet:
         """The same rules with FRR = ``frr``: forward rules weigh ``frr``, reversals 1."""
-        rules = tuple(
-            Rule(r.id, r.kind, r.lhs, r.rhs, frr if r.reverse_of is None else 1, r.reverse_of,
-                 r.irreversible, r.ports, r.provenance) for r in self.rules)
-        return RuleSet(self.target, rules, self.free_label, frr, self.modules, self.start, self.meta)
+        rules = tuple(replace(r, weight=frr if r.reverse_of is None else 1) for r in self.rules)
+        return replace(self, rules=rules, frr=frr)
 
     def with_edge_ports(self, ports: Mapping[tuple[str, str], tuple[str | None, str | None]]) -> RuleSet:
         """The same rules with docking ports from a layout: ``ports[(u, v)]`` is (port of u,
@@ -213,19 +205,12 @@ class RuleSet:
         rules = []
         for r in self.rules:
             edge = r.provenance.edge
-            new = ports[edge] if edge is not None and edge in ports else r.ports
-            rules.append(Rule(r.id, r.kind, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible,
-                              new, r.provenance))
-        target = Target(t.name, t.nodes, t.edges, edge_ports, t.final_labels)
-        return RuleSet(target, tuple(rules), self.free_label, self.frr, self.modules, self.start,
-                       self.meta)
+            rules.append(replace(r, ports=ports[edge]) if edge is not None and edge in ports else r)
+        return replace(self, target=replace(t, edge_ports=edge_ports), rules=tuple(rules))
 
     def without_reversals(self) -> RuleSet:
         """The forward-only variant (reversals dropped, as in Klavins et al.'s grammars)."""
         kept = [r for r in self.rules if r.reverse_of is None]
         renumber = {r.id: i + 1 for i, r in enumerate(kept)}
-        rules = tuple(
-            Rule(renumber[r.id], r.kind, r.lhs, r.rhs, r.weight, None, r.irreversible, r.ports,
-                 r.provenance) for r in kept)
-        return RuleSet(self.target, rules, self.free_label, self.frr, self.modules, self.start,
-                       self.meta + (("variant", "forward-only"),))
+        rules = tuple(replace(r, id=renumber[r.id]) for r in kept)
+        return replace(self, rules=rules, meta=self.meta + (("variant", "forward-only"),))
