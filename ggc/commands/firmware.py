@@ -5,17 +5,23 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import Any
 
-from ggc.cliutil import EXIT_OK, UsageError, add_input_options, compile_input, write_output
+from ggc.commands.common import (
+    Subparsers,
+    add_input_options,
+    add_layout_options,
+    layout_settings,
+    load_input,
+)
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
+from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
+from ggc.output import write_output
 
-__all__ = ["register"]
+__all__ = ["register", "run"]
 
 
-def register(sub: Any) -> None:
-    from ggc.layout.command import add_layout_options
-
+def register(sub: Subparsers) -> None:
+    """Add ``ggc firmware`` to the subcommands."""
     p = sub.add_parser("firmware", help="write per-module firmware tables (C99 + JSON)",
                        description="Write ggc_rules.h / ggc_rules.c (C99 tables and a reference "
                                    "runtime), firmware.json, layout.json and size.txt into DIR. The "
@@ -27,45 +33,29 @@ def register(sub: Any) -> None:
                    help="do not lay the target out: only the annotated ports appear in the tables")
     add_layout_options(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no size report on stderr")
-    p.set_defaults(func=_cmd_firmware)
+    p.set_defaults(func=run)
 
 
-def _cmd_firmware(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
-    from ggc.dsl.parser import read_source
+def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
+    """Write the firmware files of ``args.file`` into the directory ``args.output``."""
     from ggc.emit.firmware import build_tables, firmware_files
-    from ggc.layout.command import layout_for_args
-    from ggc.layout.model import layout_to_json, problem_from_target, problem_from_tree
-    from ggc.pipeline import is_rules_file
-    from ggc.rules.serial import from_json
+    from ggc.layout.model import layout_to_json
 
-    if args.orient and not args.rotate:
-        raise UsageError("--orient needs --rotate: without it every module faces N")
+    settings = layout_settings(args)
     out = args.output
     if os.path.exists(out) and not os.path.isdir(out):
         raise GgcError(Diagnostic(f"cannot write into '{out}': it is a file, not a directory",
-                                  "output-unwritable", path=out))
+                                  OUTPUT_UNWRITABLE, path=out))
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
-                                  "output-unwritable", path=out))
-    orient = dict(args.orient)
-    if is_rules_file(args.file):
-        source = read_source(args.file)
-        sources[args.file] = source
-        rs = from_json(source.text, args.file)
-        if args.frr is not None:
-            rs = rs.reweighed(args.frr)
-        problem = None if args.no_layout else problem_from_target(rs.target, args.rotate, orient, args.file)
-    else:
-        compiled = compile_input(args, sources)
-        rs = compiled.ruleset
-        problem = None if args.no_layout else problem_from_tree(compiled.tree, args.rotate, orient)
-    layout = layout_for_args(args, problem) if problem is not None else None
-    tables = build_tables(rs, layout, args.file)
+                                  OUTPUT_UNWRITABLE, path=out))
+    loaded = load_input(args, sources, None if args.no_layout else settings)
+    tables = build_tables(loaded.ruleset, loaded.layout, args.file)
     os.makedirs(out, exist_ok=True)
     files = firmware_files(tables)
-    if layout is not None:
-        files["layout.json"] = layout_to_json(layout)
+    if loaded.layout is not None:
+        files["layout.json"] = layout_to_json(loaded.layout)
     for name, text in files.items():
         write_output(os.path.join(out, name), text)
     if not args.quiet:

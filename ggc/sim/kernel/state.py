@@ -1,4 +1,4 @@
-"""The mutable configuration the kernels work on, as numpy arrays, and the random generator.
+"""The mutable configuration the kernels work on, as numpy arrays, with the generator's state.
 
 One :class:`KernelState` holds everything a trial needs (model tables, configuration,
 component ids, sample buffers, generator state). The C kernel sees it as the ``State`` struct of
@@ -9,15 +9,17 @@ free list, so at most ``n`` are ever in use.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from ggc.sim.kernel.rng import next_double, seed_rng
 from ggc.sim.model import SimModel
 
-__all__ = ["FIELDS", "KernelState", "seed_rng", "MASK64", "GROUP"]
+__all__ = ["FIELDS", "KernelState", "GROUP", "RC_STOP", "RC_CHECK", "RC_BUFFER"]
 
-MASK64 = (1 << 64) - 1
+#: What a kernel run returns (``RC_*`` in _kernel.c): it reached its stop point, it found a
+#: component of the target's size (``check_comp``; the caller decides isomorphism), or its
+#: sample buffer is full (the caller thins it and runs again).
+RC_STOP, RC_CHECK, RC_BUFFER = 0, 1, 2
 
 #: Rules per propensity group in the SSA kernel (``GROUP`` in _kernel.c).
 GROUP = 8
@@ -52,21 +54,6 @@ FIELDS: tuple[tuple[str, str], ...] = (
 _MODEL_ARRAYS = ("r_kind", "r_lhs0", "r_lhs1", "r_rhs0", "r_rhs1", "r_weight", "cand_start",
                  "cand_count", "rev_start", "rev_count", "cand_rule", "cand_side", "cand_cum",
                  "cand_total", "rev_total", "lab_rule_start", "lab_rules")
-
-
-def seed_rng(seed: int) -> list[int]:
-    """xoshiro256** state from a seed, filled by splitmix64 (as its authors recommend)."""
-    x = seed & MASK64
-    out = []
-    for _ in range(4):
-        x = (x + 0x9E3779B97F4A7C15) & MASK64
-        z = x
-        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
-        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
-        out.append(z ^ (z >> 31))
-    if not any(out):  # the all-zero state is the one xoshiro must avoid
-        out[0] = 1
-    return out
 
 
 class KernelState:
@@ -161,10 +148,4 @@ class KernelState:
 
     def next_double(self) -> float:
         """One draw from the trial's generator (shared with the kernel)."""
-        from ggc.sim.pykernel import next_double
-
         return next_double(self.rng)
-
-    def snapshot(self) -> dict[str, Any]:
-        """Scalars, for debugging and tests."""
-        return {name: getattr(self, name) for name, kind in FIELDS if kind in ("i64", "f64")}
