@@ -2,25 +2,28 @@
 
 A graph is a ``scipy.sparse.csr_matrix`` whose stored entries are its edges (row → column);
 :func:`state_graph` makes one from an exploration's ``offsets`` and ``succ`` without copying
-them. scipy is imported on first use: exploring needs only the standard library.
+them. numpy and scipy are imported on first use: every ggc command imports the verifier, and
+exploring needs only the standard library.
 """
 
 from __future__ import annotations
 
 from array import array
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-import numpy.typing as npt
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+    Bools = npt.NDArray[np.bool_]
 
 __all__ = ["state_graph", "can_reach", "bottom_sccs"]
-
-Bools = npt.NDArray[np.bool_]
 
 
 def state_graph(offsets: array[int], succ: array[int]) -> Any:
     """The graph whose node i has the edges ``i → succ[offsets[i]:offsets[i + 1]]``."""
+    import numpy as np
     import scipy.sparse as sp  # type: ignore[import-untyped]
 
     n = len(offsets) - 1
@@ -32,6 +35,7 @@ def state_graph(offsets: array[int], succ: array[int]) -> Any:
 def can_reach(graph: Any, targets: Sequence[int]) -> Bools:
     """Which nodes have a path (possibly empty) to one of ``targets``: a breadth-first search
     of the reversed graph from a node added in front of every target."""
+    import numpy as np
     import scipy.sparse as sp
     from scipy.sparse.csgraph import breadth_first_order  # type: ignore[import-untyped]
 
@@ -51,6 +55,7 @@ def bottom_sccs(graph: Any, within: Bools) -> list[list[int]]:
     """The bottom strongly connected components of the sub-graph of nodes flagged ``within``,
     which must be closed under successors (so each component lies wholly inside or outside
     it): each component's nodes ascending, the components by their first node."""
+    import numpy as np
     from scipy.sparse.csgraph import connected_components
 
     n = graph.shape[0]

@@ -19,8 +19,6 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from ggc.model.explore import Exploration, Progress, State, explore
 from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
@@ -186,7 +184,7 @@ def completion(ev: Evidence) -> Finding:
     n = len(ex.states)
     goals = ev.goals()
     can = can_reach(ev.graph(), goals)
-    stuck = n - int(np.count_nonzero(can))
+    stuck = n - int(can.sum())
     if stuck == 0:
         return Finding("completion", "pass", f"a complete target is reachable from all {n:,} states",
                        numbers={"states": n, "goal_states": len(goals), "stuck_states": 0})
@@ -274,17 +272,16 @@ def reversibility(ev: Evidence) -> Finding:
     if ex.truncated:
         return Finding("reversibility", "unknown", "not decided: the state limit stopped exploration")
     n = len(ex.states)
-    back = can_reach(ev.graph(), [0])
-    goal = np.frombuffer(ex.goal, dtype=np.uint8).astype(bool)
-    stuck = np.flatnonzero(~back & ~goal)
-    partials = n - int(np.count_nonzero(goal))
-    if not len(stuck):
+    back = can_reach(ev.graph(), [0]).tolist()
+    stuck = [i for i, (home, goal) in enumerate(zip(back, ex.goal)) if not home and not goal]
+    partials = n - sum(ex.goal)
+    if not stuck:
         return Finding("reversibility", "pass", f"all {partials:,} states without a complete "
                        f"target can return to all-free", numbers={"states": partials, "stuck": 0})
     count = len(stuck)
     f = Finding("reversibility", "fail", f"{count:,} of {partials:,} states without a complete target "
                 f"cannot return to all-free", numbers={"states": partials, "stuck": count})
-    return ev.attach(f, int(stuck[0]))
+    return ev.attach(f, stuck[0])
 
 
 def lint(ev: Evidence) -> Finding:
