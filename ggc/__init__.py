@@ -6,7 +6,7 @@ The stages are functions from one immutable value to the next::
 
 This package offers the entry points a study starts with (docs/api.md walks through them):
 compiling a target (:func:`compile_source`, :func:`compile_text`, :func:`compile_graph` from a
-networkx graph) or reading a rule set (:func:`load_ruleset`); verifying it (:class:`Model`,
+networkx graph) or reading a rule set (:func:`load_ruleset`); verifying it (:class:`ComponentTypes`,
 :func:`verify_run`, :func:`prove_all_n`); simulating it (:class:`RunSpec`, :func:`run_trials`,
 :func:`summarize`); analysing it exactly (:func:`build_chain`, :func:`analyse`); the rule IR and
 the error types. Every subpackage lists what it offers in its ``__all__``.
@@ -27,21 +27,21 @@ from ggc.pipeline import Compiled, compile_source, compile_text, load_ruleset  #
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target  # noqa: E402
 
 if TYPE_CHECKING:
-    from ggc.analyze.chain import build_chain
     from ggc.analyze.solve import analyse
+    from ggc.model.chain import build_chain
+    from ggc.model.types import ComponentTypes
     from ggc.nx import compile_graph, target_graph
     from ggc.sim.asa import ASAParams
     from ggc.sim.engine import SimParams, get_engine
     from ggc.sim.metrics import summarize
     from ggc.sim.results import RunSpec, run_trials
     from ggc.verify.alln import prove_all_n
-    from ggc.verify.model import Model
     from ggc.verify.properties import verify_run
 
 _LAZY = {
     "compile_graph": "ggc.nx",
     "target_graph": "ggc.nx",
-    "Model": "ggc.verify.model",
+    "ComponentTypes": "ggc.model.types",
     "verify_run": "ggc.verify.properties",
     "prove_all_n": "ggc.verify.alln",
     "get_engine": "ggc.sim.engine",
@@ -50,7 +50,7 @@ _LAZY = {
     "RunSpec": "ggc.sim.results",
     "run_trials": "ggc.sim.results",
     "summarize": "ggc.sim.metrics",
-    "build_chain": "ggc.analyze.chain",
+    "build_chain": "ggc.model.chain",
     "analyse": "ggc.analyze.solve",
 }
 
@@ -76,7 +76,7 @@ __all__ = [
     # the later stages, loaded on first use (_LAZY)
     "compile_graph",
     "target_graph",
-    "Model",
+    "ComponentTypes",
     "verify_run",
     "prove_all_n",
     "get_engine",

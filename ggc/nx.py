@@ -38,10 +38,9 @@ import networkx as nx
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.dsl.lower import TargetTree
 from ggc.errorcodes import STATE_LIMIT
+from ggc.model import FREE, ComponentTypes, explore
 from ggc.pipeline import Compiled, compile_text
 from ggc.rules.ir import RuleSet, Target
-from ggc.verify.explore import explore
-from ggc.verify.model import FREE, Model
 
 __all__ = ["to_gg", "compile_graph", "target_graph", "reachable_structures", "DEFAULT_MAX_STATES"]
 
@@ -152,9 +151,9 @@ def reachable_structures(ruleset: RuleSet, modules: int | None = None, *,
     """Every structure the rules can build from ``modules`` free modules (default: the rule
     set's ``modules`` setting, else the target's size), each once up to isomorphism.
 
-    A structure is a connected component other than a free module: a labelled tree, as a graph
-    on nodes ``0…k-1`` with a ``label`` attribute per node; its graph attribute ``complete``
-    says whether it has the target's shape. Structures come in the order the exploration
+    A structure is a connected component other than a free module — a component type of
+    :class:`ggc.model.ComponentTypes` — as a graph on nodes ``0…k-1`` with a ``label``
+    attribute per node; its graph attribute ``complete`` says whether it has the target's shape. Structures come in the order the exploration
     first meets them (breadth-first from the all-free state), so the first is the seed.
 
     Raises
@@ -169,7 +168,7 @@ def reachable_structures(ruleset: RuleSet, modules: int | None = None, *,
     n = modules if modules is not None else ruleset.modules or ruleset.target.size
     if n < 1:
         raise ValueError(f"modules={n}: at least one module is needed")
-    types = Model(ruleset)
+    types = ComponentTypes(ruleset)
     ex = explore(types, n, max_states=max_states)
     if ex.truncated:
         raise GgcError(Diagnostic(

@@ -14,11 +14,12 @@ from networkx.algorithms.isomorphism import GraphMatcher
 
 from ggc import compile_source, compile_text
 from ggc.diagnostics import GgcError, render_error
+from ggc.model import ComponentTypes
 from ggc.nx import compile_graph, reachable_structures, target_graph, to_gg
 from ggc.randtree import random_tree, tree_to_gg
 from ggc.rules.ir import RuleSet
 from ggc.testing import WrittenTree, target_trees
-from ggc.verify import Model, verify_run
+from ggc.verify import verify_run
 from tests.conftest import GRAMMARS
 
 GG = sorted(GRAMMARS.glob("*.gg"))
@@ -224,7 +225,7 @@ def test_reachable_structures_are_the_verifiers_types_as_graphs(name: str) -> No
     assert len(complete) == 1
     assert sorted(lab for _, lab in complete[0].nodes(data="label")) == sorted(rs.target.final_labels or ())
     # As many as the verifier counts, each once up to isomorphism (labels included).
-    run = verify_run(Model(rs), rs.target.size)
+    run = verify_run(ComponentTypes(rs), rs.target.size)
     assert len(structures) == run.findings[0].numbers["types"] - 1
     same = nx.algorithms.isomorphism.categorical_node_match("label", None)
     for i, s in enumerate(structures):
