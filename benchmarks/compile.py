@@ -20,13 +20,13 @@ import tempfile
 
 _WORKER = r"""
 import json, resource, sys, time
-import gc; gc.disable()  # as ggc.cli.main does
+import gc; gc.disable()  # as ggc.commands.main.main does
 t0 = time.perf_counter()
 from ggc.dsl.parser import parse_text, read_source
 from ggc.dsl.lower import lower, select_target
 from ggc.compile.rsgp import compile_tree
 from ggc.rules.serial import iter_json
-from ggc.cliutil import write_output
+from ggc.output import write_output
 from ggc.dsl.parser import _parser
 _parser(sys.argv[3] == "fast")  # building the LALR tables: a fixed start-up cost, reported apart
 t1 = time.perf_counter()

@@ -42,8 +42,8 @@ def random_tree_source(n: int, seed: int) -> str:
 
 
 def run_case(kind: str, size: int, seed: int, modules: int, repeats: int) -> dict[str, object]:
+    from ggc.model import ComponentTypes as Model
     from ggc.pipeline import compile_source, compile_text
-    from ggc.verify.model import Model
     from ggc.verify.properties import verify_run
 
     if kind == "hexapod":

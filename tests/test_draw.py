@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.emit.dot import draw
 from ggc.pipeline import compile_source
 from tests.conftest import GRAMMARS

@@ -16,8 +16,8 @@ from ggc.errorcodes import EXIT_OK, SOLVER_FAILED
 from ggc.output import write_output
 
 if TYPE_CHECKING:
-    from ggc.analyze.chain import Chain
     from ggc.analyze.optimise import FrrOptimum
+    from ggc.model.chain import Chain
 
 __all__ = ["register", "run", "FORMAT"]
 
@@ -79,8 +79,8 @@ def _quantile(times: tuple[float, ...], probs: tuple[float, ...], p: float) -> f
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Build and solve the chain of ``args.file``; write the report and the plot asked for."""
-    from ggc.analyze.chain import ChainTooLarge, build_chain
     from ggc.analyze.solve import analyse
+    from ggc.model.chain import ChainTooLarge, build_chain
 
     if args.curve_points < 0:
         raise UsageError("--curve-points: must be >= 0")

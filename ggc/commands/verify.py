@@ -16,7 +16,7 @@ from ggc.commands.common import Subparsers, add_input_options, read_input_file
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_UNDECIDED
 from ggc.output import write_output
-from ggc.verify.command import DEFAULT_MAX_STATES, parse_modules, verify_input
+from ggc.verify.run import DEFAULT_MAX_STATES, parse_modules, verify_input
 
 __all__ = ["register", "run"]
 

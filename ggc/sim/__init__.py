@@ -11,8 +11,8 @@ from ggc._lazy import lazy_getattr
 
 _EXPORTS = {
     "ASAParams": "ggc.sim.asa",
-    "Engine": "ggc.sim.engine",
-    "SimParams": "ggc.sim.engine",
+    "Engine": "ggc.sim.params",
+    "SimParams": "ggc.sim.params",
     "engine_names": "ggc.sim.engine",
     "get_engine": "ggc.sim.engine",
     "register_engine": "ggc.sim.engine",

@@ -15,67 +15,22 @@ gives the same result. The engines ggc ships:
     2D robots in an arena (:mod:`ggc.sim.kinematic`), with ggc's protocol or the thesis's
     Player/Stage one; time in seconds.
 
-All apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. The first two run on the kernels
-of :mod:`ggc.sim.kernel` and are defined here. Every engine is listed in one table, from which
-:func:`get_engine` builds it (importing the kinematic engine only when it is asked for);
-:func:`register_engine` adds one.
+All apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. Every engine is listed in one
+table, from which :func:`get_engine` builds it, importing its module only when it is asked for
+(:mod:`ggc.sim.wellmixed`, :mod:`ggc.sim.kinematic.engine`); :func:`register_engine` adds one.
+The trial parameters and the engine interface are in :mod:`ggc.sim.params`.
 """
 
 from __future__ import annotations
 
-import functools
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
-import numpy as np
-
-from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim.asa import ASAParams, broadcast
-from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
-from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, PLAYER_STAGE
-from ggc.sim.metrics import Series, TrialResult
-from ggc.sim.model import SimModel, build_model, is_target_shape
+from ggc.sim.asa import ASAParams
+from ggc.sim.kinematic.params import PLAYER_STAGE
+from ggc.sim.params import DEFAULT_MAX_TIME, Engine, SimParams
 
 __all__ = ["ASAParams", "SimParams", "Engine", "register_engine", "get_engine", "engine_names",
-           "ThesisEngine", "SSAEngine", "DEFAULT_MAX_TIME"]
-
-#: Default time limits: frames for ``thesis``, time units for ``ssa``, seconds for the
-#: kinematic engines.
-DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0,
-                    "kinematic": DEFAULT_MAX_SECONDS, "kinematic-ps": DEFAULT_MAX_SECONDS}
-
-
-@dataclass(frozen=True, slots=True)
-class SimParams:
-    """What a trial needs besides the rule set, the module count and the seed."""
-
-    max_time: float | None = None  # None: the engine's default (DEFAULT_MAX_TIME)
-    asa: ASAParams | None = None
-    #: Largest number of samples kept per trial (the interval doubles when it would be exceeded).
-    sample_cap: int = 256
-    #: Force the Python kernel (identical results, slower); for tests and machines without cc.
-    python_kernel: bool = False
-
-    def __post_init__(self) -> None:
-        if self.sample_cap < 2:
-            raise ValueError(f"sample_cap must be at least 2, not {self.sample_cap}")
-        if self.max_time is not None and not (self.max_time > 0 and math.isfinite(self.max_time)):
-            raise ValueError(f"max_time must be a positive number, not {self.max_time}")
-
-
-@runtime_checkable
-class Engine(Protocol):
-    """A seeded, reproducible simulator of one rule set."""
-
-    name: str
-    #: What ``TrialResult.time`` counts: "frames", "time units" or "seconds".
-    time_unit: str
-
-    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        """One trial; identical inputs give an identical result."""
-        ...
+           "DEFAULT_MAX_TIME"]
 
 
 def register_engine(name: str, factory: Callable[[], Engine]) -> None:
@@ -94,145 +49,17 @@ def engine_names() -> tuple[str, ...]:
     return tuple(sorted(_ENGINES))
 
 
-@functools.lru_cache(maxsize=16)
-def _model(rs: RuleSet) -> SimModel:
-    return build_model(rs)
+def _thesis() -> Engine:
+    # Imported on use: the engines load numpy and their kernels.
+    from ggc.sim.wellmixed import ThesisEngine
+
+    return ThesisEngine()
 
 
-def _check_inputs(rs: RuleSet, n: int) -> None:
-    if n < 2:
-        raise ValueError(f"a simulation needs at least 2 modules, not {n}")
-    if not rs.rules:
-        raise ValueError("the rule set has no rules")
+def _ssa() -> Engine:
+    from ggc.sim.wellmixed import SSAEngine
 
-
-def _complete(st: KernelState, model: SimModel) -> bool:
-    for cid in np.nonzero(st.csize == model.target_size)[0]:
-        members, edges = st.component_members(int(cid))
-        if is_target_shape(model, members, edges):
-            return True
-    return False
-
-
-def _kinds(model: SimModel, st: KernelState) -> dict[str, int]:
-    out = {k.value: 0 for k in RuleKind}
-    out["forward"] = 0
-    out["reversal"] = 0
-    for i, kind in enumerate(model.kinds):
-        c = int(st.applied[i])
-        out[kind.value] += c
-        out["reversal" if model.r_reversal[i] else "forward"] += c
-    return out
-
-
-def _series(st: KernelState, final_time: float) -> Series:
-    k = st.nsamples
-    n1 = st.n + 1
-    times = [float(x) for x in st.s_time[:k]]
-    largest = [int(x) for x in st.s_max[:k]]
-    seeds = [int(x) for x in st.s_seeds[:k]]
-    hist = st.s_hist[: k * n1].reshape(k, n1) if k else np.zeros((0, n1), dtype=np.int32)
-    hists = [tuple((s, int(row[s])) for s in range(1, n1) if row[s]) for row in hist]
-    # The state at the end (completion or time limit), so that plots reach it.
-    if not times or times[-1] < final_time:
-        times.append(final_time)
-        largest.append(int(st.maxsize))
-        seeds.append(int(st.nseeds))
-        hists.append(tuple((s, int(st.nsize[s])) for s in range(1, n1) if st.nsize[s]))
-    return Series(tuple(times), tuple(largest), tuple(seeds), tuple(hists))
-
-
-def _drive(st: KernelState, model: SimModel, asa: ASAParams | None, horizon: float,
-           advance: Callable[[float], int], finished: Callable[[], bool],
-           broadcast_at: Callable[[int], float]) -> tuple[bool, int, int]:
-    """Run a kernel (``advance(stop)``) to ``horizon``, pausing at the k-th ASA broadcast
-    (``broadcast_at(k)``, k = 1, 2, …) and whenever the kernel asks for a completion check or
-    a larger sample buffer. Returns (completed, messages sent, messages received)."""
-    k = 1
-    next_b = broadcast_at(1) if asa is not None else None
-    sent = received = 0
-    while True:
-        rc = advance(horizon if next_b is None else min(horizon, next_b))
-        if rc == RC_BUFFER:
-            st.thin_samples()
-            continue
-        if rc == RC_CHECK:
-            if _complete(st, model):
-                return True, sent, received
-            continue
-        if finished():
-            return False, sent, received
-        assert asa is not None
-        s_, r_ = broadcast(st, asa)
-        sent += s_
-        received += r_
-        k += 1
-        next_b = broadcast_at(k)
-
-
-class ThesisEngine:
-    """The thesis's well-mixed scheduler (docs/semantics.md §4.1); time in frames."""
-
-    name = "thesis"
-    time_unit = "frames"
-
-    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        _check_inputs(ruleset, n_modules)
-        model = _model(ruleset)
-        n = n_modules
-        st = KernelState(model, n, seed, params.sample_cap)
-        st.sample_every = n
-        kernel: Kernel | None = None if params.python_kernel else load()
-        max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
-        max_att = int(round(max_time * n))
-
-        def advance(stop: float) -> int:
-            stop_att = int(stop)
-            return kernel.thesis_run(st, stop_att) if kernel is not None else pykernel.thesis_run(st, stop_att)
-
-        # The broadcasts fall on whole attempts: frame k·MSI is attempt round(k·MSI·N).
-        completed, sent, received = _drive(
-            st, model, params.asa, max_att, advance, lambda: st.t >= max_att,
-            lambda k: float(round(k * params.asa.msi * n)) if params.asa is not None else 0.0)
-        end = st.t / n
-        return TrialResult(
-            seed=seed, completed=completed, time=end if completed else None, end_time=end,
-            steps=int(st.t), applications=_kinds(model, st), messages_sent=sent,
-            messages_received=received, series=_series(st, end))
-
-
-class SSAEngine:
-    """Network-free Gillespie simulation of the rule set's CTMC; time in time units."""
-
-    name = "ssa"
-    time_unit = "time units"
-    #: Initial sampling interval (it doubles whenever the sample buffer fills).
-    sample_dt = 2.0 ** -10
-    max_events = 2**62
-
-    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        _check_inputs(ruleset, n_modules)
-        model = _model(ruleset)
-        st = KernelState(model, n_modules, seed, params.sample_cap)
-        st.sample_dt = self.sample_dt
-        kernel: Kernel | None = None if params.python_kernel else load()
-        max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
-        max_events = self.max_events
-
-        def advance(stop: float) -> int:
-            if kernel is not None:
-                return kernel.ssa_run(st, stop, max_events)
-            return pykernel.ssa_run(st, stop, max_events)
-
-        completed, sent, received = _drive(
-            st, model, params.asa, max_time, advance,
-            lambda: st.time >= max_time or st.t >= max_events,
-            lambda k: k * params.asa.msi if params.asa is not None else 0.0)
-        end = float(st.time)
-        return TrialResult(
-            seed=seed, completed=completed, time=end if completed else None, end_time=end,
-            steps=int(st.fired), applications=_kinds(model, st), messages_sent=sent,
-            messages_received=received, series=_series(st, end))
+    return SSAEngine()
 
 
 def _kinematic() -> Engine:
@@ -251,8 +78,8 @@ def _kinematic_ps() -> Engine:
 #: Every engine by name (name → factory): the built-in ones, and those added by
 #: :func:`register_engine`.
 _ENGINES: dict[str, Callable[[], Engine]] = {
-    "thesis": ThesisEngine,
-    "ssa": SSAEngine,
+    "thesis": _thesis,
+    "ssa": _ssa,
     "kinematic": _kinematic,
     "kinematic-ps": _kinematic_ps,
 }

@@ -17,9 +17,10 @@ from pathlib import Path
 
 from ggc.output import write_output
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import ASAParams, SimParams
+from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic import experiments as kinematic
 from ggc.sim.metrics import summarize
+from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_histogram, plot_progress, plot_seeds, plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv

@@ -17,8 +17,9 @@ from typing import Any
 from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import DEFAULT_MAX_TIME, SimParams, get_engine
+from ggc.sim.engine import get_engine
 from ggc.sim.metrics import TrialResult, summarize
+from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
 
 __all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "results_document", "dump_results",
            "load_results", "ProgressBar"]

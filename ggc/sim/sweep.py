@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import ASAParams, SimParams
+from ggc.sim.asa import ASAParams
 from ggc.sim.metrics import TrialResult, summarize
+from ggc.sim.params import SimParams
 from ggc.sim.results import Trial, run_trial
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS"]

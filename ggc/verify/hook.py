@@ -17,7 +17,7 @@ from ggc.diagnostics import GgcError, SourceFile, render_error
 from ggc.dsl.parser import read_source
 from ggc.errorcodes import EXIT_FAIL, EXIT_OK, EXIT_UNDECIDED, EXIT_USAGE
 from ggc.output import write_output
-from ggc.verify.command import DEFAULT_MAX_STATES, parse_modules, verify_input
+from ggc.verify.run import DEFAULT_MAX_STATES, parse_modules, verify_input
 
 __all__ = ["main"]
 

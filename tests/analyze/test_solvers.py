@@ -15,7 +15,7 @@ import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ggc.analyze import analyse, build_chain
 from ggc.analyze.solve import _system, balance
-from ggc.cli import main
+from ggc.commands.main import main
 from tests.analyze.helpers import grammar, random_tree_rules
 from tests.sim.helpers import GRAMMARS, hand_ruleset
 

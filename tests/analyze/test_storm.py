@@ -69,7 +69,7 @@ def test_time_bounded_completion_agrees_with_storm(tmp_path: Path, t: float) -> 
 
 
 def test_export_prism_cli_is_deterministic(tmp_path: Path) -> None:
-    from ggc.cli import main
+    from ggc.commands.main import main
 
     a, b = tmp_path / "a.prism", tmp_path / "b.prism"
     hexapod = str(Path(__file__).resolve().parents[2] / "grammars" / "hexapod.gg")
@@ -101,7 +101,7 @@ def test_jani_export_agrees_with_storm(tmp_path: Path, semantics: str) -> None:
 
 
 def test_jani_export_of_a_random_tree_and_its_cli(tmp_path: Path) -> None:
-    from ggc.cli import main
+    from ggc.commands.main import main
 
     ch = build_chain(random_tree_rules(7, 3), 8, "ctmc")
     value, states = _storm_jani(_write(tmp_path, to_jani(ch, 3), "t.jani"))

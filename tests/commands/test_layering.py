@@ -1,5 +1,5 @@
-"""The command layer sits on top: no library module imports it (or ggc.cli / ggc.cliutil, the
-names it had before), and it uses only the public names of the library."""
+"""The command layer sits on top: no library module imports it, and it uses only the public
+names of the library."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 from tests.conftest import ROOT
 
 PACKAGE = ROOT / "ggc"
-COMMAND_LAYER = ("ggc.commands", "ggc.cli", "ggc.cliutil")
+COMMAND_LAYER = ("ggc.commands",)
 
 
 def _module(path: Path) -> str:
@@ -53,13 +53,3 @@ def test_the_command_layer_uses_only_public_names_of_the_library() -> None:
             if private or any(part.startswith("_") for part in module.split(".")[1:]):
                 offending.append(f"{path.relative_to(ROOT)}:{line}: {module} {private}")
     assert not offending, "; ".join(offending)
-
-
-def test_the_former_modules_only_forward_to_the_command_layer() -> None:
-    import ggc.cli
-    import ggc.cliutil
-    import ggc.commands.main
-    import ggc.output
-
-    assert ggc.cli.main is ggc.commands.main.main and ggc.cli.entry is ggc.commands.main.entry
-    assert ggc.cliutil.write_output is ggc.output.write_output

@@ -171,7 +171,7 @@ def test_no_progress_output_when_stderr_is_not_a_terminal(capsys: pytest.Capture
 
 
 def test_the_progress_line_appears_only_after_a_second(capsys: pytest.CaptureFixture[str]) -> None:
-    from ggc.verify.command import _Progress
+    from ggc.verify.run import _Progress
 
     quiet = _Progress("auto", "x")  # stderr is not a terminal under pytest
     quiet(10, 20, 5.0)

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 from ggc import __version__
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.emit.firmware import (
     PORT_NONE,
     build_tables,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.diagnostics import GgcError
 from ggc.layout import Layout, problem_from_target, solve
 from ggc.layout.search import backtracking_layout

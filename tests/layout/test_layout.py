@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.layout import (
     Layout,
     Placement,

@@ -104,7 +104,7 @@ def test_the_hexapod_proof() -> None:
 
 def test_snake100_is_beyond_the_explorer_but_not_beyond_all_n() -> None:
     from ggc.pipeline import compile_source
-    from ggc.verify.command import run
+    from ggc.verify.run import run
 
     rs = compile_source(str(GRAMMARS / "snakes.gg"), target="snake100").ruleset
     rep = run(rs, max_states=20_000, all_n=True)

@@ -18,11 +18,11 @@ import numpy as np
 
 from ggc.diagnostics import UsageError
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import SimParams
 from ggc.sim.kinematic.engine import KinematicTrialResult, run_world
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.state import BEHAVIOUR_NAMES, DOCKED
 from ggc.sim.kinematic.world import World
+from ggc.sim.params import SimParams
 
 __all__ = ["Recording", "record_trial", "write_animation", "check_animation_path", "to_html", "to_gif", "draw_frame", "STATE_COLOURS"]
 

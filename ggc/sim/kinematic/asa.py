@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ggc.sim.engine import ASAParams
+from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.assembly import Assembly, Structure
 
 __all__ = ["SeedBroadcasts"]

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim.engine import SimParams
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
+from ggc.sim.params import SimParams
 
 __all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
 

@@ -19,9 +19,10 @@ from ggc.diagnostics import Diagnostic, GgcError
 from ggc.output import write_output
 from ggc.plotting import pyplot, save_figure
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import ASAParams, SimParams
+from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
 from ggc.sim.metrics import summarize
+from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_sweep
 from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv

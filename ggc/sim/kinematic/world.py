@@ -41,7 +41,7 @@ import numpy as np
 
 from ggc.layout.grid import direction_between as port_between
 from ggc.rules.ir import RuleSet
-from ggc.sim.engine import ASAParams
+from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.asa import SeedBroadcasts
 from ggc.sim.kinematic.assembly import Assembly, Structure, compile_rule_tables
 from ggc.sim.kinematic.collision import overlapping_pairs, place_modules, reject_overlapping_moves

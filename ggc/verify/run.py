@@ -79,13 +79,13 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
     target's size), and with ``all_n`` for every N; a :class:`~ggc.verify.report.Report`.
     ``progress`` (auto: when stderr is a terminal, always, never) shows a progress line on
     stderr once a run takes more than a second."""
+    from ggc.model import ComponentTypes
     from ggc.verify.alln import prove_all_n
-    from ggc.verify.model import Model
     from ggc.verify.properties import verify_run
 
     default = rs.modules if rs.modules is not None else rs.target.size
     lo, hi = modules if modules is not None else (default, default)
-    model = Model(rs)
+    model = ComponentTypes(rs)
     runs = []
     for n in range(lo, hi + 1):
         bar = _Progress(progress, f"ggc verify: N = {n}")
