@@ -22,7 +22,8 @@ _WORKER = r"""
 import json, resource, sys, time
 import gc; gc.disable()  # as ggc.commands.main.main does
 t0 = time.perf_counter()
-from ggc.dsl.parser import parse_text, read_source
+from ggc.dsl.parser import parse_text
+from ggc.inputs import read_source
 from ggc.dsl.lower import lower, select_target
 from ggc.compile.rsgp import compile_tree
 from ggc.rules.serial import iter_json

@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from ggc.emit.firmware import build_tables  # noqa: E402
-from ggc.layout.model import Annotation, LayoutProblem, problem_from_tree  # noqa: E402
+from ggc.layout.model import Annotation, LayoutProblem, problem_from_target  # noqa: E402
 from ggc.layout.solver import LayoutError, solve  # noqa: E402
 from ggc.pipeline import compile_source  # noqa: E402
 from ggc.randtree import random_tree  # noqa: E402
@@ -124,9 +124,9 @@ def main() -> int:
     for g in sorted((ROOT / "grammars").glob("*.gg")):
         if g.name == "snakes.gg":
             continue
-        run(g.stem, problem_from_tree(compile_source(str(g)).tree))
-    run("snake100", problem_from_tree(compile_source(str(ROOT / "grammars" / "snakes.gg"),
-                                                     target="snake100").tree))
+        run(g.stem, problem_from_target(compile_source(str(g)).ruleset.target))
+    run("snake100", problem_from_target(compile_source(str(ROOT / "grammars" / "snakes.gg"),
+                                                       target="snake100").ruleset.target))
     for n in args.sizes:
         for seed in range(args.seeds):
             names, edges = random_tree(n, seed)

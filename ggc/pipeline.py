@@ -10,12 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ggc.compile.rsgp import compile_tree
+from ggc.compile.rsgp import compile_tree, target_of
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.dsl.lower import TargetTree, lower, select_target, start_error
-from ggc.dsl.parser import parse_text, read_source
+from ggc.dsl.parser import parse_text
 from ggc.errorcodes import USAGE
-from ggc.rules.ir import RuleSet
+from ggc.inputs import read_source
+from ggc.rules.ir import RuleSet, Target
 
 if TYPE_CHECKING:
     from ggc.layout.model import Layout, LayoutProblem
@@ -49,11 +50,10 @@ class LayoutSettings:
 
 @dataclass(frozen=True, slots=True)
 class Loaded:
-    """What :func:`load` read: the file's text, the lowered tree of a .gg (None for a
-    rules.json), the rule set, and the grid layout when one was asked for."""
+    """What :func:`load` read: the file's text, the rule set (its target keeps the spans of a
+    .gg source), and the grid layout when one was asked for."""
 
     source: SourceFile
-    tree: TargetTree | None
     ruleset: RuleSet
     layout: Layout | None = None
 
@@ -81,14 +81,14 @@ def is_rules_file(path: str) -> bool:
     return path.endswith(".json")
 
 
-def read_input(source: SourceFile, target: str | None = None) -> TargetTree | RuleSet:
-    """A .gg file lowered to the tree of its target ``target`` (not compiled), or a rules.json
-    read as it is (``target`` does not apply to it)."""
+def read_input(source: SourceFile, target: str | None = None) -> Target | RuleSet:
+    """The target ``target`` of a .gg file (lowered, with its spans, not compiled), or a
+    rules.json read as it is (``target`` does not apply to it)."""
     if is_rules_file(source.path):
         from ggc.rules.serial import from_json
 
         return from_json(source.text, source.path)
-    return _lowered(source, target)
+    return target_of(_lowered(source, target))
 
 
 def load(source: SourceFile, target: str | None = None, frr: float | int | None = None,
@@ -100,17 +100,16 @@ def load(source: SourceFile, target: str | None = None, frr: float | int | None 
     With ``layout`` the target is also laid out on the grid (:func:`lay_out`); the rule set is
     returned as read, the layout beside it.
     """
-    read = read_input(source, target)
-    if isinstance(read, RuleSet):
-        tree = None
+    if is_rules_file(source.path):
+        from ggc.rules.serial import from_json
+
+        read = from_json(source.text, source.path)
         rs = read.reweighed(frr) if frr is not None else read
     else:
-        tree = read
-        rs = _compile(source, tree, frr, start).ruleset
+        rs = _compile(source, _lowered(source, target), frr, start).ruleset
     if layout is None:
-        return Loaded(source, tree, rs)
-    problem = layout_problem(source.path, tree if tree is not None else rs, layout)
-    return Loaded(source, tree, rs, lay_out(problem, layout))
+        return Loaded(source, rs)
+    return Loaded(source, rs, lay_out(layout_problem(source.path, rs, layout), layout))
 
 
 def load_ruleset(path: str, target: str | None = None, frr: float | int | None = None,
@@ -119,15 +118,13 @@ def load_ruleset(path: str, target: str | None = None, frr: float | int | None =
     return load(read_source(path), target, frr, start).ruleset
 
 
-def layout_problem(path: str, read: TargetTree | RuleSet, settings: LayoutSettings) -> LayoutProblem:
-    """The grid-layout problem of what :func:`read_input` read from ``path``: the tree's
-    annotations and spans for a .gg, the target's ports for a rules.json."""
-    from ggc.layout.model import problem_from_target, problem_from_tree
+def layout_problem(path: str, read: Target | RuleSet, settings: LayoutSettings) -> LayoutProblem:
+    """The grid-layout problem of the target of what :func:`read_input` or :func:`load` read from
+    ``path``: its port annotations, located when it comes from a .gg."""
+    from ggc.layout.model import problem_from_target
 
-    orient = dict(settings.orient)
-    if isinstance(read, RuleSet):
-        return problem_from_target(read.target, settings.rotate, orient, path)
-    return problem_from_tree(read, settings.rotate, orient)
+    target = read.target if isinstance(read, RuleSet) else read
+    return problem_from_target(target, settings.rotate, dict(settings.orient), path)
 
 
 def lay_out(problem: LayoutProblem, settings: LayoutSettings) -> Layout:

@@ -18,9 +18,9 @@ from typing import Any, TypeAlias
 
 from ggc.commands.argtypes import orientation, positive_number, seconds
 from ggc.diagnostics import SourceFile, UsageError
-from ggc.dsl.parser import read_source
 from ggc.errorcodes import EXIT_USAGE, USAGE
-from ggc.layout.solver import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
+from ggc.inputs import read_source
+from ggc.layout.model import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
 from ggc.pipeline import LayoutSettings, Loaded, load
 from ggc.rules.ir import RuleSet
 

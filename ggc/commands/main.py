@@ -16,12 +16,12 @@ import traceback
 from collections.abc import Sequence
 from types import ModuleType
 
-from ggc import __version__
 from ggc.commands import analyze, draw, experiment, export, firmware, layout, simulate, sweep, verify
 from ggc.commands import compile as compile_  # the module, not the builtin
 from ggc.commands.common import ArgParser, Handler
 from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
 from ggc.errorcodes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from ggc.version import __version__
 
 __all__ = ["SUBCOMMANDS", "main", "entry"]
 

@@ -11,15 +11,14 @@ import functools
 import re
 from collections.abc import Iterable
 from importlib import resources
-from pathlib import Path
 
 import lark
 from lark import Lark, Token, Tree
 
-from ggc.diagnostics import Diagnostic, GgcError, SourceFile, Span
+from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
 
-__all__ = ["parse_text", "parse_file", "read_source", "grammar_text"]
+__all__ = ["parse_text", "grammar_text"]
 
 
 def grammar_text() -> str:
@@ -44,53 +43,6 @@ def _parser(simple_chains: bool = True) -> Lark:
 
 
 _SIMPLE_ELEMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*))?")
-
-
-def read_source(path: str) -> SourceFile:
-    """Read a .gg file as UTF-8 text, or raise a located error saying why it cannot be read."""
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except FileNotFoundError:
-        raise GgcError(
-            Diagnostic(f"no such file: '{path}'", "file-not-found", path=path,
-                       hint="check the path; .gg files are plain text")
-        ) from None
-    except IsADirectoryError:
-        raise GgcError(Diagnostic(f"'{path}' is a directory, not a .gg file", "file-not-found",
-                                  path=path)) from None
-    except OSError as exc:
-        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror}", "file-unreadable",
-                                  path=path)) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise GgcError(
-            Diagnostic(
-                f"file is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
-                "not-utf8",
-                span=Span(path, line, column, line, column + 1),
-                hint="save the file as UTF-8",
-            ),
-            source=SourceFile(path, data.decode("utf-8", errors="replace")),
-        ) from None
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    if "\x00" in text:
-        offset = text.index("\x00")
-        line = text.count("\n", 0, offset) + 1
-        column = offset - (text.rfind("\n", 0, offset) + 1) + 1
-        raise GgcError(Diagnostic("file is not text (it contains a NUL byte)", "not-utf8",
-                                  span=Span(path, line, column, line, column + 1)))
-    return SourceFile(path, text)
-
-
-def parse_file(path: str) -> tuple[SourceFile, ast.File]:
-    """Read and parse a .gg file."""
-    source = read_source(path)
-    return source, parse_text(source.text, path)
 
 
 # How lark's terminal names read to a user.

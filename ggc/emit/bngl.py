@@ -17,10 +17,10 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.model.canon import Canon
 from ggc.rules.ir import RuleKind, RuleSet
+from ggc.version import __version__
 
 __all__ = ["Species", "Reaction", "Network", "counter_abstraction", "to_bngl", "to_kappa"]
 

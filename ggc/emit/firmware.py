@@ -21,10 +21,10 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ggc import __version__
 from ggc.layout.model import PORTS, Layout
 from ggc.model.tables import FREE_CODE, rule_tables
 from ggc.rules.ir import Rule, RuleKind, RuleSet
+from ggc.version import __version__
 
 __all__ = [
     "FORMAT",

@@ -1,6 +1,6 @@
 """Grid layout of a target with z3: cells, orientations and facing docking ports.
 
-``problem_from_target`` (or, for a lowered .gg tree, ``problem_from_tree``) makes a
+``problem_from_target`` makes a
 :class:`LayoutProblem`, :func:`solve` returns a :class:`Layout` (or raises a located
 ``GgcError`` saying why there is none), :func:`validate` checks one independently, :func:`to_svg`
 draws it. The grid's geometry is :mod:`ggc.layout.grid`.
@@ -24,7 +24,6 @@ from ggc.layout.model import (
     layout_from_json,
     layout_to_json,
     problem_from_target,
-    problem_from_tree,
 )
 from ggc.layout.validate import validate
 
@@ -41,7 +40,6 @@ __all__ = [
     "layout_to_json",
     "packing_witness",
     "problem_from_target",
-    "problem_from_tree",
     "solve",
     "to_svg",
     "validate",

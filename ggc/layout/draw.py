@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from html import escape
 
-from ggc import __version__
 from ggc.layout.grid import STEP
 from ggc.layout.model import Layout
 from ggc.ports import PORTS
+from ggc.version import __version__
 
 __all__ = ["to_svg"]
 

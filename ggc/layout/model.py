@@ -16,26 +16,31 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
-from ggc.dsl.lower import TargetTree
 from ggc.ports import PORTS
 from ggc.rules.ir import Target
+from ggc.version import __version__
 
 __all__ = [
     "FORMAT",
+    "DEFAULT_TIMEOUT",
+    "DEFAULT_OPTIMISE_TIME",
     "PORTS",
     "Annotation",
     "LayoutProblem",
     "Placement",
     "Layout",
-    "problem_from_tree",
     "problem_from_target",
     "layout_to_json",
     "layout_from_json",
 ]
 
 FORMAT = "ggc-layout/1"
+
+#: Seconds z3 may search for a first layout (``ggc layout --timeout``).
+DEFAULT_TIMEOUT = 60.0
+#: Seconds the bounding-box tightening may take after the first layout.
+DEFAULT_OPTIMISE_TIME = 10.0
 
 @dataclass(frozen=True, slots=True)
 class Annotation:
@@ -107,15 +112,6 @@ def _orientations(names: Sequence[str], orient: dict[str, str] | None) -> list[A
                                       + " ".join(PORTS), "bad-orientation"), exit_code=2)
         out.append(Annotation(index[mod], value))
     return out
-
-
-def problem_from_tree(tree: TargetTree, rotations: bool = False,
-                      orient: dict[str, str] | None = None) -> LayoutProblem:
-    """The layout problem of a lowered .gg target: :func:`problem_from_target` of its
-    :func:`ggc.compile.rsgp.target_of` (for callers that hold the tree, not a rule set)."""
-    from ggc.compile.rsgp import target_of
-
-    return problem_from_target(target_of(tree), rotations, orient)
 
 
 def problem_from_target(target: Target, rotations: bool = False,

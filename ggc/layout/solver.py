@@ -35,16 +35,19 @@ from dataclasses import dataclass
 import z3  # type: ignore[import-untyped]
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.layout.model import Annotation, Layout, LayoutProblem, Placement
+from ggc.layout.model import (
+    DEFAULT_OPTIMISE_TIME,
+    DEFAULT_TIMEOUT,
+    Annotation,
+    Layout,
+    LayoutProblem,
+    Placement,
+)
 from ggc.layout.search import greedy_layout
 from ggc.ports import PORTS
 
 __all__ = ["LayoutError", "MAX_LAYOUT_MODULES", "PackingWitness", "packing_witness", "solve", "DEFAULT_TIMEOUT", "DEFAULT_OPTIMISE_TIME"]
 
-#: Seconds z3 may search for a first layout (``ggc layout --timeout``).
-DEFAULT_TIMEOUT = 60.0
-#: Seconds the bounding-box tightening may take after the first layout.
-DEFAULT_OPTIMISE_TIME = 10.0
 #: The largest target the z3 encoding accepts (it has a constraint per pair of modules at even
 #: tree distance, so its size grows with the square of the module count).
 MAX_LAYOUT_MODULES = 1000

@@ -12,11 +12,11 @@ import math
 from collections.abc import Iterator
 from typing import Any
 
-from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
+from ggc.version import __version__
 
-__all__ = ["FORMAT", "to_json", "iter_json", "from_json", "load", "rule_to_dict"]
+__all__ = ["FORMAT", "to_json", "iter_json", "from_json", "rule_to_dict"]
 
 FORMAT = "ggc-rules/1"
 
@@ -457,11 +457,3 @@ def _read_rule(rd: _Reader, i: int, d: Any) -> Rule | None:
     assert isinstance(lhs, list) and isinstance(rhs, list) and isinstance(rid, int)
     return Rule(rid, kind, (lhs[0], lhs[1]), (rhs[0], rhs[1]), weight, rev, irr,
                 (ports_doc[0], ports_doc[1]), prov)
-
-
-def load(path: str) -> RuleSet:
-    """Read a rules.json file (located errors for unreadable or malformed files)."""
-    from ggc.dsl.parser import read_source
-
-    source = read_source(path)
-    return from_json(source.text, path)

@@ -14,12 +14,12 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
-from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
 from ggc.sim.metrics import TrialResult, summarize
 from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
+from ggc.version import __version__
 
 __all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "results_document", "dump_results",
            "load_results", "ProgressBar"]

@@ -14,8 +14,8 @@ import sys
 from collections.abc import Sequence
 
 from ggc.diagnostics import GgcError, SourceFile, render_error
-from ggc.dsl.parser import read_source
 from ggc.errorcodes import EXIT_FAIL, EXIT_OK, EXIT_UNDECIDED, EXIT_USAGE
+from ggc.inputs import read_source
 from ggc.output import write_output
 from ggc.verify.run import DEFAULT_MAX_STATES, parse_modules, verify_input
 

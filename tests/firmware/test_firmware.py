@@ -18,7 +18,7 @@ from ggc.emit.firmware import (
     emit_json,
     firmware_files,
 )
-from ggc.layout import problem_from_tree, solve
+from ggc.layout import problem_from_target, solve
 from ggc.layout.model import PORTS
 from ggc.pipeline import compile_source, compile_text
 from ggc.randtree import random_tree, tree_to_gg
@@ -31,7 +31,7 @@ HEXAPOD = GRAMMARS / "hexapod.gg"
 @pytest.fixture(scope="module")
 def hexapod():
     c = compile_source(str(HEXAPOD))
-    layout = solve(problem_from_tree(c.tree))
+    layout = solve(problem_from_target(c.ruleset.target))
     return c.ruleset, layout, build_tables(c.ruleset, layout, "grammars/hexapod.gg")
 
 

@@ -9,8 +9,9 @@ import dataclasses
 import pytest
 
 from ggc.dsl.lower import TargetTree
-from ggc.dsl.parser import parse_text, read_source
-from ggc.layout import problem_from_target, problem_from_tree
+from ggc.dsl.parser import parse_text
+from ggc.inputs import read_source
+from ggc.layout import problem_from_target
 from ggc.pipeline import compile_source
 from ggc.rules.serial import from_json, to_json
 from tests.conftest import GRAMMARS
@@ -73,9 +74,6 @@ def test_problem_from_target_is_located(path: str, name: str) -> None:
     # Each port annotation is located at the edge that carries it, u's end before v's.
     assert [(a.value, a.span) for a in p.annotations] == [
         (port, e.span) for e in tree.edges for port in (e.port_u, e.port_v) if port is not None]
-    # The thin wrapper for callers holding the lowered tree gives the same problem.
-    assert problem_from_tree(tree, rotations=True, orient={tree.nodes[0]: "E"}) == \
-        problem_from_target(compiled.ruleset.target, rotations=True, orient={tree.nodes[0]: "E"})
     # Read back from a rules.json: the same problem without locations.
     read = from_json(to_json(compiled.ruleset, path), "rules.json")
     q = problem_from_target(read.target, source="rules.json")

@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ggc.dsl.lower import target_names
-from ggc.dsl.parser import parse_text, read_source
+from ggc.dsl.parser import parse_text
+from ggc.inputs import read_source
 from ggc.layout import Layout, LayoutProblem, problem_from_target, validate
 from ggc.layout.model import Annotation
 from ggc.layout.search import SearchResult, backtracking_layout, greedy_layout

@@ -1,0 +1,52 @@
+"""Reading input files: the counterpart of :mod:`ggc.output`. Every tool reads its .gg and
+rules.json files through :func:`read_source`, so a file that cannot be read, or is not text, gets
+one located diagnostic whatever command reads it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile, Span
+
+__all__ = ["read_source"]
+
+
+def read_source(path: str) -> SourceFile:
+    """Read a .gg file as UTF-8 text, or raise a located error saying why it cannot be read."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise GgcError(
+            Diagnostic(f"no such file: '{path}'", "file-not-found", path=path,
+                       hint="check the path; .gg files are plain text")
+        ) from None
+    except IsADirectoryError:
+        raise GgcError(Diagnostic(f"'{path}' is a directory, not a .gg file", "file-not-found",
+                                  path=path)) from None
+    except OSError as exc:
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror}", "file-unreadable",
+                                  path=path)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise GgcError(
+            Diagnostic(
+                f"file is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
+                "not-utf8",
+                span=Span(path, line, column, line, column + 1),
+                hint="save the file as UTF-8",
+            ),
+            source=SourceFile(path, data.decode("utf-8", errors="replace")),
+        ) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    if "\x00" in text:
+        offset = text.index("\x00")
+        line = text.count("\n", 0, offset) + 1
+        column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+        raise GgcError(Diagnostic("file is not text (it contains a NUL byte)", "not-utf8",
+                                  span=Span(path, line, column, line, column + 1)))
+    return SourceFile(path, text)
