@@ -19,12 +19,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-__version__ = "0.1.0"
-
-from ggc._lazy import lazy_getattr  # noqa: E402
-from ggc.diagnostics import Diagnostic, GgcError, Span  # noqa: E402
-from ggc.pipeline import Compiled, compile_source, compile_text, load_ruleset  # noqa: E402
-from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target  # noqa: E402
+from ggc._lazy import lazy_getattr
+from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.pipeline import Compiled, compile_source, compile_text, load_ruleset
+from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
+from ggc.version import __version__
 
 if TYPE_CHECKING:
     from ggc.analyze.solve import analyse
@@ -32,8 +31,9 @@ if TYPE_CHECKING:
     from ggc.model.types import ComponentTypes
     from ggc.nx import compile_graph, target_graph
     from ggc.sim.asa import ASAParams
-    from ggc.sim.engine import SimParams, get_engine
+    from ggc.sim.engine import get_engine
     from ggc.sim.metrics import summarize
+    from ggc.sim.params import SimParams
     from ggc.sim.results import RunSpec, run_trials
     from ggc.verify.alln import prove_all_n
     from ggc.verify.properties import verify_run
@@ -45,7 +45,7 @@ _LAZY = {
     "verify_run": "ggc.verify.properties",
     "prove_all_n": "ggc.verify.alln",
     "get_engine": "ggc.sim.engine",
-    "SimParams": "ggc.sim.engine",
+    "SimParams": "ggc.sim.params",
     "ASAParams": "ggc.sim.asa",
     "RunSpec": "ggc.sim.results",
     "run_trials": "ggc.sim.results",
