@@ -157,7 +157,9 @@ class Placement:
 class Layout:
     """A solution: ``modules[i]`` places ``problem.names[i]``; ``ports[k]`` are the ports of
     edge k's two ends (own-frame names). ``optimal`` says the bounding box is proved the
-    smallest semi-perimeter (False: the search stopped at its time budget)."""
+    smallest semi-perimeter (False: the search stopped at its time budget). ``chosen_by`` names
+    the solver whose choice among equally good layouts this one is (``"z3 4.12.0"``), None when
+    ggc alone chose it: the canonical tie-break or the depth-first search."""
 
     target: str
     modules: tuple[Placement, ...]
@@ -166,6 +168,7 @@ class Layout:
     rotations: bool
     optimal: bool
     source: str | None = None
+    chosen_by: str | None = None
 
     @property
     def width(self) -> int:

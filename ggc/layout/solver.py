@@ -28,6 +28,7 @@ fails, decides that there is none, and always does the box tightening.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -55,6 +56,12 @@ MAX_LAYOUT_MODULES = 1000
 _SEARCH_BUDGET = 50_000
 #: How far (tree steps) the packing check looks around each module.
 _PACKING_RADIUS = 12
+#: z3's random seed. The canonical tie-break makes the layout independent of it (and of z3's
+#: version); it stays fixed so that a layout the tie-break had no time for is reproducible.
+_Z3_SEED = 0
+
+#: A canonical key: the port of one end of an edge, as (edge, end).
+_Key = tuple[int, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,7 +194,7 @@ class _Encoding:
         # context would make the layout depend on what else ran in the process.
         self.ctx = ctx = z3.Context()
         self.solver = z3.SolverFor("QF_BV", ctx=ctx)
-        self.solver.set("random_seed", 0)
+        self.solver.set("random_seed", _Z3_SEED)
         s = self.solver
         w = max(n.bit_length() + 1, 3)
         self.dirs = [z3.BitVec(f"d{k}", 2, ctx) for k in range(len(problem.edges))]
@@ -266,7 +273,8 @@ class _Encoding:
         ports = tuple((PORTS[val(self.port_expr(k, 0))], PORTS[val(self.port_expr(k, 1))])
                       for k in range(len(p.edges)))
         edges = tuple((p.names[u], p.names[v]) for u, v in p.edges)
-        return Layout(p.name, mods, edges, ports, p.rotations, optimal, p.source)
+        return Layout(p.name, mods, edges, ports, p.rotations, optimal, p.source,
+                      chosen_by=f"z3 {z3.get_version_string()}")
 
 
 def _semi(layout: Layout) -> int:
@@ -417,8 +425,63 @@ def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
         else:
             break
     if lo >= hi:
-        best = Layout(best.target, best.modules, best.edges, best.ports, best.rotations, True, best.source)
+        best = dataclasses.replace(best, optimal=True)
+        # The tie-break among the smallest boxes gets a budget of its own, as long as the
+        # tightening's; kept to the proved optimum, where the set it chooses from is exact.
+        if optimise_time is None or optimise_time > 0:
+            best = _canonical(problem, tree, best, _semi(best), optimise_time) or best
     return best
+
+
+def _canonical_keys(problem: LayoutProblem) -> list[_Key]:
+    """The ports that decide a layout, in the order of the canonical tie-break: edge by edge,
+    the u end's port and, with rotations, the v end's; annotated ends are left out (they are
+    fixed).
+
+    Without rotations the v end's port is the opposite of the u end's. With rotations the ports
+    and the first module's orientation (N, or fixed by an ``--orient``) decide every other
+    orientation, going down the tree, so the ports decide the layout up to a translation."""
+    annotated = {(a.edge, a.end) for a in problem.annotations if a.edge is not None}
+    ends = (0, 1) if problem.rotations else (0,)
+    return [(k, end) for k in range(len(problem.edges)) for end in ends if (k, end) not in annotated]
+
+
+def _canonical(problem: LayoutProblem, tree: _Tree, layout: Layout, bound: int,
+               budget: float | None) -> Layout | None:
+    """The canonical layout among those whose box has a semi-perimeter ≤ ``bound``: the one
+    whose ports (:func:`_canonical_keys`, N < E < S < W) come first in lexicographic order; None
+    when ``budget`` seconds run out first. ``layout`` is one of them.
+
+    Each key in turn is pinned to its least feasible value: starting from its value in the
+    layout at hand (feasible), z3 is asked for a layout with the earlier pins and a smaller
+    value, until there is none. Only satisfiability decides, never z3's choice among models, so
+    every z3 version gives the same answer. The probes re-check one encoding incrementally:
+    they are small steps from a known layout, where that beats a fresh bit-blast each time
+    (measured: the hexapod's tie-break 0.1 s against 0.8 s).
+    """
+    t0 = time.monotonic()
+    enc = _Encoding(problem, tree, bound=bound)
+    current = layout
+    for key in _canonical_keys(problem):
+        port = enc.port_expr(*key)
+        value = PORTS.index(current.ports[key[0]][key[1]])
+        while value > 0:
+            left = None if budget is None else budget - (time.monotonic() - t0)
+            if left is not None and left <= 0:
+                return None
+            enc.solver.push()
+            enc.solver.add(z3.ULT(port, value))
+            res = enc.check([], left)
+            if res == z3.sat:
+                current = enc.extract(enc.solver.model(), layout.optimal)
+                value = PORTS.index(current.ports[key[0]][key[1]])
+            enc.solver.pop()
+            if res == z3.unknown:
+                return None
+            if res == z3.unsat:
+                break
+        enc.solver.add(port == value)
+    return dataclasses.replace(current, chosen_by=None)
 
 
 def _explain(enc: _Encoding, problem: LayoutProblem, t0: float, timeout: float | None) -> LayoutError:
