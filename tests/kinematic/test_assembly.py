@@ -11,7 +11,7 @@ from ggc.rules.ir import Provenance, Rule, RuleKind, RuleSet, Step, Target
 from ggc.sim.engine import ASAParams
 from ggc.sim.kinematic import KinematicParams, World
 from ggc.sim.kinematic.asa import SeedBroadcasts
-from ggc.sim.kinematic.assembly import Structure, compile_rule_tables
+from ggc.sim.kinematic.assembly import Structure, docking_tables
 from ggc.sim.kinematic.embedding import STEP, embed_backtracking
 from ggc.sim.kinematic.state import DOCKED, LEAVE
 from tests.sim.helpers import grammar
@@ -36,7 +36,7 @@ def _free_first() -> RuleSet:
 def test_rule_tables_point_each_construction_at_its_embedding_cell(name: str) -> None:
     rs = _free_first() if name == "free-first" else grammar(name)
     emb = embed_backtracking(rs.target)
-    t = compile_rule_tables(rs, emb)
+    t = docking_tables(rs, emb)
     nodes = rs.target.nodes
     cell = {v: np.array(emb.cell_of(v)) for v in nodes}
     built = []

@@ -18,18 +18,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import NO_PROVENANCE, UNSUPPORTED_RULE
 from ggc.layout.grid import direction_between as port_between
+from ggc.model.tables import rule_tables
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.embedding import Embedding
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.state import DOCKED, F64, B, Modules
 from ggc.sim.model import SimModel, is_target_shape
 
-__all__ = ["RuleTables", "compile_rule_tables", "Structure", "Assembly"]
+__all__ = ["DockingTables", "docking_tables", "Structure", "Assembly"]
 
 
 @dataclass(frozen=True, slots=True)
-class RuleTables:
+class DockingTables:
     """A rule set as the kinematic world applies it; rules are indices into ``ruleset.rules``,
     labels are codes (indices into ``ruleset.labels``), directions index ``embedding.STEP``."""
 
@@ -54,27 +56,29 @@ class RuleTables:
     rule_node: tuple[tuple[int, int], ...]
 
 
-def compile_rule_tables(rs: RuleSet, embedding: Embedding) -> RuleTables:
+def docking_tables(rs: RuleSet, embedding: Embedding) -> DockingTables:
     """Compile ``rs`` for the kinematic world, whose construction ports come from ``embedding``
-    (deterministic: rule order).
+    (deterministic: rule order). Label codes, sides and per-rule columns are the shared
+    model's (:func:`ggc.model.tables.rule_tables`); what is added here is where a free module
+    docks.
 
     Raises :class:`GgcError` ``no-provenance`` for a construction rule that does not say which
     target edge it builds, and ``unsupported-rule`` for one that joins two structures.
     """
+    shared = rule_tables(rs)
     node_index = {v: i for i, v in enumerate(rs.target.nodes)}
-    code = {lab: i for i, lab in enumerate(rs.labels)}
-    free = code[rs.free_label]
+    free = shared.codes[rs.free_label]
     join: list[list[tuple[int, int, int, float]]] = [[] for _ in rs.labels]
     seed_rules: list[tuple[int, int, float]] = []
     inner: dict[tuple[int, int], list[tuple[int, bool]]] = {}
     for i, r in enumerate(rs.rules):
-        a, b = code[r.lhs[0]], code[r.lhs[1]]
+        a, b = shared.lhs[i]
         if r.kind is RuleKind.CONSTRUCT:
             edge = r.provenance.edge
             if edge is None or edge[0] not in node_index or edge[1] not in node_index:
                 raise GgcError(Diagnostic(
                     f"rule r{r.id} does not say which target edge it builds; the kinematic "
-                    "engine needs it to place modules", "no-provenance",
+                    "engine needs it to place modules", NO_PROVENANCE,
                     hint="simulate the .gg source, or a rules.json written by ggc compile"))
             d_uv = port_between(embedding.cell_of(edge[0]), embedding.cell_of(edge[1]))
             if a == free and b == free:
@@ -87,24 +91,24 @@ def compile_rule_tables(rs: RuleSet, embedding: Embedding) -> RuleTables:
                 raise GgcError(Diagnostic(
                     f"rule r{r.id} joins two structures ({r.lhs[0]} and {r.lhs[1]}); the "
                     "kinematic engine keeps structures stationary and only docks free "
-                    "modules", "unsupported-rule"))
+                    "modules", UNSUPPORTED_RULE))
         else:
             inner.setdefault((a, b), []).append((i, False))
             if a != b:
                 inner.setdefault((b, a), []).append((i, True))
             else:
                 inner[(a, b)].append((i, True))
-    return RuleTables(
+    return DockingTables(
         free=free,
         join=tuple(tuple(j) for j in join),
         seed_rules=tuple(seed_rules),
         inner={k: tuple(v) for k, v in inner.items()},
         has_join=np.array([bool(j) for j in join], dtype=bool),
-        rule_lhs=tuple((code[r.lhs[0]], code[r.lhs[1]]) for r in rs.rules),
-        rule_rhs=tuple((code[r.rhs[0]], code[r.rhs[1]]) for r in rs.rules),
-        rule_kind=tuple(r.kind for r in rs.rules),
-        rule_reversal=tuple(r.reverse_of is not None for r in rs.rules),
-        rule_weight=tuple(float(r.weight) for r in rs.rules),
+        rule_lhs=shared.lhs,
+        rule_rhs=shared.rhs,
+        rule_kind=shared.kinds,
+        rule_reversal=shared.reversal,
+        rule_weight=tuple(float(w) for w in shared.weights),
         rule_node=tuple((node_index[r.provenance.edge[0]], node_index[r.provenance.edge[1]])
                         if r.provenance.edge is not None and r.kind is RuleKind.CONSTRUCT else (-1, -1)
                         for r in rs.rules))
@@ -138,7 +142,7 @@ class Assembly:
     completes the target (``completed``, ``complete_sid``)."""
 
     def __init__(self, modules: Modules, params: KinematicParams, rng: np.random.Generator,
-                 tables: RuleTables, model: SimModel, node_cell: F64) -> None:
+                 tables: DockingTables, model: SimModel, node_cell: F64) -> None:
         self.m = modules
         self.p = params
         self.rng = rng

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from ggc.layout.grid import STEP
-from ggc.sim.kinematic.assembly import Assembly, RuleTables
+from ggc.sim.kinematic.assembly import Assembly, DockingTables
 from ggc.sim.kinematic.collision import R_DISC, cell_occupied_by_structure, disc_touches_structure
 from ggc.sim.kinematic.params import DOCK_ROOM, KinematicParams
 from ggc.sim.kinematic.planning import PathField, plan_path
@@ -68,7 +68,7 @@ class Docking:
     structure."""
 
     def __init__(self, modules: Modules, params: KinematicParams, rng: np.random.Generator,
-                 side: float, tables: RuleTables, node_cell: F64, assembly: Assembly) -> None:
+                 side: float, tables: DockingTables, node_cell: F64, assembly: Assembly) -> None:
         self.m = modules
         self.p = params
         self.rng = rng

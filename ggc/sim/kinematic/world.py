@@ -43,7 +43,7 @@ from ggc.layout.grid import direction_between as port_between
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.asa import SeedBroadcasts
-from ggc.sim.kinematic.assembly import Assembly, Structure, compile_rule_tables
+from ggc.sim.kinematic.assembly import Assembly, Structure, docking_tables
 from ggc.sim.kinematic.collision import overlapping_pairs, place_modules, reject_overlapping_moves
 from ggc.sim.kinematic.docking import Docking
 from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking
@@ -79,7 +79,7 @@ class World:
         #: Grid cell of each target node (indexed as ``rs.target.nodes``).
         self.node_cell: F64 = np.array(embedding.cells, dtype=np.float64).reshape(-1, 2)
         model = build_model(rs)
-        self.tables = compile_rule_tables(rs, embedding)
+        self.tables = docking_tables(rs, embedding)
         self.modules = Modules(n, self.rng.uniform(-math.pi, math.pi, n), self.tables.free)
         self.assembly = Assembly(self.modules, params, self.rng, self.tables, model, self.node_cell)
         self.docking = Docking(self.modules, params, self.rng, self.side, self.tables, self.node_cell,
