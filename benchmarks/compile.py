@@ -3,7 +3,7 @@
     python benchmarks/compile.py [--sizes 1000 10000 100000] [--repeat 3] [--general-parser]
 
 Each measurement runs in a fresh process (so peak memory is that run's own); the figures are
-medians over the repeats, with the stage split (parse, lower, RSGP, write). Goal (issue 2):
+medians over the repeats, with the stage split (parse, lower, RSGP, write). Goal:
 10^5 modules in under 2 s and 500 MB on a 2-core machine. Figures are recorded in
 docs/performance.md.
 """

@@ -74,13 +74,11 @@ class SourceFile:
 
 
 class GgcError(Exception):
-    """Raised for input the user can fix. Carries every diagnostic found, in source order.
-
-    ``exit_code`` is accepted from callers written before the registry, and ignored: the exit
-    status is decided from the codes (:attr:`exit_code`, :func:`ggc.errorcodes.exit_status`).
+    """Raised for input the user can fix. Carries every diagnostic found, in source order; the
+    exit status is decided from their codes (:attr:`exit_code`, :func:`ggc.errorcodes.exit_status`).
     """
 
-    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int | None = None,
+    def __init__(self, diagnostics: Diagnostic | list[Diagnostic],
                  source: SourceFile | None = None) -> None:
         diags = [diagnostics] if isinstance(diagnostics, Diagnostic) else list(diagnostics)
         if not diags:

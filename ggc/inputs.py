@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile, Span
+from ggc.errorcodes import FILE_NOT_FOUND, FILE_UNREADABLE, NOT_UTF8
 
 __all__ = ["read_source"]
 
@@ -18,14 +19,14 @@ def read_source(path: str) -> SourceFile:
         data = p.read_bytes()
     except FileNotFoundError:
         raise GgcError(
-            Diagnostic(f"no such file: '{path}'", "file-not-found", path=path,
+            Diagnostic(f"no such file: '{path}'", FILE_NOT_FOUND, path=path,
                        hint="check the path; .gg files are plain text")
         ) from None
     except IsADirectoryError:
-        raise GgcError(Diagnostic(f"'{path}' is a directory, not a .gg file", "file-not-found",
+        raise GgcError(Diagnostic(f"'{path}' is a directory, not a .gg file", FILE_NOT_FOUND,
                                   path=path)) from None
     except OSError as exc:
-        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror}", "file-unreadable",
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror}", FILE_UNREADABLE,
                                   path=path)) from None
     try:
         text = data.decode("utf-8")
@@ -35,7 +36,7 @@ def read_source(path: str) -> SourceFile:
         raise GgcError(
             Diagnostic(
                 f"file is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
-                "not-utf8",
+                NOT_UTF8,
                 span=Span(path, line, column, line, column + 1),
                 hint="save the file as UTF-8",
             ),
@@ -47,6 +48,6 @@ def read_source(path: str) -> SourceFile:
         offset = text.index("\x00")
         line = text.count("\n", 0, offset) + 1
         column = offset - (text.rfind("\n", 0, offset) + 1) + 1
-        raise GgcError(Diagnostic("file is not text (it contains a NUL byte)", "not-utf8",
+        raise GgcError(Diagnostic("file is not text (it contains a NUL byte)", NOT_UTF8,
                                   span=Span(path, line, column, line, column + 1)))
     return SourceFile(path, text)

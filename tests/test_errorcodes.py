@@ -54,10 +54,12 @@ def _helpers(tree: ast.Module) -> dict[str, tuple[int, ast.expr | None]]:
 
 
 def _resolve(node: ast.expr, where: str) -> str | None:
-    """The code an expression names: a string literal or a constant of ggc.errorcodes; None for
-    a ``code`` passed through (a helper's parameter, another diagnostic's ``.code``)."""
+    """The code an expression names: a constant of ggc.errorcodes; None for a ``code`` passed
+    through (a helper's parameter, another diagnostic's ``.code``). A string literal fails: call
+    sites name the constant, so that a typo is a NameError, not a new code."""
     if isinstance(node, ast.Constant) and isinstance(node.value, str):
-        return node.value
+        raise AssertionError(f"{where}: the diagnostic code {node.value!r} is a string literal; use "
+                             f"ggc.errorcodes.{node.value.upper().replace('-', '_')}")
     name = node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute) else None
     if name == "code":
         return None
@@ -102,10 +104,10 @@ def test_every_registered_code_is_used() -> None:
     assert sorted(set(REGISTRY) - used) == []
 
 
-def test_the_scan_sees_literals_constants_and_helpers() -> None:
+def test_the_scan_sees_constants_and_helpers() -> None:
     found = {code: where for code, where in used_codes()}
-    assert found["self-loop"].startswith("ggc/dsl/lower.py:")            # a literal
-    assert found["output-unwritable"].startswith("ggc/output.py:")       # a constant
+    assert found["self-loop"].startswith("ggc/dsl/lower.py:")            # a constant
+    assert found["output-unwritable"].startswith("ggc/output.py:")       # another module's
     assert "(error)" in found["bad-rules"]                               # a helper's default
     assert found["target-tree"].startswith("ggc/rules/check.py:")        # a Violation
 
@@ -125,23 +127,6 @@ def test_exit_status_follows_from_the_codes() -> None:
     assert exit_status(["usage"]) == EXIT_USAGE
     assert exit_status(["cycle", "unknown-target"]) == EXIT_USAGE  # a wrong command line first
     assert exit_status(["not-a-code"]) == EXIT_INPUT
-
-
-def test_an_exit_code_still_given_to_ggcerror_agrees_with_the_registry() -> None:
-    """``GgcError(..., exit_code=N)`` is ignored (the registry decides): where a caller still
-    passes it, it must not claim another status than the codes have."""
-    for path in sorted(PACKAGE.rglob("*.py")):
-        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
-        for call in ast.walk(tree):
-            if not (isinstance(call, ast.Call) and _callee(call) == "GgcError"):
-                continue
-            given = next((k.value for k in call.keywords if k.arg == "exit_code"), None)
-            if given is None:
-                continue
-            assert isinstance(given, ast.Constant), f"{path}:{call.lineno}"
-            inner = [c for c in ast.walk(call) if isinstance(c, ast.Call) and _callee(c) == "Diagnostic"]
-            found = [_resolve(_code_argument(c, 1) or ast.Constant(""), f"{path}:{c.lineno}") for c in inner]
-            assert exit_status(c for c in found if c) == given.value, f"{path}:{call.lineno}"
 
 
 def codes_table() -> str:

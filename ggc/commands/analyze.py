@@ -39,7 +39,7 @@ def register(sub: Subparsers) -> None:
     a.add_argument("--modules", type=analysis_modules, metavar="N",
                    help="modules (default: the file's `modules`, else the target's size)")
     a.add_argument("--semantics", choices=("thesis", "ctmc"), default="thesis",
-                   help="thesis: the scheduler of SEMANTICS.md §4, in frames; ctmc: mass action, "
+                   help="thesis: the scheduler of docs/semantics.md §4, in frames; ctmc: mass action, "
                         "as the ssa engine (default thesis)")
     a.add_argument("--optimise", "--optimize", dest="optimise", choices=("frr",),
                    help="find the FRR minimising the expected time (integer and real)")

@@ -10,7 +10,7 @@ import re
 from collections.abc import Callable
 from typing import TypeVar
 
-from ggc.layout.model import PORTS
+from ggc.ports import PORTS
 
 __all__ = [
     "positive_number",

@@ -1,4 +1,4 @@
-"""RSGP — the Reversible Single Growth Point algorithm (thesis Algorithms 1–4, SEMANTICS.md §3).
+"""RSGP — the Reversible Single Growth Point algorithm (thesis Algorithms 1–4, docs/semantics.md §3).
 
 Given a target tree, produce construction rules along a depth-first traversal from a leaf,
 communication rules that walk the growth point back to the branch node that still has

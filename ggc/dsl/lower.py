@@ -8,6 +8,34 @@ from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
+from ggc.errorcodes import (
+    BAD_RANGE,
+    BAD_SETTING,
+    CYCLE,
+    DISCONNECTED,
+    DUPLICATE_EDGE,
+    DUPLICATE_INSTANCE,
+    DUPLICATE_PART,
+    DUPLICATE_SETTING,
+    DUPLICATE_TARGET,
+    EMPTY_FILE,
+    EMPTY_TARGET,
+    ONE_MODULE,
+    PART_ARGUMENTS,
+    PORT_ON_RANGE,
+    PORT_REUSED,
+    RECURSIVE_PART,
+    SELF_LOOP,
+    SETTING_IN_PART,
+    TARGET_AMBIGUOUS,
+    TOO_LARGE,
+    TOO_MANY_NEIGHBOURS,
+    UNKNOWN_PARAMETER,
+    UNKNOWN_PART,
+    UNKNOWN_PORT,
+    UNKNOWN_SETTING,
+    UNKNOWN_TARGET,
+)
 from ggc.ports import PORTS
 from ggc.rules.check import DisjointSets
 
@@ -45,7 +73,6 @@ class Settings:
     frr: float | int | None = None
     modules: int | None = None
     start: str | None = None
-    frr_span: Span | None = None
     modules_span: Span | None = None
     start_span: Span | None = None
 
@@ -90,7 +117,7 @@ def select_target(file: ast.File, name: str | None) -> ast.Target:
         first = seen.get(t.name.text)
         if first is not None:
             dups.append(Diagnostic(
-                f"a target named '{t.name.text}' is already defined", "duplicate-target",
+                f"a target named '{t.name.text}' is already defined", DUPLICATE_TARGET,
                 span=t.name.span, notes=(("the first definition is here", first.name.span),),
                 hint="give each target of a file its own name"))
         else:
@@ -100,14 +127,14 @@ def select_target(file: ast.File, name: str | None) -> ast.Target:
         if isinstance(d, ast.Part):
             if d.name.text in parts:
                 dups.append(Diagnostic(
-                    f"a part named '{d.name.text}' is already defined", "duplicate-part",
+                    f"a part named '{d.name.text}' is already defined", DUPLICATE_PART,
                     span=d.name.span, notes=(("the first definition is here", parts[d.name.text].name.span),)))
             else:
                 parts[d.name.text] = d
     if dups:
         raise GgcError(dups)
     if not targets:
-        raise GgcError(Diagnostic("the file defines parts but no target", "empty-file",
+        raise GgcError(Diagnostic("the file defines parts but no target", EMPTY_FILE,
                                   span=file.definitions[0].span,
                                   hint="add 'target NAME { … }' that uses the parts"))
     if name is None:
@@ -115,12 +142,12 @@ def select_target(file: ast.File, name: str | None) -> ast.Target:
             names = ", ".join(t.name.text for t in targets)
             raise GgcError(Diagnostic(
                 f"the file defines {len(targets)} targets ({names}); choose one with --target NAME",
-                "target-ambiguous", path=file.path), exit_code=2)
+                TARGET_AMBIGUOUS, path=file.path))
         return targets[0]
     if name not in seen:
         names = ", ".join(t.name.text for t in targets)
         raise GgcError(Diagnostic(f"no target named '{name}' (the file defines: {names})",
-                                  "unknown-target", path=file.path), exit_code=2)
+                                  UNKNOWN_TARGET, path=file.path))
     return seen[name]
 
 
@@ -149,7 +176,7 @@ class _Expander:
         if b.value.text in env:
             return env[b.value.text]
         self.diags.append(Diagnostic(
-            f"unknown parameter '{b.value.text}'", "unknown-parameter", span=b.span,
+            f"unknown parameter '{b.value.text}'", UNKNOWN_PARAMETER, span=b.span,
             hint="range bounds are whole numbers or parameters of the enclosing part"))
         return None
 
@@ -198,7 +225,7 @@ class _Expander:
         if isinstance(el, ast.RangeRef):
             if el.port is not None:
                 self.diags.append(Diagnostic(
-                    "a range cannot carry a docking port", "port-on-range", span=el.port.span,
+                    "a range cannot carry a docking port", PORT_ON_RANGE, span=el.port.span,
                     hint=f"write the end module on its own, e.g. '{el.stem.text}{_lit(el.high)}.{el.port.name.text}'"))
             lo, hi = self.bound(el.low, env), self.bound(el.high, env)
             if lo is None or hi is None:
@@ -206,12 +233,12 @@ class _Expander:
             if lo > hi:
                 self.diags.append(Diagnostic(
                     f"empty range {el.stem.text}[{lo}..{hi}]: the low bound is above the high bound",
-                    "bad-range", span=el.span, hint="write the bounds low..high"))
+                    BAD_RANGE, span=el.span, hint="write the bounds low..high"))
                 return None
             if hi - lo + 1 > MAX_MODULES:
                 self.diags.append(Diagnostic(
                     f"range {el.stem.text}[{lo}..{hi}] has more than {MAX_MODULES} modules",
-                    "too-large", span=el.span))
+                    TOO_LARGE, span=el.span))
                 self.count = MAX_MODULES + 1
                 return None
             names = [f"{prefix}{el.stem.text}{i}" for i in range(lo, hi + 1)]
@@ -224,19 +251,19 @@ class _Expander:
         part = self.parts.get(el.part.text)
         if part is None:
             known = ", ".join(sorted(self.parts)) or "none defined"
-            self.diags.append(Diagnostic(f"unknown part '{el.part.text}'", "unknown-part",
+            self.diags.append(Diagnostic(f"unknown part '{el.part.text}'", UNKNOWN_PART,
                                          span=el.part.span, hint=f"parts in this file: {known}"))
             return None
         if el.part.text in stack:
             cycle = " -> ".join(stack[stack.index(el.part.text):] + (el.part.text,))
             self.diags.append(Diagnostic(f"part '{el.part.text}' uses itself ({cycle})",
-                                         "recursive-part", span=el.part.span,
+                                         RECURSIVE_PART, span=el.part.span,
                                          hint="a part cannot contain an instance of itself"))
             return None
         inst = prefix + el.instance.text
         if inst in self.instances:
             self.diags.append(Diagnostic(
-                f"an instance named '{inst}' already exists", "duplicate-instance",
+                f"an instance named '{inst}' already exists", DUPLICATE_INSTANCE,
                 span=el.instance.span, notes=(("the first one is here", self.instances[inst]),),
                 hint="give every instance its own name; its modules are named INSTANCE_MODULE"))
             return None
@@ -244,7 +271,7 @@ class _Expander:
         if len(el.args) > len(part.params):
             self.diags.append(Diagnostic(
                 f"part '{part.name.text}' takes {len(part.params)} argument(s), {len(el.args)} given",
-                "part-arguments", span=el.span, notes=(("the part is defined here", part.name.span),)))
+                PART_ARGUMENTS, span=el.span, notes=(("the part is defined here", part.name.span),)))
             return None
         new_env: dict[str, int] = {}
         for i, param in enumerate(part.params):
@@ -258,7 +285,7 @@ class _Expander:
             else:
                 self.diags.append(Diagnostic(
                     f"part '{part.name.text}' needs a value for its parameter '{param.name.text}'",
-                    "part-arguments", span=el.span,
+                    PART_ARGUMENTS, span=el.span,
                     notes=(("the parameter is declared here", param.span),),
                     hint=f"write e.g. '{el.instance.text}:{part.name.text}(3)'"))
                 return None
@@ -279,11 +306,11 @@ def _settings(target: ast.Target, diags: list[Diagnostic]) -> Settings:
             continue
         key = st.key.text
         if key not in _SETTINGS:
-            diags.append(Diagnostic(f"unknown setting '{key}'", "unknown-setting", span=st.key.span,
+            diags.append(Diagnostic(f"unknown setting '{key}'", UNKNOWN_SETTING, span=st.key.span,
                                     hint="the settings are " + ", ".join(_SETTINGS)))
             continue
         if key in values:
-            diags.append(Diagnostic(f"setting '{key}' is given twice", "duplicate-setting",
+            diags.append(Diagnostic(f"setting '{key}' is given twice", DUPLICATE_SETTING,
                                     span=st.key.span,
                                     notes=(("the first value is here", values[key].span),)))
             continue
@@ -294,7 +321,7 @@ def _settings(target: ast.Target, diags: list[Diagnostic]) -> Settings:
     if "frr" in values:
         v = values["frr"].value
         if isinstance(v, ast.Name) or not v > 0 or v != v or v == float("inf"):
-            diags.append(Diagnostic("frr must be a positive number", "bad-setting",
+            diags.append(Diagnostic("frr must be a positive number", BAD_SETTING,
                                     span=values["frr"].value_span,
                                     hint="the Forward Reaction Rate weighs forward rules against "
                                          "reversals, e.g. 'frr = 6'"))
@@ -303,19 +330,19 @@ def _settings(target: ast.Target, diags: list[Diagnostic]) -> Settings:
     if "modules" in values:
         v = values["modules"].value
         if not isinstance(v, int) or isinstance(v, bool):
-            diags.append(Diagnostic("modules must be a whole number", "bad-setting",
+            diags.append(Diagnostic("modules must be a whole number", BAD_SETTING,
                                     span=values["modules"].value_span))
         else:
             modules = v  # checked against the target's size once it is known
     if "start" in values:
         v = values["start"].value
         if not isinstance(v, ast.Name):
-            diags.append(Diagnostic("start must name a leaf module of the target", "bad-setting",
+            diags.append(Diagnostic("start must name a leaf module of the target", BAD_SETTING,
                                     span=values["start"].value_span))
         else:
             start = v.text
     sp = {k: values[k].value_span for k in values}
-    return Settings(frr, modules, start, sp.get("frr"), sp.get("modules"), sp.get("start"))
+    return Settings(frr, modules, start, sp.get("modules"), sp.get("start"))
 
 
 def lower(file: ast.File, target: ast.Target) -> TargetTree:
@@ -332,13 +359,13 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
         for st in part.body:
             if isinstance(st, ast.Setting):
                 diags.append(Diagnostic("settings belong in a target, not in a part",
-                                        "setting-in-part", span=st.span))
+                                        SETTING_IN_PART, span=st.span))
     settings = _settings(target, diags)
     exp = _Expander(parts)
     exp.statements(target.body, "", {}, ())
     diags.extend(exp.diags)
     if exp.count > MAX_MODULES:
-        diags.append(Diagnostic(f"the target has more than {MAX_MODULES} modules", "too-large",
+        diags.append(Diagnostic(f"the target has more than {MAX_MODULES} modules", TOO_LARGE,
                                 span=target.name.span))
         raise GgcError(_sorted(diags))
 
@@ -360,12 +387,12 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
     for u, pu, v, pv, span, pspan_u, pspan_v in exp.edges:
         iu, iv = index[u], index[v]
         if iu == iv:
-            diags.append(Diagnostic(f"module '{u}' is connected to itself", "self-loop", span=span,
+            diags.append(Diagnostic(f"module '{u}' is connected to itself", SELF_LOOP, span=span,
                                     hint="an edge joins two different modules"))
             continue
         key = (iu, iv) if iu < iv else (iv, iu)
         if key in edge_at:
-            diags.append(Diagnostic(f"edge {u} -- {v} is given twice", "duplicate-edge", span=span,
+            diags.append(Diagnostic(f"edge {u} -- {v} is given twice", DUPLICATE_EDGE, span=span,
                                     notes=(("the first one is here", edge_at[key]),),
                                     hint="remove one of them"))
             continue
@@ -374,7 +401,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
             if port is None:
                 continue
             if port not in PORTS:
-                diags.append(Diagnostic(f"unknown port '{port}' on module '{mod}'", "unknown-port",
+                diags.append(Diagnostic(f"unknown port '{port}' on module '{mod}'", UNKNOWN_PORT,
                                         span=pspan or span,
                                         hint="the docking ports are " + " ".join(PORTS)))
                 bad_port = True
@@ -383,14 +410,14 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
             if first is not None and first == pspan:
                 diags.append(Diagnostic(
                     f"port {mod}.{port} is on a middle module of a chain, so both of its edges "
-                    "would dock there", "port-reused", span=pspan or span,
+                    "would dock there", PORT_REUSED, span=pspan or span,
                     hint=f"split the chain so that the port belongs to one edge, e.g. "
                          f"'… -- {mod}.{port}' and '{mod} -- …'"))
                 bad_port = True
                 continue
             if first is not None:
                 diags.append(Diagnostic(
-                    f"port {mod}.{port} is used by two edges", "port-reused", span=pspan or span,
+                    f"port {mod}.{port} is used by two edges", PORT_REUSED, span=pspan or span,
                     notes=(("the other edge uses it here", first),),
                     hint="a port docks one neighbour; a port on a middle element of a chain "
                          "applies to both of its edges, so split the chain"))
@@ -404,7 +431,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
             diags.append(Diagnostic(
                 f"edge {u} -- {v} closes a cycle ({', '.join(cyc + [f'{u} -- {v}'])}); "
                 "a target must be a tree",
-                "cycle", span=span, notes=tuple(
+                CYCLE, span=span, notes=tuple(
                     (f"edge {nodes[a]} -- {nodes[b]} is part of the cycle", _edge_span(edge_at, a, b))
                     for a, b in zip(path, path[1:]))[:4],
                 hint="remove one of the edges of the cycle"))
@@ -421,7 +448,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
         if len(adj[i]) > len(PORTS):
             diags.append(Diagnostic(
                 f"module '{name}' has {len(adj[i])} neighbours but only {len(PORTS)} ports",
-                "too-many-neighbours", span=node_spans[i],
+                TOO_MANY_NEIGHBOURS, span=node_spans[i],
                 hint=f"a module docks at most {len(PORTS)} neighbours ({' '.join(PORTS)}); "
                      "move some of them further down the tree"))
 
@@ -430,24 +457,24 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
         # connectivity now would only add errors that are consequences of those.
         raise GgcError(_sorted(diags))
     if not nodes:
-        diags.append(Diagnostic(f"target '{target.name.text}' has no modules", "empty-target",
+        diags.append(Diagnostic(f"target '{target.name.text}' has no modules", EMPTY_TARGET,
                                 span=target.name.span, hint="add edges, e.g. 'a -- b'"))
     elif len(nodes) == 1:
         diags.append(Diagnostic(
             f"target '{target.name.text}' has only one module ('{nodes[0]}'); nothing to assemble",
-            "one-module", span=target.name.span, hint="a target needs at least one edge"))
+            ONE_MODULE, span=target.name.span, hint="a target needs at least one edge"))
     else:
         comps: dict[int, list[int]] = {}
         for i in range(len(nodes)):
             comps.setdefault(joined.find(i), []).append(i)
-        if len(comps) > 1 and not any(d.code == "cycle" for d in diags):
+        if len(comps) > 1 and not any(d.code == CYCLE for d in diags):
             groups = sorted(comps.values(), key=lambda g: g[0])
             desc = " and ".join(_fmt_names([nodes[i] for i in g]) for g in groups[:4])
             if len(groups) > 4:
                 desc += f" and {len(groups) - 4} more"
             diags.append(Diagnostic(
                 f"target '{target.name.text}' is disconnected: it has {len(groups)} separate parts, "
-                f"{desc}", "disconnected", span=target.name.span,
+                f"{desc}", DISCONNECTED, span=target.name.span,
                 notes=tuple((f"part {_fmt_names([nodes[i] for i in g], 3)} starts here",
                              node_spans[g[0]]) for g in groups[:4]),
                 hint="connect the parts with an edge; a target is one tree"))
@@ -456,7 +483,7 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
     if settings.modules is not None and n >= 2 and settings.modules < n:
         diags.append(Diagnostic(
             f"modules = {settings.modules} is fewer than the {n} modules of the target",
-            "bad-setting", span=settings.modules_span,
+            BAD_SETTING, span=settings.modules_span,
             hint=f"use at least {n} modules"))
     if settings.start is not None and n >= 2:
         diags.extend(_start_problem(settings.start, nodes, index, adj, settings.start_span))
@@ -470,11 +497,11 @@ def _start_problem(start: str, nodes: list[str], index: dict[str, int], adj: lis
                    span: Span | None) -> list[Diagnostic]:
     leaves = [nodes[i] for i in range(len(nodes)) if len(adj[i]) == 1]
     if start not in index:
-        return [Diagnostic(f"start module '{start}' is not in the target", "bad-setting", span=span,
+        return [Diagnostic(f"start module '{start}' is not in the target", BAD_SETTING, span=span,
                            hint="start must be a leaf; the leaves are " + _fmt_names(leaves, 8))]
     if len(adj[index[start]]) != 1:
         return [Diagnostic(f"start module '{start}' is not a leaf (it has "
-                           f"{len(adj[index[start]])} neighbours)", "bad-setting", span=span,
+                           f"{len(adj[index[start]])} neighbours)", BAD_SETTING, span=span,
                            hint="growth starts at a leaf; the leaves are " + _fmt_names(leaves, 8))]
     return []
 

@@ -17,6 +17,7 @@ from lark import Lark, Token, Tree
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
+from ggc.errorcodes import EMPTY_FILE, SYNTAX
 
 __all__ = ["parse_text", "grammar_text"]
 
@@ -106,7 +107,7 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
             message += f"; expected {_expected(allowed)}"
         span = Span(path, line, column, line, column + 1)
         hint = "names are [A-Za-z_][A-Za-z0-9_]*; edges are written 'a -- b'"
-        return GgcError(Diagnostic(message, "syntax", span=span, hint=hint))
+        return GgcError(Diagnostic(message, SYNTAX, span=span, hint=hint))
     if isinstance(exc, lark.exceptions.UnexpectedToken):
         token = exc.token
         expected = exc.expected or set()
@@ -115,17 +116,17 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         if token.type == "$END" and opened is not None:
             message = (f"unexpected end of file: the '{{' at line {opened[0]}, column {opened[1]} "
                        "is never closed")
-            return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1),
+            return GgcError(Diagnostic(message, SYNTAX, span=Span(path, line, column, line, column + 1),
                                        notes=(("the block opens here",
                                                Span(path, opened[0], opened[1], opened[0], opened[1] + 1)),),
                                        hint="add '}' at the end of the block"))
         width = max(len(str(token)), 1) if token.type not in ("$END", "_SEP") else 1
         span = Span(path, line, column, line, column + width)
-        return GgcError(Diagnostic(message, "syntax", span=span))
+        return GgcError(Diagnostic(message, SYNTAX, span=span))
     if isinstance(exc, lark.exceptions.UnexpectedEOF):
         message = f"unexpected end of file; expected {_expected([str(t) for t in exc.expected])}"
-        return GgcError(Diagnostic(message, "syntax", span=Span(path, line, column, line, column + 1)))
-    return GgcError(Diagnostic(str(exc).splitlines()[0], "syntax",
+        return GgcError(Diagnostic(message, SYNTAX, span=Span(path, line, column, line, column + 1)))
+    return GgcError(Diagnostic(str(exc).splitlines()[0], SYNTAX,
                                span=Span(path, line, column, line, column + 1)))
 
 
@@ -157,7 +158,7 @@ def parse_text(text: str, path: str = "<string>", *, simple_chains: bool = True)
     result = builder.file(tree)
     if not result.definitions:
         raise GgcError(
-            Diagnostic("the file defines no target", "empty-file",
+            Diagnostic("the file defines no target", EMPTY_FILE,
                        span=Span(path, 1, 1, 1, 1),
                        hint="write a target, e.g. 'target snake { a -- b -- c }'")
         )

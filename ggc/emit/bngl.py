@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import TOO_MANY_SPECIES
 from ggc.model.canon import Canon
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.version import __version__
@@ -111,7 +112,7 @@ def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -
             if len(species) >= max_species:
                 raise GgcError(Diagnostic(
                     f"the counter abstraction has more than {max_species} species",
-                    "too-many-species", hint="raise --max-species or use fewer --modules"))
+                    TOO_MANY_SPECIES, hint="raise --max-species or use fewer --modules"))
             index[key] = len(species)
             species.append(sp)
             queue.append(index[key])

@@ -9,6 +9,7 @@ from __future__ import annotations
 import graphviz
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import GRAPHVIZ_MISSING
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 
 __all__ = ["draw_target", "draw_rules", "draw", "render", "FORMATS"]
@@ -141,7 +142,7 @@ def render(graph: graphviz.Graph, fmt: str) -> bytes:
     except graphviz.ExecutableNotFound:
         raise GgcError(Diagnostic(
             f"drawing .{fmt} needs Graphviz's 'dot' program, which is not installed",
-            "graphviz-missing",
+            GRAPHVIZ_MISSING,
             hint="install Graphviz (Debian/Ubuntu: apt-get install graphviz; macOS: brew install "
                  "graphviz; conda: conda install graphviz), or write .dot and render it elsewhere")
         ) from None

@@ -4,7 +4,7 @@ Every module carries the whole rule set and acts on it locally (the thesis's Cha
 tables are indexed by a module's *own* state: the entries of state ``s`` are the rows
 ``first[s] .. first[s+1]-1``, one per (rule, side) whose left-hand side holds ``s`` on that side,
 in rule order and side 0 before side 1 — the order and the cumulative-weight choice of the
-thesis scheduler (SEMANTICS.md §4), so that a module choosing with a uniform ``u`` picks exactly
+thesis scheduler (docs/semantics.md §4), so that a module choosing with a uniform ``u`` picks exactly
 the rule the well-mixed simulation picks with the same ``u``.
 
 The C is freestanding C99: no dynamic memory, no library calls beyond ``<stdint.h>``, tables
@@ -21,8 +21,9 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ggc.layout.model import PORTS, Layout
+from ggc.layout.model import Layout
 from ggc.model.tables import FREE_CODE, rule_tables
+from ggc.ports import PORTS
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 from ggc.version import __version__
 
@@ -635,7 +636,7 @@ def _choose(t: FirmwareTables, own: int, u: float) -> int:
 
 def well_mixed_trajectory(t: FirmwareTables, n: int, uniforms: Iterator[float], attempts: int
                           ) -> tuple[list[Event], list[int], list[list[int]]]:
-    """Run ``attempts`` attempts of the thesis scheduler (SEMANTICS.md §4) over the firmware
+    """Run ``attempts`` attempts of the thesis scheduler (docs/semantics.md §4) over the firmware
     tables with ``n`` modules, drawing from ``uniforms`` (floats in [0, 1)).
 
     Draws, in order, per attempt: the module ``m = int(u·n)``; if its state has candidates, the

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import STATE_LIMIT
 from ggc.model.chain import Chain, ChainTooLarge, build_chain
 from ggc.model.types import FREE
 from ggc.rules.ir import RuleSet
@@ -210,7 +211,7 @@ def _chain(rs: RuleSet, modules: int, semantics: str, max_states: int | None, so
         return build_chain(rs, modules, semantics, max_states)
     except ChainTooLarge as exc:
         raise GgcError(Diagnostic(f"N = {modules}: {exc}; raise --max-species or use fewer modules",
-                                  "state-limit", path=source or None)) from None
+                                  STATE_LIMIT, path=source or None)) from None
 
 
 def export_prism(rs: RuleSet, modules: int, semantics: str = "ctmc", max_states: int | None = None,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.errorcodes import BAD_LAYOUT_FILE, BAD_ORIENTATION, UNKNOWN_MODULE, UNKNOWN_PORT
 from ggc.ports import PORTS
 from ggc.rules.ir import Target
 from ggc.version import __version__
@@ -25,7 +26,6 @@ __all__ = [
     "FORMAT",
     "DEFAULT_TIMEOUT",
     "DEFAULT_OPTIMISE_TIME",
-    "PORTS",
     "Annotation",
     "LayoutProblem",
     "Placement",
@@ -106,10 +106,10 @@ def _orientations(names: Sequence[str], orient: dict[str, str] | None) -> list[A
     for mod, value in sorted((orient or {}).items()):
         if mod not in index:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: the target has no module '{mod}'",
-                                      "unknown-module"), exit_code=2)
+                                      UNKNOWN_MODULE))
         if value not in PORTS:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: an orientation is one of "
-                                      + " ".join(PORTS), "bad-orientation"), exit_code=2)
+                                      + " ".join(PORTS), BAD_ORIENTATION))
         out.append(Annotation(index[mod], value))
     return out
 
@@ -133,11 +133,11 @@ def problem_from_target(target: Target, rotations: bool = False,
             if port is not None:
                 if port not in PORTS:
                     raise GgcError(Diagnostic(f"unknown port '{port}' in the target's edge_ports",
-                                              "unknown-port", path=source))
+                                              UNKNOWN_PORT, path=source))
                 notes.append(Annotation(edges[k][end], port, k, end, span))
     if orient and not rotations:
         raise GgcError(Diagnostic("--orient needs --rotate: without it every module faces N",
-                                  "bad-orientation"), exit_code=2)
+                                  BAD_ORIENTATION))
     notes.extend(_orientations(target.nodes, orient))
     if source is None and target.span is not None:
         source = target.span.file
@@ -228,4 +228,4 @@ def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
         return Layout(str(d["target"]), mods, edges, ports, d["orientations"] == "free",
                       bool(d["optimal"]), d.get("source"))
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise GgcError(Diagnostic(f"cannot read layout: {exc}", "bad-layout-file", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read layout: {exc}", BAD_LAYOUT_FILE, path=path)) from None

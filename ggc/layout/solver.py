@@ -36,6 +36,13 @@ from dataclasses import dataclass
 import z3  # type: ignore[import-untyped]
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import (
+    LAYOUT_CONFLICT,
+    LAYOUT_IMPOSSIBLE,
+    LAYOUT_TIMEOUT,
+    LAYOUT_TOO_LARGE,
+    TOO_MANY_NEIGHBOURS,
+)
 from ggc.layout.model import (
     DEFAULT_OPTIMISE_TIME,
     DEFAULT_TIMEOUT,
@@ -135,7 +142,7 @@ def _degree_errors(problem: LayoutProblem) -> list[Diagnostic]:
                           for j, k in nb)
             out.append(Diagnostic(
                 f"module '{problem.names[i]}' has {len(nb)} neighbours but only {len(PORTS)} ports",
-                "too-many-neighbours", span=problem.node_span(i), path=problem.source, notes=notes,
+                TOO_MANY_NEIGHBOURS, span=problem.node_span(i), path=problem.source, notes=notes,
                 hint=f"a module docks at most {len(PORTS)} neighbours; move some further down the tree"))
     return out
 
@@ -302,7 +309,7 @@ def _conflict(problem: LayoutProblem, core: list[Annotation]) -> Diagnostic:
     notes = tuple((a.describe(problem.names, edges), a.span) for a in ordered)
     hint = ("docking ports face each other: N with S, E with W"
             + ("" if problem.rotations else "; with --rotate modules may turn by quarter turns"))
-    return Diagnostic(msg, "layout-conflict", span=first.span, path=problem.source, notes=notes,
+    return Diagnostic(msg, LAYOUT_CONFLICT, span=first.span, path=problem.source, notes=notes,
                       hint=hint)
 
 
@@ -314,12 +321,12 @@ def _impossible(problem: LayoutProblem, witness: PackingWitness | None) -> Diagn
             f"target '{problem.name}' cannot be laid out on the square grid: module '{c}' has "
             f"{witness.count} modules at {parity} number of steps ≤ {witness.radius} from it (itself "
             f"included), but only {witness.cells} grid cells lie at such distances, so two would "
-            "share a cell", "layout-impossible", span=problem.node_span(witness.centre) or problem.target_span,
+            "share a cell", LAYOUT_IMPOSSIBLE, span=problem.node_span(witness.centre) or problem.target_span,
             path=problem.source,
             hint="spread the branches out: make the subtrees around this module longer and thinner")
     return Diagnostic(
         f"target '{problem.name}' cannot be laid out on the square grid: every placement of its "
-        "modules puts two on one cell (proved by z3)", "layout-impossible", span=problem.target_span,
+        "modules puts two on one cell (proved by z3)", LAYOUT_IMPOSSIBLE, span=problem.target_span,
         path=problem.source, hint="make the tree's branches longer and thinner")
 
 
@@ -327,7 +334,7 @@ def _timeout(problem: LayoutProblem, seconds: float) -> LayoutError:
     return LayoutError(Diagnostic(
         f"no layout of target '{problem.name}' ({problem.size} modules) was found within the "
         f"time limit of {seconds:g} s; the search was stopped, nothing is known either way",
-        "layout-timeout", span=problem.target_span, path=problem.source,
+        LAYOUT_TIMEOUT, span=problem.target_span, path=problem.source,
         hint="allow more time with --timeout SECONDS, or annotate some ports to guide the search"),
         timed_out=True)
 
@@ -375,7 +382,7 @@ def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
     if n > MAX_LAYOUT_MODULES:
         raise LayoutError(Diagnostic(
             f"target '{problem.name}' has {n} modules; ggc lays out at most {MAX_LAYOUT_MODULES}",
-            "layout-too-large", span=problem.target_span, path=problem.source,
+            LAYOUT_TOO_LARGE, span=problem.target_span, path=problem.source,
             hint="use --no-layout (firmware) to keep only the annotated ports"))
     witness = packing_witness(problem) if precheck else None
     if witness is not None:

@@ -1,6 +1,6 @@
 """Canonical forms of labelled trees (AHU, rooted at the centre) and subtree embedding.
 
-A component of a configuration is a labelled tree (SEMANTICS.md §1). Two components are the
+A component of a configuration is a labelled tree (docs/semantics.md §1). Two components are the
 same *type* when they are isomorphic as labelled trees. :class:`Canon` interns the rooted
 codes of the Aho–Hopcroft–Ullman encoding: the code of a node is the interned pair
 ``(label, sorted codes of its children)``, so two rooted trees are isomorphic exactly when

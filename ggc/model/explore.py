@@ -1,6 +1,6 @@
 """The reachable states of N modules: one breadth-first search, parametrised by its clients.
 
-A state is a multiset of component types (SEMANTICS.md §1), written ``(free, t1, t2, …)``:
+A state is a multiset of component types (docs/semantics.md §1), written ``(free, t1, t2, …)``:
 the number of free modules, then the ids of the other components in ascending order (a count
 vector in sparse form). :func:`search` explores every state reachable from N free modules; a
 *moves* function says, for one state, which states it leads to and by which rule, and whether

@@ -1,10 +1,10 @@
 """The one compilation of a rule set into per-label rule tables.
 
 Labels are interned to ints in the order of :attr:`RuleSet.labels`, so the free label is 0.
-A rule is a relation on module pairs (SEMANTICS.md §2): a module whose label is ``lhs[side]``
+A rule is a relation on module pairs (docs/semantics.md §2): a module whose label is ``lhs[side]``
 may take part in it as that side, whatever its partner's side. :class:`RuleTables` lists, for
 every label, each (rule, side) its module may play — in rule order, side 0 before side 1,
-which is the order of the thesis scheduler's candidate list (SEMANTICS.md §4: "each side
+which is the order of the thesis scheduler's candidate list (docs/semantics.md §4: "each side
 counts") — with the partner's label and the two new labels. Every client derives its view from
 these rows: the component types' transition keys, the simulators' arrays, the analyser's
 weighted transitions, the firmware's tables and the kinematic engine's docking tables.

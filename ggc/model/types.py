@@ -1,11 +1,11 @@
 """Component types and their cached transitions.
 
-A *type* is a labelled tree up to isomorphism (SEMANTICS.md §1), interned by its canonical
+A *type* is a labelled tree up to isomorphism (docs/semantics.md §1), interned by its canonical
 form; type 0 is the free module. Labels are the codes of :mod:`ggc.model.tables` (the free
 label is 0). For each type the store caches its *unary* transitions (a communicate or destroy
 rule on one of its edges) and, for each pair of types, the *binary* ones (a construct joining
 a module of one to a module of the other). A rule is a relation on module pairs, so each rule
-is indexed in both orientations (SEMANTICS.md §2).
+is indexed in both orientations (docs/semantics.md §2).
 
 A transition is ``(rule id, free modules produced, non-free types produced (sorted))``; a
 parallel list keeps one witness per transition (the two modules' labels before and after) for

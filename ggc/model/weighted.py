@@ -8,7 +8,7 @@ candidate — because exact probabilities need the multiplicities. An entry's we
 where ``w`` are the rule weights and ``W[l]`` the total weight of the (rule, side) candidates
 of label ``l``; the tables themselves do not depend on the weights.
 
-Semantics (SEMANTICS.md §4, docs/simulate.md):
+Semantics (docs/semantics.md §4, docs/simulate.md):
 
 ``thesis``: one attempt picks a module m (1/N), a (rule, side) candidate of its label
 (``w/W``, each side counts), then a partner: for a construct another module uniformly

@@ -1,7 +1,7 @@
 """The rule IR shared by every part of ggc: the compiler writes it, the verifier, simulators,
 firmware emitter and analyser read it. All values are frozen and hashable.
 
-A rule is a binary graph-grammar rule on induced subgraphs (SEMANTICS.md §2)::
+A rule is a binary graph-grammar rule on induced subgraphs (docs/semantics.md §2)::
 
     construct     X   Y  =>  X' - Y'    (two modules of different components; adds the edge)
     destroy       X - Y  =>  X'   Y'    (an edge; removes it)
@@ -29,7 +29,7 @@ __all__ = [
     "RuleSet",
 ]
 
-#: The label of a free module (SEMANTICS.md §1).
+#: The label of a free module (docs/semantics.md §1).
 FREE_LABEL = "A"
 
 
@@ -63,7 +63,7 @@ _KIND_FLAGS = {
 
 
 class Step(str, enum.Enum):
-    """Which step of RSGP produced a rule (SEMANTICS.md §3), or that it came from elsewhere."""
+    """Which step of RSGP produced a rule (docs/semantics.md §3), or that it came from elsewhere."""
 
     CONSTRUCT = "construct"  # attaching a child along a target edge
     WALK_BACK = "walk-back"  # moving the growth point back towards a branch node

@@ -1,4 +1,4 @@
-"""rules.json — format ``ggc-rules/1`` (SEMANTICS.md §6; schema in docs/rules.schema.json).
+"""rules.json — format ``ggc-rules/1`` (docs/semantics.md §6; schema in docs/rules.schema.json).
 
 Writing is deterministic (fixed key order, one rule per line, no timestamps) so that the same
 input and options give byte-identical files. Reading accepts any ggc-rules/1 file — RSGP output,
@@ -13,6 +13,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.errorcodes import BAD_FORMAT, BAD_JSON, BAD_RULES
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 from ggc.version import __version__
 
@@ -242,7 +243,7 @@ class _Reader:
         self.source = file
         self.diags: list[Diagnostic] = []
 
-    def error(self, where: list[str | int], message: str, code: str = "bad-rules",
+    def error(self, where: list[str | int], message: str, code: str = BAD_RULES,
               hint: str | None = None) -> None:
         line, col = _locate(self.text, where)
         pointer = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in where).lstrip(".")
@@ -266,7 +267,7 @@ def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise GgcError(Diagnostic(f"not valid JSON: {exc.msg}", "bad-json",
+        raise GgcError(Diagnostic(f"not valid JSON: {exc.msg}", BAD_JSON,
                                   span=Span(file, exc.lineno, exc.colno, exc.lineno, exc.colno + 1))) from None
     rd = _Reader(text, file)
     if not isinstance(doc, dict):
@@ -276,7 +277,7 @@ def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
         rd.source = doc["source"]
     if doc.get("format") != FORMAT:
         rd.error(["format"] if "format" in doc else [],
-                 f"unsupported format {doc.get('format')!r}; expected {FORMAT!r}", "bad-format")
+                 f"unsupported format {doc.get('format')!r}; expected {FORMAT!r}", BAD_FORMAT)
         raise GgcError(rd.diags)
     free = doc.get("free_label", FREE_LABEL)
     if not _is_label(free):

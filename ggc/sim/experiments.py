@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ggc.errorcodes import FILE_NOT_FOUND
 from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
@@ -54,7 +55,7 @@ def hexapod() -> RuleSet:
 
     here = Path(__file__).resolve().parents[2] / "grammars" / "hexapod.gg"
     if not here.exists():
-        raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", "file-not-found",
+        raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", FILE_NOT_FOUND,
                                   path=str(here), hint="run ggc experiment from a ggc source checkout"))
     return compile_source(str(here)).ruleset
 

@@ -1,6 +1,6 @@
 """What one trial measures, and the summary over trials.
 
-Per trial (issue 4, item 3): completed, time to completion (frames for ``thesis``, time units
+Per trial: completed, time to completion (frames for ``thesis``, time units
 for ``ssa``), the largest structure over time, the number of live seeds over time, the
 structure-size histogram over time, rule applications by kind, and messages sent and received.
 """

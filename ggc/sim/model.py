@@ -1,6 +1,6 @@
 """A rule set compiled for the simulators: the shared rule tables as the kernels' arrays.
 
-Both well-mixed engines (SEMANTICS.md §4 and the CTMC) work on these tables; nothing here
+Both well-mixed engines (docs/semantics.md §4 and the CTMC) work on these tables; nothing here
 assumes RSGP structure beyond the ggc-rules/1 format. Completion is "some component is
 isomorphic to the target tree" (module labels immaterial, as the thesis's Fig. 5.1 says); the
 kernels only report components whose size equals the target's, and :func:`is_target_shape`

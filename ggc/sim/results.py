@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
 from ggc.sim.metrics import TrialResult, summarize
@@ -151,9 +152,9 @@ def load_results(path: str) -> dict[str, Any]:
         with open(path, encoding="utf-8") as fh:
             doc = json.load(fh)
     except FileNotFoundError:
-        raise GgcError(Diagnostic(f"cannot read '{path}': no such file", "file-not-found", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read '{path}': no such file", FILE_NOT_FOUND, path=path)) from None
     except (OSError, json.JSONDecodeError) as exc:
-        raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", "bad-json", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", BAD_JSON, path=path)) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", "bad-format", path=path))
+        raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", BAD_FORMAT, path=path))
     return doc

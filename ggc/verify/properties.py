@@ -1,4 +1,4 @@
-"""The properties ``ggc verify`` decides on an explored state graph (SEMANTICS.md §1–3).
+"""The properties ``ggc verify`` decides on an explored state graph (docs/semantics.md §1–3).
 
 Each property is one function from the :class:`Evidence` of one run to a :class:`Finding`: a
 verdict (``pass``, ``fail``, ``unknown`` when the state limit stopped exploration before a
@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ggc.errorcodes import INEXACT_REVERSAL, IRREVERSIBLE, REVERSE_OF
 from ggc.model.explore import Exploration, Progress, State, explore
 from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
@@ -231,7 +232,7 @@ def single_irreversible(ev: Evidence) -> Finding:
     rs = types.ruleset
     problems: list[str] = []
     for v in check(rs):
-        if v.code in ("reverse-of", "inexact-reversal", "irreversible"):
+        if v.code in (REVERSE_OF, INEXACT_REVERSAL, IRREVERSIBLE):
             problems.append(str(v))
     reversed_ids = {r.reverse_of for r in rs.rules if r.reverse_of is not None}
     unreversed = [r.id for r in rs.forward_rules if r.id not in reversed_ids]

@@ -1,5 +1,5 @@
 """Which rule application undoes which: the semantic check of the single irreversible rule
-(SEMANTICS.md §3), shared by the explicit verifier and ``--all-n``.
+(docs/semantics.md §3), shared by the explicit verifier and ``--all-n``.
 
 An application is *undone* when one application of some rule on the same modules restores the
 configuration exactly: a destroy by a construct of the same two labels, a communicate that

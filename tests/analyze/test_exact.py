@@ -1,4 +1,4 @@
-"""Closed forms on tiny chains, computed by hand from SEMANTICS.md §4 and the ssa engine's mass
+"""Closed forms on tiny chains, computed by hand from docs/semantics.md §4 and the ssa engine's mass
 action, against the analyser; structural facts; monotone and limiting behaviour in FRR."""
 
 from __future__ import annotations

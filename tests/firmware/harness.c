@@ -1,4 +1,4 @@
-/* A well-mixed environment (SEMANTICS.md §4) around the generated firmware runtime, for the
+/* A well-mixed environment (docs/semantics.md §4) around the generated firmware runtime, for the
  * differential test: N modules, each running ggc_choose / ggc_partner_fits / ggc_apply, and
  * the random stream of ggc/sim (xoshiro256** seeded by splitmix64).
  *

@@ -19,9 +19,10 @@ from ggc.emit.firmware import (
     firmware_files,
 )
 from ggc.layout import problem_from_target, solve
-from ggc.layout.model import PORTS
 from ggc.pipeline import compile_source, compile_text
+from ggc.ports import PORTS
 from ggc.randtree import random_tree, tree_to_gg
+from ggc.sim.model import build_model
 from tests.conftest import GOLDEN, GRAMMARS, ROOT, check_golden
 from tests.firmware.cbuild import compile_c, write_tables
 
@@ -58,9 +59,8 @@ def test_entries_follow_the_scheduler_order(hexapod):
 
 
 def test_entries_are_the_sim_model_candidates(hexapod):
-    model_mod = pytest.importorskip("ggc.sim.model", reason="the sim package (issue 4) is not present")
     rs, _, t = hexapod
-    m = model_mod.build_model(rs)
+    m = build_model(rs)
     assert tuple(m.labels) == t.labels
     for s in range(len(t.labels)):
         a, k = int(m.cand_start[s]), int(m.cand_count[s])

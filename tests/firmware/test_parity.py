@@ -1,6 +1,6 @@
 """The differential test: the generated C runtime, the Python reference stepper over the same
 tables, and the sim package's ``thesis`` engine (its C kernel and its Python twin) run the thesis
-scheduler (SEMANTICS.md §4) from the same random stream and must produce the same trajectory.
+scheduler (docs/semantics.md §4) from the same random stream and must produce the same trajectory.
 
 What is compared, attempt for attempt: the attempts at which a rule applies (and that no other
 attempt applies one), which rule, which modules play its two sides (C ≡ stepper), every module's

@@ -23,7 +23,7 @@ SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
 
 
 class Replay:
-    """A literal configuration of N modules: labels, edges, components (SEMANTICS.md §1–2)."""
+    """A literal configuration of N modules: labels, edges, components (docs/semantics.md §1–2)."""
 
     def __init__(self, rs: RuleSet, n: int) -> None:
         self.rs = rs

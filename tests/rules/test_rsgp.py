@@ -1,4 +1,4 @@
-"""RSGP (SEMANTICS.md §3): counts, growth order, walk-backs, reversals, labels, start choice."""
+"""RSGP (docs/semantics.md §3): counts, growth order, walk-backs, reversals, labels, start choice."""
 
 from __future__ import annotations
 

@@ -21,7 +21,7 @@ from ggc.sim import ASAParams, SimParams, get_engine
 from tests.sim.helpers import grammar
 
 # --------------------------------------------------------------------------------------------
-# An independent minimal simulator of SEMANTICS.md §4, written from the text, sharing no code
+# An independent minimal simulator of docs/semantics.md §4, written from the text, sharing no code
 # with ggc.sim: modules in a list, edges in a set, components found by search each time.
 
 
@@ -63,7 +63,7 @@ def minimal_thesis(rs: RuleSet, n: int, rng: random.Random, max_frames: int) -> 
                 nbrs[m].discard(o)
                 nbrs[o].discard(m)
         label[m], label[o] = r.rhs[side], r.rhs[1 - side]
-        # RSGP output: a component of the target's size is the target (SEMANTICS.md §3).
+        # RSGP output: a component of the target's size is the target (docs/semantics.md §3).
         if r.kind is RuleKind.CONSTRUCT and len(component(m)) == rs.target.size:
             return attempt / n
     return None

@@ -1,4 +1,4 @@
-/* ggc simulation kernels: the thesis scheduler (SEMANTICS.md §4) and a network-free Gillespie
+/* ggc simulation kernels: the thesis scheduler (docs/semantics.md §4) and a network-free Gillespie
  * SSA, both with the ASA restriction on decomposing structures (§5).
  *
  * Built at first use by ggc/sim/kernel/native.py with the system C compiler and loaded with
@@ -258,7 +258,7 @@ static int64_t apply(State *s, int64_t r, int32_t x, int32_t y, int ssa) {
     return check;
 }
 
-/* ---- the thesis scheduler (SEMANTICS.md §4) ---------------------------------------------- */
+/* ---- the thesis scheduler (docs/semantics.md §4) ---------------------------------------------- */
 int ggc_thesis_run(State *s, int64_t stop) {
     const int64_t n = s->n;
     while (s->t < stop) {

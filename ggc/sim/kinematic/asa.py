@@ -1,5 +1,5 @@
 """ASA in the kinematic world: at MSI, 2 MSI, ... every live seed broadcasts its size, with
-ggc.sim.engine's decisions (SEMANTICS.md §5, the same code the well-mixed engines run); a
+ggc.sim.engine's decisions (docs/semantics.md §5, the same code the well-mixed engines run); a
 structure told to decompose pops reversals only (:meth:`Assembly.refresh`) and accepts no
 dockings.
 """

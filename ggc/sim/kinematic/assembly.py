@@ -6,7 +6,7 @@ is fixed by the target node it was attached as (the construction rule's provenan
 construction rule fires when a free module reaches its docking cell (:meth:`Assembly.attach`);
 communication and destroy rules enabled on a structure's edges fire as Poisson processes
 (:meth:`Assembly.fire_rules`); a destroy splits the structure (the larger part keeps the seed
-identity, ASA, SEMANTICS.md §5) and a single module freed by it slides out of its port.
+identity, ASA, docs/semantics.md §5) and a single module freed by it slides out of its port.
 """
 
 from __future__ import annotations

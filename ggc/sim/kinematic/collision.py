@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import ARENA_TOO_SMALL
 from ggc.sim.kinematic.state import F64, I64, B
 
 __all__ = ["R_DISC", "NEAR", "footprints_overlap", "overlapping_pairs", "conflicts",
@@ -147,7 +148,7 @@ def place_modules(rng: np.random.Generator, n: int, side: float) -> F64:
                 break
         else:
             raise GgcError(Diagnostic(f"cannot place {n} modules in a {side:g} x {side:g} arena",
-                                      "arena-too-small", hint="enlarge the arena"))
+                                      ARENA_TOO_SMALL, hint="enlarge the arena"))
         grid.setdefault((gx, gy), []).append(i)
         placed.append((float(x), float(y)))
     return np.array(placed)

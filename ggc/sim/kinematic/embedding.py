@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import NO_EMBEDDING, PORT_CONFLICT, TOO_MANY_NEIGHBOURS, UNKNOWN_PORT
 from ggc.layout.grid import STEP
 from ggc.layout.model import Layout, problem_from_target
 from ggc.layout.search import BACKTRACKING_LIMIT, backtracking_layout
@@ -49,7 +50,7 @@ class Embedding:
         return self.cells[self.nodes.index(node)]
 
 
-def _bad(target: Target, message: str, code: str = "no-embedding") -> GgcError:
+def _bad(target: Target, message: str, code: str = NO_EMBEDDING) -> GgcError:
     return GgcError(Diagnostic(f"target '{target.name}': {message}", code,
                                hint="the kinematic engine assembles targets on a square grid with "
                                     "4 ports per module; change the port annotations or the tree"))
@@ -62,7 +63,7 @@ def _annotations(target: Target) -> list[tuple[int | None, int | None]]:
         pu, pv = target.edge_ports[k] if k < len(target.edge_ports) else (None, None)
         for p in (pu, pv):
             if p is not None and p not in PORTS:
-                raise _bad(target, f"unknown port '{p}'", "unknown-port")
+                raise _bad(target, f"unknown port '{p}'", UNKNOWN_PORT)
         du = PORTS.index(pu) if pu is not None else None
         dv = (PORTS.index(pv) + 2) % 4 if pv is not None else None
         out.append((du, dv))
@@ -101,17 +102,17 @@ def embed_backtracking(target: Target, limit: int = BACKTRACKING_LIMIT) -> Embed
         du, dv = notes[k]
         if du is not None and dv is not None and du != dv:
             raise _bad(target, f"edge {u} -- {v}: its two ports do not face each other "
-                               f"({PORTS[du]} of {u} needs {PORTS[(du + 2) % 4]} of {v})", "port-conflict")
+                               f"({PORTS[du]} of {u} needs {PORTS[(du + 2) % 4]} of {v})", PORT_CONFLICT)
         d = du if du is not None else dv
         fixed[index[u]].append(d)
         fixed[index[v]].append(None if d is None else (d + 2) % 4)
     for i, dirs in enumerate(fixed):
         if len(dirs) > 4:
             raise _bad(target, f"module {nodes[i]} has {len(dirs)} neighbours; a module has 4 ports",
-                       "too-many-neighbours")
+                       TOO_MANY_NEIGHBOURS)
         given = [d for d in dirs if d is not None]
         if len(given) != len(set(given)):
-            raise _bad(target, f"module {nodes[i]} uses one port for two edges", "port-conflict")
+            raise _bad(target, f"module {nodes[i]} uses one port for two edges", PORT_CONFLICT)
     if target.size == 0:
         return Embedding((), (), "backtracking")
     if not _connected(target):

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import FILE_NOT_FOUND
 from ggc.output import write_output
 from ggc.plotting import pyplot, save_figure
 from ggc.rules.ir import RuleSet
@@ -45,7 +46,7 @@ def _grammar(name: str) -> RuleSet:
 
     here = Path(__file__).resolve().parents[3] / "grammars" / f"{name}.gg"
     if not here.exists():
-        raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", "file-not-found",
+        raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", FILE_NOT_FOUND,
                                   path=str(here), hint="run ggc experiment from a ggc source checkout"))
     return compile_source(str(here)).ruleset
 

@@ -28,7 +28,7 @@ One :meth:`World.step`:
    for that port on contact (or waits in contact until it has one);
 5. communication and destroy rules fire on structure edges at ``rule_rate`` x weight; a
    destroy frees a module, which slides out of its port and drives off;
-6. ASA broadcasts at MSI, 2 MSI, ... (ggc.sim.engine's decision logic, SEMANTICS.md §5).
+6. ASA broadcasts at MSI, 2 MSI, ... (ggc.sim.engine's decision logic, docs/semantics.md §5).
 
 ``rng`` is the only source of randomness, and the parts draw from it in this order.
 """
