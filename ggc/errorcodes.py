@@ -191,6 +191,8 @@ UNSUPPORTED_RULE: Final = _code("unsupported-rule", "a rule joins two structures
                                 "engine does not move", _S)
 ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot place the modules in its "
                                "arena", _S)
+DASK_MISSING: Final = _code("dask-missing", "--dask needs the 'distributed' package (the dask extra)", _S)
+DASK_UNREACHABLE: Final = _code("dask-unreachable", "no Dask scheduler answers at the --dask address", _S)
 
 # -- analysis and export ----------------------------------------------------------------------
 _S = "analysis and export"

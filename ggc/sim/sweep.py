@@ -17,6 +17,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import DASK_MISSING, DASK_UNREACHABLE
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.metrics import TrialResult, summarize
@@ -24,6 +26,9 @@ from ggc.sim.params import SimParams
 from ggc.sim.results import Trial, run_trial
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS"]
+
+#: Seconds to wait for a Dask scheduler to answer before giving up on it.
+DASK_CONNECT_TIMEOUT = 20.0
 
 #: Sweepable parameters, in CSV column order.
 PARAMETERS = ("frr", "modules", "msi", "mpp", "psplit")
@@ -62,6 +67,29 @@ def _params(point: dict[str, Any], max_time: float | None) -> SimParams:
     return SimParams(max_time=max_time, asa=asa, sample_cap=8)
 
 
+def _dask_client(address: str) -> Any:
+    """A client of the Dask scheduler at ``address``, or a GgcError that says what to do."""
+    try:
+        import distributed
+    except ImportError:
+        raise GgcError(Diagnostic(
+            "--dask needs the 'distributed' package, which is not installed", DASK_MISSING,
+            hint="pip install 'ggc-robotics[dask]', or run on local cores with --jobs N")) from None
+    client_cls: Any = distributed.Client  # untyped package
+    try:
+        return client_cls(address, set_as_default=False, timeout=DASK_CONNECT_TIMEOUT)
+    except Exception as exc:  # whatever fails here, there is no scheduler to use
+        # (seen: refused or timed-out connections, a malformed address, and a server on the port
+        # that is not Dask's, whose reply distributed reads as a length of exabytes).
+        text = str(exc).strip()
+        reason = f"{type(exc).__name__}: {text.splitlines()[0][:200]}" if text else type(exc).__name__
+        raise GgcError(Diagnostic(
+            f"no Dask scheduler answers at {address!r} ({reason})",
+            DASK_UNREACHABLE,
+            hint="start one with 'dask scheduler' and pass its address (tcp://host:8786), "
+                 "or run on local cores with --jobs N")) from None
+
+
 def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_time: float | None,
               jobs: int = 1, dask: str | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[SweepPoint]:
@@ -76,10 +104,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
     total = len(work)
     results: list[TrialResult] = []
     if dask is not None:
-        import distributed
-
-        client_cls: Any = distributed.Client  # untyped package
-        with client_cls(dask, set_as_default=False) as client:
+        with _dask_client(dask) as client:
             futures = client.map(run_trial, work, pure=False)
             for i, r in enumerate(client.gather(futures)):
                 results.append(r)

@@ -47,3 +47,26 @@ def test_sweep_on_a_local_dask_cluster(tmp_path: Path) -> None:
                                   dashboard_address=None) as cluster:
         assert run(*args, "--dask", cluster.scheduler_address, "--out", str(remote)) == 0
     assert local.read_text() == remote.read_text()
+
+
+def test_dask_without_distributed_says_how_to_install_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setitem(__import__("sys").modules, "distributed", None)  # import fails
+    out = tmp_path / "s.csv"
+    assert run("sweep", SNAKE, "--frr", "2", "--trials", "1", "--dask", "tcp://127.0.0.1:8786", "--out", str(out)) == 1
+    err = capsys.readouterr().err
+    assert "[dask-missing]" in err and "pip install 'ggc-robotics[dask]'" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("distributed")
+    import ggc.sim.sweep
+
+    monkeypatch.setattr(ggc.sim.sweep, "DASK_CONNECT_TIMEOUT", 2.0)
+    out = tmp_path / "s.csv"
+    assert run("sweep", SNAKE, "--frr", "2", "--trials", "1", "--dask", "tcp://127.0.0.1:9", "--out", str(out)) == 1
+    err = capsys.readouterr().err
+    assert "[dask-unreachable]" in err and "tcp://127.0.0.1:9" in err and "Traceback" not in err
+    assert not out.exists()
