@@ -191,6 +191,8 @@ UNSUPPORTED_RULE: Final = _code("unsupported-rule", "a rule joins two structures
                                 "engine does not move", _S)
 ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot place the modules in its "
                                "arena", _S)
+BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "
+                            "engines' C kernel is built with (fix or unset CC)", _S, EXIT_USAGE)
 
 # -- analysis and export ----------------------------------------------------------------------
 _S = "analysis and export"

@@ -80,12 +80,13 @@ def _ggc_imports(path: Path) -> set[str]:
 
 
 def test_the_kernel_modules_import_one_way() -> None:
-    # rng <- state <- pykernel, native; none of them knows the engines, ASA or results.
+    # rng <- state <- pykernel, native; none of them knows the engines, ASA or results. (native
+    # raises the user's error for a bad CC, hence ggc's diagnostics.)
     allowed = {
         "rng": set(),
         "state": {"ggc.sim.kernel.rng", "ggc.sim.model"},
         "pykernel": {"ggc.sim.kernel.rng", "ggc.sim.kernel.state"},
-        "native": {"ggc.sim.kernel.state"},
+        "native": {"ggc.sim.kernel.state", "ggc.diagnostics", "ggc.errorcodes"},
         "__init__": {"ggc.sim.kernel.native", "ggc.sim.kernel.state"},
     }
     found = {p.stem: _ggc_imports(p) for p in KERNEL_DIR.glob("*.py")}
