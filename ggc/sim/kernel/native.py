@@ -83,9 +83,12 @@ class _Compiler:
     path: str
     #: The first line of ``--version``'s output.
     version: str
+    #: The value of ``CC`` that named it ("" when found on PATH): the user chose it, so its
+    #: failing to build the kernel is an error.
+    cc: str = ""
 
 
-def _identify(command: str) -> _Compiler | None:
+def _identify(command: str, cc: str = "") -> _Compiler | None:
     """The compiler ``command`` (a program, possibly with arguments) runs; None if it is not an
     executable that answers ``--version``."""
     try:
@@ -102,7 +105,7 @@ def _identify(command: str) -> _Compiler | None:
     lines = [ln.strip() for ln in proc.stdout.decode(errors="replace").splitlines() if ln.strip()]
     if proc.returncode != 0 or not lines:
         return None
-    return _Compiler((exe, *argv[1:]), os.path.realpath(exe), lines[0])
+    return _Compiler((exe, *argv[1:]), os.path.realpath(exe), lines[0], cc)
 
 
 def _compiler() -> _Compiler | None:
@@ -110,7 +113,7 @@ def _compiler() -> _Compiler | None:
     none. Raises :class:`CompilerError` when ``CC`` is set but names no working compiler."""
     cc = os.environ.get("CC", "").strip()
     if cc:
-        found = _identify(cc)
+        found = _identify(cc, cc)
         if found is None:
             raise CompilerError(f"CC={cc!r} is not an executable C compiler (it does not answer "
                                 f"--version); fix or unset CC, or set GGC_SIM_PYTHON=1")
@@ -379,27 +382,41 @@ def _write_atomic(path: Path, text: str) -> None:
             os.unlink(tmp)
 
 
+def _compile(compiler: _Compiler, out: str) -> str | None:
+    """Compile the kernel into ``out``; what went wrong, or None."""
+    try:
+        proc = subprocess.run([*compiler.argv, *_CFLAGS, "-o", out, str(kernel_source()), "-lm"],
+                              capture_output=True, timeout=300)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"{compiler.path} could not be run: {exc}"
+    if proc.returncode != 0:
+        first = next((ln.strip() for ln in proc.stderr.decode(errors="replace").splitlines()
+                      if ln.strip()), f"exit status {proc.returncode}")
+        return f"{compiler.path} failed on {kernel_source().name}: {first}"
+    return None
+
+
 def _build(folder: Path, name: str, compiler: _Compiler, key: dict[str, Any]) -> Kernel:
     """Build the kernel into ``folder/name.so`` (replacing what is there atomically) and its
-    manifest, and load it. Raises :class:`_Unavailable` when the compiler fails."""
+    manifest, and load it. Raises :class:`_Unavailable` when the compiler fails, or
+    :class:`CompilerError` when it is the one ``CC`` names."""
     fd, tmp = tempfile.mkstemp(prefix=".ggc_kernel_", suffix=".so", dir=folder)
     os.close(fd)
     try:
-        try:
-            proc = subprocess.run([*compiler.argv, *_CFLAGS, "-o", tmp, str(kernel_source()), "-lm"],
-                                  capture_output=True, timeout=300)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise _Unavailable(f"{compiler.path} could not be run: {exc}") from exc
-        if proc.returncode != 0:
-            first = next((ln for ln in proc.stderr.decode(errors="replace").splitlines() if ln.strip()), "")
-            raise _Unavailable(f"{compiler.path} failed on {kernel_source().name}: {first.strip()}")
-        # The linker honours the umask; a cached library must not be writable by others.
-        os.chmod(tmp, 0o755)
-        # Loaded under its temporary name: a library loaded before under the final name (a
-        # corrupt one) would be handed back by the dynamic loader instead.
-        kernel = _try_load(Path(tmp))
+        failure = _compile(compiler, tmp)
+        kernel = None
+        if failure is None:
+            # The linker honours the umask; a cached library must not be writable by others.
+            os.chmod(tmp, 0o755)
+            # Loaded under its temporary name: a library loaded before under the final name (a
+            # corrupt one) would be handed back by the dynamic loader instead.
+            kernel = _try_load(Path(tmp))
         if kernel is None:
-            raise _Unavailable(f"the library {compiler.path} built does not load")
+            failure = failure or f"the library {compiler.path} built does not load"
+            if compiler.cc:
+                raise CompilerError(f"CC={compiler.cc!r} cannot build the C kernel ({failure}); "
+                                    f"fix or unset CC, or set GGC_SIM_PYTHON=1")
+            raise _Unavailable(failure)
         lib_path = folder / f"{name}.so"
         os.replace(tmp, lib_path)
         kernel.path = lib_path

@@ -144,6 +144,14 @@ def test_cc_that_is_not_a_compiler_is_an_error(cache: Path, monkeypatch: pytest.
     assert isinstance(again, CompilerError) and again.diagnostics == info.value.diagnostics
 
 
+def test_cc_that_cannot_build_the_kernel_is_an_error(
+        cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("GGC_CACHE_DIR", str(tmp_path / "other-cache"))  # nothing cached to use
+    monkeypatch.setenv("CC", "echo")  # answers --version, builds nothing
+    with pytest.raises(CompilerError, match=r"^CC='echo' cannot build the C kernel \(the library "):
+        native.load()
+
+
 def test_cc_is_not_checked_for_the_python_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("CC", "/nonexistent/cc")
     monkeypatch.setenv("GGC_SIM_PYTHON", "1")
