@@ -193,6 +193,8 @@ ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot p
                                "arena", _S)
 DASK_MISSING: Final = _code("dask-missing", "--dask needs the 'distributed' package (the dask extra)", _S)
 DASK_UNREACHABLE: Final = _code("dask-unreachable", "no Dask scheduler answers at the --dask address", _S)
+BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "
+                            "engines' C kernel is built with (fix or unset CC)", _S, EXIT_USAGE)
 
 # -- analysis and export ----------------------------------------------------------------------
 _S = "analysis and export"
