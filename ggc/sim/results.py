@@ -58,6 +58,20 @@ class Trial:
     seed: int
 
 
+#: The engines that run on the C kernel of :mod:`ggc.sim.kernel`.
+_KERNEL_ENGINES = ("thesis", "ssa")
+
+
+def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
+    """Load (or build) the C kernel in this process before worker processes start, when a trial
+    needs it: forked workers inherit it, and a bad ``CC`` or the fallback to the Python kernel
+    is reported once, not once per worker."""
+    if any(t.engine in _KERNEL_ENGINES and not t.params.python_kernel for t in trials):
+        from ggc.sim.kernel import load
+
+        load()
+
+
 def run_trial(trial: Trial) -> TrialResult:
     """The result of ``trial``, a pure function of it. (A module-level function, so that worker
     processes and Dask can unpickle it.)"""
@@ -79,6 +93,7 @@ def run_trials(spec: RunSpec, jobs: int = 1,
         return out
     import multiprocessing
 
+    load_kernel_before_workers(work)
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):

@@ -23,7 +23,7 @@ from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.metrics import TrialResult, summarize
 from ggc.sim.params import SimParams
-from ggc.sim.results import Trial, run_trial
+from ggc.sim.results import Trial, load_kernel_before_workers, run_trial
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS"]
 
@@ -118,6 +118,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
     else:
         import multiprocessing
 
+        load_kernel_before_workers(work)
         ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
             for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):

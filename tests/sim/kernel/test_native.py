@@ -201,3 +201,21 @@ def test_the_compiler_is_identified_by_its_real_path_and_version() -> None:
     found = native._compiler()
     assert found is not None  # gcc is on every machine of this project's kind
     assert os.path.isabs(found.path) and not os.path.islink(found.path) and found.version
+
+
+@pytest.mark.parametrize("command", [["simulate", "--trials", "4", "--jobs", "2"],
+                                     ["sweep", "--frr", "2,4", "--trials", "2", "--jobs", "2"]])
+def test_workers_share_one_fallback_warning(tmp_path: Path, command: list[str]) -> None:
+    """Without a compiler, ``--jobs 2`` warns once (the parent loads the kernel before forking)."""
+    import sys
+
+    from tests.conftest import GRAMMARS
+
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "GGC_SIM_PYTHON")}
+    env.update(PATH=str(tmp_path), GGC_CACHE_DIR=str(tmp_path / "cache"))
+    out = tmp_path / ("r.json" if command[0] == "simulate" else "r.csv")
+    proc = subprocess.run([sys.executable, "-m", "ggc", command[0], str(GRAMMARS / "snake5.gg"), *command[1:],
+                           "--out", str(out)], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    warnings = [ln for ln in proc.stderr.splitlines() if ln.startswith("ggc: warning:")]
+    assert len(warnings) == 1 and "Python kernel" in warnings[0], proc.stderr
