@@ -25,7 +25,7 @@ t0 = time.perf_counter()
 from ggc.dsl.parser import parse_text, read_source
 from ggc.dsl.lower import lower, select_target
 from ggc.compile.rsgp import compile_tree
-from ggc.rules.serial import iter_json
+from ggc.emit.rules_json import chunks
 from ggc.cliutil import write_output
 from ggc.dsl.parser import _parser
 _parser(sys.argv[3] == "fast")  # building the LALR tables: a fixed start-up cost, reported apart
@@ -37,7 +37,7 @@ tree = lower(f, select_target(f, None))
 t3 = time.perf_counter()
 rs = compile_tree(tree)
 t4 = time.perf_counter()
-write_output(sys.argv[2], iter_json(rs, sys.argv[1]))
+write_output(sys.argv[2], chunks(rs, source=sys.argv[1]))
 t5 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "parse": t2 - t1, "lower": t3 - t2, "rsgp": t4 - t3,
                   "write": t5 - t4, "total": t5 - t1, "rules": len(rs.rules),

@@ -10,9 +10,9 @@ import pytest
 
 from ggc.dsl.lower import target_names
 from ggc.dsl.parser import parse_text
+from ggc.emit import rules_json
 from ggc.pipeline import compile_source
 from ggc.rules.check import check_rsgp
-from ggc.rules.serial import to_json
 from tests.conftest import GRAMMARS, ROOT
 
 SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
@@ -31,8 +31,8 @@ def test_compiles_and_checks(path: Path, target: str) -> None:
     rs = compile_source(str(path), target=target).ruleset
     assert check_rsgp(rs) == []
     assert sum(r.kind.value == "construct" for r in rs.rules) == rs.target.size - 1
-    jsonschema.validate(json.loads(to_json(rs, str(path))), SCHEMA)
-    jsonschema.validate(json.loads(to_json(rs.without_reversals(), str(path))), SCHEMA)
+    jsonschema.validate(json.loads(rules_json.convert(rs, source=str(path))), SCHEMA)
+    jsonschema.validate(json.loads(rules_json.convert(rs.without_reversals(), source=str(path))), SCHEMA)
 
 
 def test_hexapod_shape() -> None:

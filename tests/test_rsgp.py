@@ -123,11 +123,12 @@ def test_same_input_same_rules(path) -> None:  # type: ignore[no-untyped-def]
 def test_hundred_thousand_modules() -> None:
     """A large random tree compiles to a rule set that keeps every RSGP invariant and survives
     a rules.json round trip (timing lives in benchmarks/compile.py, not here)."""
+    from ggc.emit import rules_json
     from ggc.randtree import random_tree, tree_to_gg
-    from ggc.rules.serial import from_json, to_json
+    from ggc.rules.serial import from_json
 
     _, edges = random_tree(100_000, seed=7)
     rs = compile_text(tree_to_gg("big", edges), "big.gg").ruleset
     assert rs.target.size == 100_000
     assert check_rsgp(rs) == []
-    assert from_json(to_json(rs, "big.gg"), "big.json") == rs
+    assert from_json(rules_json.convert(rs, source="big.gg"), "big.json") == rs

@@ -35,7 +35,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Compile ``args.file`` and write its rules.json; a summary on stderr."""
-    from ggc.rules.serial import iter_json
+    from ggc.emit import rules_json
 
     if is_rules_file(args.file):
         raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         rs = rs.with_edge_ports(loaded.layout.edge_ports())
     if args.forward_only:
         rs = rs.without_reversals()
-    write_output(args.output, iter_json(rs, args.file))
+    write_output(args.output, rules_json.chunks(rs, source=args.file))
     if not args.quiet and args.output != "-":
         counts: dict[str, int] = {}
         for r in rs.rules:

@@ -10,9 +10,10 @@ import pytest
 
 from ggc.dsl.lower import TargetTree
 from ggc.dsl.parser import parse_text, read_source
+from ggc.emit import rules_json
 from ggc.layout import problem_from_target, problem_from_tree
 from ggc.pipeline import compile_source
-from ggc.rules.serial import from_json, to_json
+from ggc.rules.serial import from_json
 from tests.conftest import GRAMMARS
 
 GG = sorted(GRAMMARS.glob("*.gg"))
@@ -54,13 +55,13 @@ def test_target_keeps_the_spans_of_its_source(path: str, name: str) -> None:
 @pytest.mark.parametrize(("path", "name"), TARGETS, ids=[n for _, n in TARGETS])
 def test_spans_are_not_part_of_the_target(path: str, name: str) -> None:
     rs = compile_source(path, target=name).ruleset
-    read = from_json(to_json(rs, path), "rules.json")
+    read = from_json(rules_json.convert(rs, source=path), "rules.json")
     t = read.target
     assert (t.span, t.node_spans, t.edge_spans, t.port_spans) == (None, (), (), ())
     assert t == rs.target and hash(t) == hash(rs.target) and read == rs
     # Nor of rules.json: the file is the same with the spans dropped.
     bare = dataclasses.replace(rs, target=t)
-    assert to_json(bare, path) == to_json(rs, path)
+    assert rules_json.convert(bare, source=path) == rules_json.convert(rs, source=path)
 
 
 @pytest.mark.parametrize(("path", "name"), TARGETS, ids=[n for _, n in TARGETS])
@@ -77,7 +78,7 @@ def test_problem_from_target_is_located(path: str, name: str) -> None:
     assert problem_from_tree(tree, rotations=True, orient={tree.nodes[0]: "E"}) == \
         problem_from_target(compiled.ruleset.target, rotations=True, orient={tree.nodes[0]: "E"})
     # Read back from a rules.json: the same problem without locations.
-    read = from_json(to_json(compiled.ruleset, path), "rules.json")
+    read = from_json(rules_json.convert(compiled.ruleset, source=path), "rules.json")
     q = problem_from_target(read.target, source="rules.json")
     assert (q.names, q.edges, q.source, q.target_span, q.node_spans, q.edge_spans) == \
         (p.names, p.edges, "rules.json", None, (), ())

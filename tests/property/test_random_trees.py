@@ -11,11 +11,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ggc.dsl.parser import parse_text
+from ggc.emit import rules_json
 from ggc.pipeline import compile_text
 from ggc.randtree import random_ports, random_tree, tree_to_gg
 from ggc.rules.check import check_rsgp
 from ggc.rules.ir import Rule, RuleKind, RuleSet
-from ggc.rules.serial import from_json, to_json
+from ggc.rules.serial import from_json
 from tests.conftest import ROOT
 
 SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
@@ -80,7 +81,7 @@ def test_rsgp_promises_on_random_trees(case: tuple[str, list[tuple[str, str]]]) 
     text, edges = case
     assert parse_text(text, "random.gg") == parse_text(text, "random.gg", simple_chains=False)
     rs = compile_text(text, "random.gg").ruleset
-    doc = json.loads(to_json(rs, "random.gg"))
+    doc = json.loads(rules_json.convert(rs, source="random.gg"))
     jsonschema.validate(doc, SCHEMA)
     assert from_json(json.dumps(doc), "r.json").rules == rs.rules
     n = rs.target.size

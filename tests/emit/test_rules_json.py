@@ -9,9 +9,10 @@ import jsonschema
 import pytest
 
 from ggc.diagnostics import GgcError
+from ggc.emit import rules_json
 from ggc.pipeline import compile_source, compile_text
 from ggc.rules.ir import Provenance, Rule, RuleKind, RuleSet, Step, Target
-from ggc.rules.serial import FORMAT, from_json, to_json
+from ggc.rules.serial import FORMAT, from_json
 from tests.conftest import GOLDEN, GRAMMARS, ROOT, check_golden
 
 SCHEMA = json.loads((ROOT / "docs" / "rules.schema.json").read_text())
@@ -26,14 +27,14 @@ def validate(text: str) -> dict:  # type: ignore[type-arg]
 def test_hexapod_golden(update_golden: bool, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(ROOT)
     c = compile_source("grammars/hexapod.gg")
-    text = to_json(c.ruleset, "grammars/hexapod.gg")
+    text = rules_json.convert(c.ruleset, source="grammars/hexapod.gg")
     validate(text)
     check_golden(GOLDEN / "hexapod.rules.json", text, update_golden)
 
 
 def test_semantics_keys_and_values() -> None:
     c = compile_source(str(GRAMMARS / "hexapod.gg"))
-    doc = validate(to_json(c.ruleset))
+    doc = validate(rules_json.convert(c.ruleset))
     assert doc["format"] == FORMAT and doc["free_label"] == "A"
     assert doc["target"]["name"] == "hexapod" and len(doc["target"]["nodes"]) == 23
     assert len(doc["target"]["edges"]) == 22
@@ -62,10 +63,10 @@ def test_round_trip_is_exact() -> None:
     for path in GRAMMARS.glob("*.gg"):
         for target in _targets(path):
             rs = compile_source(str(path), target=target).ruleset
-            text = to_json(rs, str(path))
+            text = rules_json.convert(rs, source=str(path))
             back = from_json(text, "r.json")
             assert back == rs
-            assert to_json(back, str(path)) == text
+            assert rules_json.convert(back, source=str(path)) == text
 
 
 def _targets(path: Path) -> list[str]:
@@ -82,7 +83,7 @@ def test_hand_written_rules_with_odd_labels_round_trip() -> None:
         Rule(2, RuleKind.COMMUNICATE, ('x "quoted"', "ü\\n"), ("p", "q"), 0.25),
     )
     rs = RuleSet(target, rules, frr=2.5)
-    text = to_json(rs)
+    text = rules_json.convert(rs)
     validate(text)
     back = from_json(text)
     assert back.rules == rules
@@ -111,7 +112,7 @@ def test_minimal_semantics_example_is_accepted() -> None:
 ])
 def test_read_errors_are_located(mutate, where) -> None:  # type: ignore[no-untyped-def]
     rs = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset
-    doc = json.loads(to_json(rs))
+    doc = json.loads(rules_json.convert(rs))
     mutate(doc)
     text = json.dumps(doc, indent=1)
     with pytest.raises(GgcError) as exc:
@@ -129,8 +130,8 @@ def test_read_errors_are_located(mutate, where) -> None:  # type: ignore[no-unty
 
 
 def test_byte_identical_across_runs() -> None:
-    a = to_json(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset, "x.gg")
-    b = to_json(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset, "x.gg")
+    a = rules_json.convert(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset, source="x.gg")
+    b = rules_json.convert(compile_source(str(GRAMMARS / "hexapod.gg")).ruleset, source="x.gg")
     assert a == b
 
 
@@ -154,7 +155,7 @@ def test_load_ruleset_reads_both_inputs(tmp_path: Path) -> None:
     gg = str(GRAMMARS / "hexapod.gg")
     rs = load_ruleset(gg)
     path = tmp_path / "r.json"
-    path.write_text(to_json(rs, gg))
+    path.write_text(rules_json.convert(rs, source=gg))
     assert load_ruleset(str(path)) == rs
     reweighed = load_ruleset(str(path), frr=2)
     assert [r.weight for r in reweighed.rules] == [2 if r.reverse_of is None else 1 for r in rs.rules]
