@@ -38,8 +38,8 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Write the firmware files of ``args.file`` into the directory ``args.output``."""
+    from ggc.emit import layout_json
     from ggc.emit.firmware import build_tables, firmware_files
-    from ggc.layout.model import layout_to_json
 
     settings = layout_settings(args)
     out = args.output
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     os.makedirs(out, exist_ok=True)
     files = firmware_files(tables)
     if loaded.layout is not None:
-        files["layout.json"] = layout_to_json(loaded.layout)
+        files["layout.json"] = layout_json.convert(loaded.layout)
     for name, text in files.items():
         write_output(os.path.join(out, name), text)
     if not args.quiet:

@@ -37,8 +37,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Lay out the target of ``args.file`` (a .gg is not compiled for it); write the layout."""
-    from ggc.layout.draw import to_svg
-    from ggc.layout.model import layout_to_json
+    from ggc.emit import layout_json, layout_svg
     from ggc.pipeline import lay_out, layout_problem, read_input
 
     if args.draw is not None and not args.draw.lower().endswith(".svg"):
@@ -46,9 +45,9 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     settings = layout_settings(args)
     read = read_input(read_input_file(args, sources), args.target)
     layout = lay_out(layout_problem(args.file, read, settings), settings)
-    write_output(args.output, layout_to_json(layout))
+    write_output(args.output, layout_json.convert(layout))
     if args.draw is not None:
-        write_output(args.draw, to_svg(layout))
+        write_output(args.draw, layout_svg.convert(layout))
     if not args.quiet and args.output != "-":
         sys.stderr.write(f"ggc: wrote {args.output}: target {layout.target}, {len(layout.modules)} modules "
                          f"in a {layout.width}×{layout.height} box"

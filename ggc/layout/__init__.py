@@ -2,8 +2,9 @@
 
 ``problem_from_target`` (or, for a lowered .gg tree, ``problem_from_tree``) makes a
 :class:`LayoutProblem`, :func:`solve` returns a :class:`Layout` (or raises a located
-``GgcError`` saying why there is none), :func:`validate` checks one independently, :func:`to_svg`
-draws it. The grid's geometry is :mod:`ggc.layout.grid`.
+``GgcError`` saying why there is none), :func:`validate` checks one independently;
+:mod:`ggc.emit.layout_json` and :mod:`ggc.emit.layout_svg` write it. The grid's geometry is
+:mod:`ggc.layout.grid`.
 
 The solver's names load on first use: the kinematic engine takes the grid geometry and the
 depth-first search from this package without paying for z3 unless it solves a layout.
@@ -14,7 +15,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from ggc._lazy import lazy_getattr
-from ggc.layout.draw import to_svg
 from ggc.layout.model import (
     FORMAT,
     Annotation,
@@ -22,7 +22,6 @@ from ggc.layout.model import (
     LayoutProblem,
     Placement,
     layout_from_json,
-    layout_to_json,
     problem_from_target,
     problem_from_tree,
 )
@@ -38,12 +37,10 @@ __all__ = [
     "LayoutProblem",
     "Placement",
     "layout_from_json",
-    "layout_to_json",
     "packing_witness",
     "problem_from_target",
     "problem_from_tree",
     "solve",
-    "to_svg",
     "validate",
 ]
 

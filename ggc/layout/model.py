@@ -14,9 +14,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
-from ggc import __version__
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl.lower import TargetTree
 from ggc.ports import PORTS
@@ -31,7 +29,6 @@ __all__ = [
     "Layout",
     "problem_from_tree",
     "problem_from_target",
-    "layout_to_json",
     "layout_from_json",
 ]
 
@@ -186,34 +183,6 @@ class Layout:
             out[(u, v)] = (pu, pv)
             out[(v, u)] = (pv, pu)
         return out
-
-
-def layout_to_json(layout: Layout) -> str:
-    """The layout as ``ggc-layout/1`` JSON (deterministic: fixed key order, one item a line)."""
-    def dump(x: Any) -> str:
-        return json.dumps(x, ensure_ascii=False, separators=(", ", ": "))
-
-    lines = ["{",
-             f'  "format": {dump(FORMAT)},',
-             f'  "generator": {dump("ggc " + __version__)},',
-             f'  "source": {dump(layout.source)},',
-             f'  "target": {dump(layout.target)},',
-             f'  "orientations": {dump("free" if layout.rotations else "fixed")},',
-             f'  "width": {layout.width},',
-             f'  "height": {layout.height},',
-             f'  "optimal": {dump(layout.optimal)},',
-             '  "modules": [']
-    mods = [f'    {dump({"name": p.name, "x": p.x, "y": p.y, "orientation": p.orientation})}'
-            for p in layout.modules]
-    lines.append(",\n".join(mods))
-    lines.append("  ],")
-    lines.append('  "edges": [')
-    eds = [f'    {dump({"u": u, "v": v, "port_u": pu, "port_v": pv})}'
-           for (u, v), (pu, pv) in zip(layout.edges, layout.ports)]
-    lines.append(",\n".join(eds))
-    lines.append("  ]")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
 
 
 def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:

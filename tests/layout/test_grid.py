@@ -33,9 +33,9 @@ def test_every_user_shares_the_one_definition() -> None:
         return importlib.import_module(name)
 
     for name in ("ggc.dsl.lower", "ggc.layout.model", "ggc.layout.search", "ggc.layout.solver",
-                 "ggc.layout.validate", "ggc.layout.draw", "ggc.sim.kinematic.embedding"):
+                 "ggc.layout.validate", "ggc.emit.layout_svg", "ggc.sim.kinematic.embedding"):
         assert module(name).PORTS is PORTS, name
-    for name in ("ggc.layout.search", "ggc.layout.validate", "ggc.layout.draw",
+    for name in ("ggc.layout.search", "ggc.layout.validate", "ggc.emit.layout_svg",
                  "ggc.sim.kinematic.docking", "ggc.sim.kinematic.motion", "ggc.sim.kinematic.state",
                  "ggc.sim.kinematic.embedding"):
         assert module(name).STEP is STEP, name

@@ -13,14 +13,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ggc.cli import main
+from ggc.emit import layout_json, layout_svg
 from ggc.layout import (
     Layout,
     Placement,
     layout_from_json,
-    layout_to_json,
     problem_from_target,
     solve,
-    to_svg,
     validate,
 )
 from ggc.layout.solver import LayoutError
@@ -228,8 +227,8 @@ def test_cli_layout_json_and_svg(tmp_path):
     out2 = tmp_path / "hex2.json"
     assert main(["layout", str(GRAMMARS / "hexapod.gg"), "-o", str(out2), "-q"]) == 0
     assert out.read_bytes() == out2.read_bytes()
-    assert layout_to_json(layout) == out.read_text()
-    assert to_svg(layout) == text
+    assert layout_json.convert(layout) == out.read_text()
+    assert layout_svg.convert(layout) == text
 
 
 def test_cli_layout_rules_json_and_rotate(tmp_path):
