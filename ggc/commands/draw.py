@@ -30,13 +30,12 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Draw ``args.file`` in the format the output's ending names."""
-    from ggc.emit.dot import FORMATS, draw
-    from ggc.emit.dot import render as render_graph
+    from ggc.emit import dot
 
     ext = os.path.splitext(args.output)[1].lstrip(".").lower()
-    if ext not in FORMATS:
+    if ext not in dot.FORMATS:
         raise UsageError(f"-o {args.output}: the drawing format comes from the ending, one of "
-                          + ", ".join("." + f for f in FORMATS))
+                          + ", ".join("." + f for f in dot.FORMATS))
     rs = load_input(args, sources).ruleset
-    write_output(args.output, render_graph(draw(rs, args.what), ext))
+    write_output(args.output, dot.convert(rs, what=args.what, fmt=ext))
     return EXIT_OK

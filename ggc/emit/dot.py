@@ -1,4 +1,5 @@
-"""Graphviz drawings of a target tree and of a rule set (``ggc draw``).
+"""Graphviz drawings of a target tree and of a rule set (``ggc draw``): DOT text, or the picture
+Graphviz renders from it (SVG, PNG).
 
 The DOT text is built with the ``graphviz`` package and is deterministic. Rendering to SVG or
 PNG runs Graphviz's ``dot`` program; when it is missing the error says how to install it.
@@ -11,8 +12,9 @@ import graphviz
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 
-__all__ = ["draw_target", "draw_rules", "draw", "render", "FORMATS"]
+__all__ = ["convert", "FORMATS"]
 
+#: What :func:`convert` writes: DOT text or a picture rendered from it.
 FORMATS = ("dot", "svg", "png")
 
 _KIND_COLOUR = {RuleKind.CONSTRUCT: "#2e7d32", RuleKind.COMMUNICATE: "#1565c0",
@@ -40,7 +42,7 @@ def _target_into(g: graphviz.Graph, rs: RuleSet, prefix: str = "t_") -> None:
         g.edge(prefix + u, prefix + v, **attrs)
 
 
-def draw_target(rs: RuleSet) -> graphviz.Graph:
+def _draw_target(rs: RuleSet) -> graphviz.Graph:
     """The target tree: modules with their final labels (the start leaf highlighted), ports on
     edges."""
     g = graphviz.Graph(name=rs.target.name, graph_attr={"label": f"target {rs.target.name}",
@@ -102,7 +104,7 @@ def _rules_into(g: graphviz.Graph, rs: RuleSet) -> None:
         previous = name
 
 
-def draw_rules(rs: RuleSet) -> graphviz.Graph:
+def _draw_rules(rs: RuleSet) -> graphviz.Graph:
     """The rule set: each rule a small two-module picture; a forward rule and its reversal are
     grouped in one box, in growth order."""
     g = graphviz.Graph(name=f"{rs.target.name}_rules",
@@ -114,12 +116,12 @@ def draw_rules(rs: RuleSet) -> graphviz.Graph:
     return g
 
 
-def draw(rs: RuleSet, what: str = "all") -> graphviz.Graph:
+def _draw(rs: RuleSet, what: str) -> graphviz.Graph:
     """``what`` is ``target``, ``rules`` or ``all`` (the target above its rules)."""
     if what == "target":
-        return draw_target(rs)
+        return _draw_target(rs)
     if what == "rules":
-        return draw_rules(rs)
+        return _draw_rules(rs)
     g = graphviz.Graph(name=rs.target.name, graph_attr={"fontname": "Helvetica", "ranksep": "0.1"},
                        node_attr={"fontname": "Helvetica", "fontsize": "10"},
                        edge_attr={"fontname": "Helvetica", "fontsize": "9"})
@@ -132,8 +134,16 @@ def draw(rs: RuleSet, what: str = "all") -> graphviz.Graph:
     return g
 
 
-def render(graph: graphviz.Graph, fmt: str) -> bytes:
-    """DOT text (``fmt='dot'``) or the picture rendered by Graphviz's ``dot`` program."""
+def convert(rs: RuleSet, *, what: str = "all", fmt: str = "dot") -> bytes:
+    """The drawing of ``rs``'s target (``what='target'``), its rules (``'rules'``) or both, the
+    target above its rules (``'all'``): DOT text (``fmt='dot'``) or the picture Graphviz's
+    ``dot`` program renders (``'svg'``, ``'png'``).
+
+    Raises
+    ------
+    GgcError : ``graphviz-missing`` when a picture is asked for and ``dot`` is not installed.
+    """
+    graph = _draw(rs, what)
     if fmt == "dot":
         return str(graph.source).encode("utf-8")
     try:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ggc.cli import main
-from ggc.emit.dot import draw
+from ggc.emit import dot
 from ggc.pipeline import compile_source
 from tests.conftest import GRAMMARS
 
@@ -45,7 +45,7 @@ def test_draw_reads_rules_json(tmp_path: Path) -> None:
     assert main(["compile", HEXAPOD, "-o", str(rules), "-q"]) == 0
     out = tmp_path / "t.dot"
     assert main(["draw", str(rules), "-o", str(out), "--what", "target"]) == 0
-    assert out.read_text() == draw(compile_source(HEXAPOD).ruleset, "target").source
+    assert out.read_bytes() == dot.convert(compile_source(HEXAPOD).ruleset, what="target")
 
 
 @pytest.mark.skipif(shutil.which("dot") is None and not os.environ.get("CI"),
@@ -65,3 +65,14 @@ def test_missing_graphviz_says_how_to_install(tmp_path: Path, monkeypatch: pytes
     err = capsys.readouterr().err
     assert "[graphviz-missing]" in err and "apt-get install graphviz" in err
     assert not out.exists()
+
+
+def test_what_picks_the_target_the_rules_or_both() -> None:
+    rs = compile_source(HEXAPOD).ruleset
+    target = dot.convert(rs, what="target").decode()
+    rules = dot.convert(rs, what="rules").decode()
+    both = dot.convert(rs).decode()
+    assert target.startswith("graph hexapod {") and "t_b1" in target and "rule1 " not in target
+    assert rules.startswith("graph hexapod_rules {") and "rule1 " in rules and "t_b1" not in rules
+    assert "cluster_target" in both and "cluster_rules" in both
+    assert "cluster_" not in target + rules
