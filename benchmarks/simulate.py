@@ -32,7 +32,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ggc.emit.bngl import Network, counter_abstraction, to_bngl  # noqa: E402
+from ggc.emit import bngl  # noqa: E402
+from ggc.model.species import Network, counter_abstraction  # noqa: E402
 from ggc.pipeline import compile_source  # noqa: E402
 from ggc.rules.ir import RuleSet  # noqa: E402
 from ggc.sim import SimParams, get_engine  # noqa: E402
@@ -187,7 +188,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         try:
-            netfile = bng_network(to_bngl(net, model_rs, 23), work)
+            netfile = bng_network(bngl.convert(net), work)
         except subprocess.CalledProcessError as exc:
             netfile = None
             print(f"BioNetGen failed: {exc}")

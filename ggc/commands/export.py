@@ -48,9 +48,9 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         export = export_jani if args.jani else export_prism
         write_output(args.output, export(rs, n, args.semantics, None, args.file))
         return EXIT_OK
-    from ggc.emit.bngl import counter_abstraction, to_bngl, to_kappa
+    from ggc.emit import bngl, kappa
+    from ggc.model.species import counter_abstraction
 
     net = counter_abstraction(rs, n, args.max_species)
-    text = to_bngl(net, rs, n, args.file) if args.bngl else to_kappa(net, rs, n, args.file)
-    write_output(args.output, text)
+    write_output(args.output, (bngl if args.bngl else kappa).convert(net, source=args.file))
     return EXIT_OK

@@ -1,14 +1,14 @@
-"""The counter abstraction: species and reactions, checked against an exact CTMC solution."""
+"""The species network (the counter abstraction BNGL and Kappa write): its species and
+reactions, and its completion time checked against an exact CTMC solution."""
 
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ggc.emit.bngl import Network, counter_abstraction, to_bngl
+from ggc.model.species import Network, counter_abstraction
 from ggc.rules.ir import RuleSet
 from tests.sim.helpers import grammar
 from tests.sim.test_statistics import exact_snake_time
@@ -80,48 +80,3 @@ def test_exported_network_has_the_exact_completion_time(n: int, w: float) -> Non
     rs = grammar("snake5", w)
     net = counter_abstraction(rs, n)
     assert _population_time(net, rs, n) == pytest.approx(exact_snake_time(5, n, w), rel=1e-9)
-
-
-def test_bngl_text_is_deterministic() -> None:
-    rs = grammar("star")
-    a = to_bngl(counter_abstraction(rs, 9), rs, 9)
-    b = to_bngl(counter_abstraction(rs, 9), rs, 9)
-    assert a == b
-    assert a.count("->") == len(counter_abstraction(rs, 9).reactions)
-
-
-@pytest.mark.slow
-def test_bionetgen_runs_the_exported_model_like_the_ssa_engine(tmp_path: Path) -> None:
-    # The same CTMC, so the same distribution of the number of events in [0, T]. The final rule
-    # is left out so that no run is absorbed (BNG 2's run_network crashes when every propensity
-    # is zero). Needs the bench extra; skipped without it.
-    import math
-    import re
-    import shutil
-    import statistics
-    import subprocess
-
-    bionetgen = pytest.importorskip("bionetgen")
-    bng = Path(bionetgen.__file__).parent / "bng-linux"
-    if not (bng / "bin" / "run_network").exists() or shutil.which("perl") is None:
-        pytest.skip("BioNetGen binaries not available")
-    from ggc.sim import SimParams, get_engine
-
-    full = grammar("snake5", 3.0)
-    rs = RuleSet(full.target, tuple(r for r in full.rules if not r.irreversible), full.free_label, full.frr)
-    n, t_end = 6, 20.0
-    model = tmp_path / "m.bngl"
-    model.write_text(to_bngl(counter_abstraction(rs, n), rs, n).replace(
-        'simulate({method=>"ssa",t_end=>100,n_steps=>100})', ""))
-    subprocess.run(["perl", str(bng / "BNG2.pl"), "m.bngl"], cwd=tmp_path, capture_output=True, check=True)
-    assert "0.5*k1" in (tmp_path / "m.net").read_text()  # BNG's symmetry factor for S0 + S0
-    theirs = []
-    for seed in range(1, 401):
-        out = subprocess.run([str(bng / "bin" / "run_network"), "-o", str(tmp_path / "run"), "-p", "ssa",
-                              "-h", str(seed), "--cdat", "0", "--fdat", "0", str(tmp_path / "m.net"),
-                              str(t_end), "1"], capture_output=True, text=True, check=True).stdout
-        theirs.append(float(re.search(r"TOTAL STEPS:\s*(\d+)", out).group(1)))  # type: ignore[union-attr]
-    ours = [float(get_engine("ssa").run(rs, n, SimParams(max_time=t_end, sample_cap=4), s).steps)
-            for s in range(1, 2001)]
-    se = math.sqrt(statistics.variance(theirs) / len(theirs) + statistics.variance(ours) / len(ours))
-    assert abs(statistics.fmean(theirs) - statistics.fmean(ours)) < 4 * se, (statistics.fmean(theirs), statistics.fmean(ours))
