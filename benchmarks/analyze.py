@@ -101,7 +101,7 @@ def main() -> int:
     if args.frr_table is not None:
         return frr_table(args.frr_table)
     from ggc.analyze import build_chain
-    from ggc.emit.prism import to_prism
+    from ggc.emit import prism
 
     if args.large:
         cases = [(f"tree40s{seed}", 40, "thesis") for seed in (2, 3, 1)]
@@ -116,7 +116,7 @@ def main() -> int:
     for case, n, sem in cases:
         path = os.path.join(tmp, f"{case}-{n}-{sem}.prism")
         with open(path, "w") as fh:
-            fh.write(to_prism(build_chain(_ruleset(case), n, sem, 1_000_000), 6))
+            fh.write(prism.convert(build_chain(_ruleset(case), n, sem, 1_000_000), frr=6))
         ours = [r for r in (_child(args.timeout, _ggc, case, n, sem) for _ in range(args.repeats)) if r]
         if not ours:
             print(f"{case:<9} {sem:<6} {n:>3}  ggc: > {args.timeout:g} s", flush=True)

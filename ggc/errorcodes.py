@@ -196,8 +196,6 @@ ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot p
 _S = "analysis and export"
 TOO_MANY_SPECIES: Final = _code("too-many-species", "the counter abstraction has more species than "
                                 "--max-species", _S, EXIT_USAGE)
-STATE_LIMIT: Final = _code("state-limit", "the reachable chain has more states than the limit allows",
-                           _S, EXIT_USAGE)
 SOLVER_FAILED: Final = _code("solver-failed", "the linear solver of ggc analyze failed on the chain", _S)
 del _S
 

@@ -43,10 +43,11 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
     if args.prism or args.jani:
-        from ggc.emit.prism import export_jani, export_prism
+        from ggc.emit import jani, prism
+        from ggc.model.chain import build_chain
 
-        export = export_jani if args.jani else export_prism
-        write_output(args.output, export(rs, n, args.semantics, None, args.file))
+        chain = build_chain(rs, n, args.semantics)  # the rule set's own weights; no state limit
+        write_output(args.output, (jani if args.jani else prism).convert(chain, source=args.file))
         return EXIT_OK
     from ggc.emit import bngl, kappa
     from ggc.model.species import counter_abstraction

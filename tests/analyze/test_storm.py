@@ -11,7 +11,7 @@ import pytest
 
 from ggc.analyze import analyse, build_chain
 from ggc.analyze.solve import completion_curve
-from ggc.emit.prism import to_jani, to_prism
+from ggc.emit import jani, prism
 from tests.analyze.helpers import grammar, random_tree_rules, trimer
 
 stormpy = pytest.importorskip("stormpy")
@@ -31,7 +31,7 @@ def _write(tmp_path: Path, text: str, name: str = "m.prism") -> str:
 def test_hexapod_expected_time_and_states_agree_with_storm(tmp_path: Path, semantics: str) -> None:
     ch = build_chain(grammar("hexapod"), 23, semantics)
     ours = analyse(ch, frr=6)
-    st = storm_check(_write(tmp_path, to_prism(ch, 6)), TIME)
+    st = storm_check(_write(tmp_path, prism.convert(ch, frr=6)), TIME)
     assert st.states == ch.n_states
     assert st.value == pytest.approx(ours.expected, rel=1e-6)
     # the twin: a different FRR is told apart
@@ -44,7 +44,7 @@ def test_random_trees_agree_with_storm(tmp_path: Path, size: int, seed: int, ext
                                        semantics: str) -> None:
     ch = build_chain(random_tree_rules(size, seed), size + extra, semantics)
     ours = analyse(ch, frr=3)
-    st = storm_check(_write(tmp_path, to_prism(ch, 3)), TIME)
+    st = storm_check(_write(tmp_path, prism.convert(ch, frr=3)), TIME)
     assert st.states == ch.n_states
     assert st.value == pytest.approx(ours.expected, rel=1e-6)
 
@@ -52,7 +52,7 @@ def test_random_trees_agree_with_storm(tmp_path: Path, size: int, seed: int, ext
 def test_trimer_exact_fraction(tmp_path: Path) -> None:
     # Storm's exact mode gives a fraction; the ctmc closed form at m = 2 is 1/6 + 1/2 + 1/12
     ch = build_chain(trimer(2.0), 3, "ctmc")
-    st = storm_check(_write(tmp_path, to_prism(ch)), TIME, exact=True)
+    st = storm_check(_write(tmp_path, prism.convert(ch)), TIME, exact=True)
     assert Fraction(st.value).limit_denominator(1000) == Fraction(1, 6) + Fraction(1, 2) + Fraction(1, 12)
     assert analyse(ch).expected == pytest.approx(st.value, rel=1e-12)
 
@@ -61,7 +61,7 @@ def test_trimer_exact_fraction(tmp_path: Path) -> None:
 def test_time_bounded_completion_agrees_with_storm(tmp_path: Path, t: float) -> None:
     ch = build_chain(random_tree_rules(6, 2), 7, "ctmc")
     w = ch.weights(2)
-    path = _write(tmp_path, to_prism(ch, 2))
+    path = _write(tmp_path, prism.convert(ch, frr=2))
     st = storm_check(path, f'P=? [ F<={t} "complete" ]')
     _grid, probs = completion_curve(ch, w, t, 2)
     assert st.value > 1e-3
@@ -94,7 +94,7 @@ def _storm_jani(path: str) -> tuple[float, int]:
 def test_jani_export_agrees_with_storm(tmp_path: Path, semantics: str) -> None:
     # the JANI model's own property, expected time to completion, is ggc's expected time
     ch = build_chain(grammar("hexapod"), 24, semantics)
-    path = _write(tmp_path, to_jani(ch, 6), "m.jani")
+    path = _write(tmp_path, jani.convert(ch, frr=6), "m.jani")
     value, states = _storm_jani(path)
     assert states == ch.n_states
     assert value == pytest.approx(analyse(ch, frr=6).expected, rel=1e-6)
@@ -104,7 +104,7 @@ def test_jani_export_of_a_random_tree_and_its_cli(tmp_path: Path) -> None:
     from ggc.cli import main
 
     ch = build_chain(random_tree_rules(7, 3), 8, "ctmc")
-    value, states = _storm_jani(_write(tmp_path, to_jani(ch, 3), "t.jani"))
+    value, states = _storm_jani(_write(tmp_path, jani.convert(ch, frr=3), "t.jani"))
     assert states == ch.n_states and value == pytest.approx(analyse(ch, frr=3).expected, rel=1e-6)
     a, b = tmp_path / "a.jani", tmp_path / "b.jani"
     snake = str(Path(__file__).resolve().parents[2] / "grammars" / "snake5.gg")
