@@ -8,7 +8,7 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ggc import __version__
+from ggc.version import __version__
 
 __all__ = ["generator", "header", "header_lines", "comment"]
 

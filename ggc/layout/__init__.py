@@ -1,6 +1,6 @@
 """Grid layout of a target with z3: cells, orientations and facing docking ports.
 
-``problem_from_target`` (or, for a lowered .gg tree, ``problem_from_tree``) makes a
+``problem_from_target`` makes a
 :class:`LayoutProblem`, :func:`solve` returns a :class:`Layout` (or raises a located
 ``GgcError`` saying why there is none), :func:`validate` checks one independently;
 :mod:`ggc.emit.layout_json` and :mod:`ggc.emit.layout_svg` write it. The grid's geometry is
@@ -23,7 +23,6 @@ from ggc.layout.model import (
     Placement,
     layout_from_json,
     problem_from_target,
-    problem_from_tree,
 )
 from ggc.layout.validate import validate
 
@@ -39,7 +38,6 @@ __all__ = [
     "layout_from_json",
     "packing_witness",
     "problem_from_target",
-    "problem_from_tree",
     "solve",
     "validate",
 ]

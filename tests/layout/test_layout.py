@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ggc.cli import main
+from ggc.commands.main import main
 from ggc.emit import layout_json, layout_svg
 from ggc.layout import (
     Layout,
