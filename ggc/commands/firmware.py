@@ -38,8 +38,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Write the firmware files of ``args.file`` into the directory ``args.output``."""
-    from ggc.emit import layout_json
-    from ggc.emit.firmware import build_tables, firmware_files
+    from ggc.emit import firmware, layout_json
 
     settings = layout_settings(args)
     out = args.output
@@ -51,9 +50,9 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
                                   OUTPUT_UNWRITABLE, path=out))
     loaded = load_input(args, sources, None if args.no_layout else settings)
-    tables = build_tables(loaded.ruleset, loaded.layout, args.file)
+    tables = firmware.build_tables(loaded.ruleset, loaded.layout, args.file)
     os.makedirs(out, exist_ok=True)
-    files = firmware_files(tables)
+    files = firmware.convert(tables)
     if loaded.layout is not None:
         files["layout.json"] = layout_json.convert(loaded.layout)
     for name, text in files.items():

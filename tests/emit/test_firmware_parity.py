@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from ggc.emit.firmware import Event, build_tables, firmware_files, well_mixed_trajectory
+from ggc.emit import firmware
+from ggc.emit.firmware import Event, build_tables, well_mixed_trajectory
 from ggc.pipeline import compile_source, compile_text
 from ggc.randtree import random_tree, tree_to_gg
 from ggc.rules.ir import RuleSet
@@ -25,7 +26,7 @@ from ggc.sim.kernel.rng import next_double, seed_rng
 from ggc.sim.kernel.state import RC_BUFFER, KernelState
 from ggc.sim.model import build_model
 from tests.conftest import GRAMMARS
-from tests.firmware.cbuild import harness, write_tables, xoshiro_uniforms
+from tests.emit.cbuild import harness, write_tables, xoshiro_uniforms
 
 
 def run_harness(exe: Path, n: int, attempts: int, seed: int) -> tuple[list[Event], list[int], list[list[int]]]:
@@ -96,7 +97,7 @@ def check_against_sim(rs: RuleSet, n: int, attempts: int, seed: int, events: lis
 
 def differential(rs: RuleSet, n: int, attempts: int, seed: int, tmp: Path, python_prefix: int = 0) -> int:
     tables = build_tables(rs, None)
-    write_tables(tmp, firmware_files(tables))
+    write_tables(tmp, firmware.convert(tables))
     exe = harness(tmp)
     events, labels, adj = run_harness(exe, n, attempts, seed)
     # C ≡ the Python stepper over the same tables, from the same stream.
@@ -151,7 +152,7 @@ def test_differential_test_can_fail(tmp_path):
     """A runtime that picks the wrong rule must be caught: swap two weights in the C tables."""
     rs = compile_source(str(GRAMMARS / "snake5.gg")).ruleset
     tables = build_tables(rs, None)
-    files = firmware_files(tables)
+    files = firmware.convert(tables)
     src = files["ggc_rules.c"]
     # The free state's candidates: choose by the reversed cumulative order.
     files["ggc_rules.c"] = src.replace("if (x < acc) {", "if (x >= acc) {")
