@@ -55,7 +55,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Verify ``args.file`` and write the report (and the trace drawings); the report's status."""
-    from ggc.verify.report import dot_files, json_report, junit_report, text_report
+    from ggc.emit import verify_dot, verify_json, verify_junit, verify_text
 
     if args.trace_dot is not None and os.path.exists(args.trace_dot) and not os.path.isdir(args.trace_dot):
         raise UsageError(f"--trace-dot {args.trace_dot}: not a directory")
@@ -64,15 +64,15 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     rep = verify_input(source, args.target, args.frr, args.start, args.forward_only, args.modules,
                        args.max_states, args.strict, args.all_n, args.progress)
     if args.format == "json":
-        text = json_report(rep)
+        text = verify_json.convert(rep)
     elif args.format == "junit":
-        text = junit_report(rep)
+        text = verify_junit.convert(rep)
     else:
-        text = text_report(rep, args.timing)
+        text = verify_text.convert(rep, timing=args.timing)
     write_output(args.output, text)
     if args.trace_dot is not None:
         os.makedirs(args.trace_dot, exist_ok=True)
-        for name, data in dot_files(rep).items():
+        for name, data in verify_dot.convert(rep).items():
             write_output(os.path.join(args.trace_dot, name), data)
     if args.format != "text" and args.output == "-" and rep.exit_code == EXIT_UNDECIDED:
         sys.stderr.write("ggc verify: the state limit stopped exploration before a verdict; rerun with a "

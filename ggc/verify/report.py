@@ -1,4 +1,7 @@
-"""The three report formats of ``ggc verify`` (text, json, junit) and the --trace-dot files.
+"""What one ``ggc verify`` invocation found (:class:`Report`), its text, and the format and JSON
+Schema of its ``ggc-verify/1`` JSON. The writers of every format are in :mod:`ggc.emit`
+(``verify_text``, ``verify_json``, ``verify_junit``, ``verify_dot``); the text stays here because
+the pre-commit hook of this package prints it.
 
 Reports are deterministic: they hold no timings (``--timing`` adds them to the text report
 only), and everything is listed in a fixed order.
@@ -6,18 +9,16 @@ only), and everything is listed in a fixed order.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from typing import Any
-from xml.sax.saxutils import escape, quoteattr
 
 from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleSet
 from ggc.verify.alln import AllN
 from ggc.verify.properties import RunResult
-from ggc.verify.trace import render_state, state_dot, state_json
+from ggc.verify.trace import render_state
 
-__all__ = ["Report", "text_report", "json_report", "junit_report", "dot_files", "FORMAT", "JSON_SCHEMA"]
+__all__ = ["Report", "text_report", "FORMAT", "JSON_SCHEMA"]
 
 FORMAT = "ggc-verify/1"
 
@@ -47,10 +48,6 @@ class Report:
         return {"pass": 0, "fail": 1, "limit": 3}[self.verdict]
 
 
-def _status(r: RunResult) -> str:
-    return "fail" if r.failed else "limit" if r.undecided else "pass"
-
-
 def _header(rep: Report) -> str:
     rs = rep.ruleset
     nf = len(rs.forward_rules)
@@ -59,6 +56,7 @@ def _header(rep: Report) -> str:
 
 
 def text_report(rep: Report, timing: bool = False) -> str:
+    """The text report of ``rep``; with ``timing`` each N's line adds its seconds and states/s."""
     out = [_header(rep)]
     for r in rep.runs:
         head = (f"N = {r.modules}: {r.states:,} states, {r.transitions:,} transitions, "
@@ -97,98 +95,6 @@ def text_report(rep: Report, timing: bool = False) -> str:
     else:
         out.append("result: UNDECIDED (state limit)")
     return "\n".join(out) + "\n"
-
-
-def _run_json(rep: Report, r: RunResult) -> dict[str, Any]:
-    props = []
-    for f in r.findings:
-        d: dict[str, Any] = {"name": f.name, "verdict": f.verdict, "figure": f.figure,
-                             "details": list(f.details), "numbers": f.numbers, "trace": None}
-        if f.trace is not None:
-            d["trace"] = {"steps": [s.to_json() for s in f.trace.steps],
-                          "state": state_json(rep.types, f.trace.state)}
-        props.append(d)
-    return {"modules": r.modules, "status": _status(r), "states": r.states, "transitions": r.transitions,
-            "component_types": r.types, "truncated": r.truncated, "expanded": r.expanded,
-            "frontier": r.frontier, "properties": props}
-
-
-def json_report(rep: Report) -> str:
-    rs = rep.ruleset
-    doc = {
-        "format": FORMAT,
-        "input": rep.input,
-        "target": {"name": rs.target.name, "modules": rs.target.size},
-        "rules": len(rs.rules),
-        "frr": rs.frr,
-        "strict": rep.strict,
-        "max_states": rep.max_states,
-        "runs": [_run_json(rep, r) for r in rep.runs],
-        "all_n": rep.all_n.to_json() if rep.all_n is not None else None,
-        "verdict": rep.verdict,
-        "exit_code": rep.exit_code,
-    }
-    return json.dumps(doc, indent=2, sort_keys=False) + "\n"
-
-
-def junit_report(rep: Report) -> str:
-    name = rep.ruleset.target.name
-    suites = []
-    total = fails = errors = 0
-    for r in rep.runs:
-        cases = []
-        nf = ne = 0
-        for f in r.findings:
-            body = ""
-            text = "\n".join(f.details)
-            if f.trace is not None:
-                text += "\n" + "\n".join(s.text() for s in f.trace.steps)
-                text += "\n" + "\n".join(render_state(rep.types, f.trace.state))
-            if f.verdict == "fail":
-                nf += 1
-                body = f"<failure message={quoteattr(f.figure)}>{escape(text.strip())}</failure>"
-            elif f.verdict == "unknown":
-                ne += 1
-                body = f"<error message={quoteattr(f.figure)}/>"
-            elif f.verdict == "warn":
-                body = f"<system-out>{escape(f.figure + chr(10) + text.strip())}</system-out>"
-            cases.append(f'    <testcase classname="ggc.verify.{escape(name)}.N{r.modules}" '
-                         f'name="{f.name}">{body}</testcase>')
-        total += len(r.findings)
-        fails += nf
-        errors += ne
-        suites.append(f'  <testsuite name="{escape(name)} N={r.modules}" tests="{len(r.findings)}" '
-                      f'failures="{nf}" errors="{ne}">\n' + "\n".join(cases) + "\n  </testsuite>")
-    if rep.all_n is not None:
-        cases = []
-        nf = 0
-        for claim in rep.all_n.claims:
-            body = ""
-            if claim.verdict == "fail":
-                nf += 1
-                body = f"<failure message={quoteattr(claim.text)}/>"
-            elif claim.verdict == "unproved":
-                body = f"<skipped message={quoteattr(claim.text)}/>"
-            cases.append(f'    <testcase classname="ggc.verify.{escape(name)}.all_n" '
-                         f'name="{claim.name}">{body}</testcase>')
-        total += len(cases)
-        fails += nf
-        suites.append(f'  <testsuite name="{escape(name)} all N" tests="{len(cases)}" failures="{nf}" '
-                      f'errors="0">\n' + "\n".join(cases) + "\n  </testsuite>")
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<testsuites name="ggc verify" tests="{total}" '
-            f'failures="{fails}" errors="{errors}">\n' + "\n".join(suites) + "\n</testsuites>\n")
-
-
-def dot_files(rep: Report) -> dict[str, str]:
-    """``--trace-dot``: one Graphviz file per offending state, named ``N<modules>-<property>.dot``."""
-    out: dict[str, str] = {}
-    for r in rep.runs:
-        for f in r.findings:
-            if f.trace is None or f.verdict not in ("fail", "warn"):
-                continue
-            title = f"{rep.ruleset.target.name}, N = {r.modules}: {f.name} {f.verdict.upper()}: {f.figure}"
-            out[f"N{r.modules}-{f.name}.dot"] = state_dot(rep.types, f.trace.state, title, f.trace.steps)
-    return out
 
 
 _STEP = {
