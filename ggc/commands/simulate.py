@@ -61,9 +61,11 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the trials; write the results, the animation and the plot asked for; a summary."""
+    from ggc.emit import sim_results
     from ggc.sim.engine import ASAParams, SimParams, get_engine
+    from ggc.sim.metrics import summarize
     from ggc.sim.plots import plot_run
-    from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
+    from ggc.sim.results import ProgressBar, RunSpec, run_trials
 
     check_engine(args.engine)
     asa = None
@@ -83,9 +85,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
 
         check_animation_path(args.animate)
     results = run_trials(spec, args.jobs, ProgressBar("simulate"))
-    doc = results_document(spec, results, args.file, with_series=not args.no_series)
     if args.out is not None:
-        write_output(args.out, dump_results(doc))
+        write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series))
     if args.animate:
         from ggc.sim.kinematic.animation import write_animation
 
@@ -98,8 +99,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
             f", ASA MSI {asa.msi:g} MPP {asa.mpp:g}" if asa else "")
         plot_run(args.plot, results, rs.target.size, unit, title)
     if not args.quiet:
-        s = doc["summary"]
-        mean = "-" if s["mean"] is None else f"{s['mean']:.6g}"
-        sys.stderr.write(f"ggc: {s['completed']}/{s['trials']} trials completed; mean time {mean} "
+        s = summarize(results)
+        mean = "-" if s.mean is None else f"{s.mean:.6g}"
+        sys.stderr.write(f"ggc: {s.completed}/{s.trials} trials completed; mean time {mean} "
                          f"{get_engine(args.engine).time_unit}\n")
     return EXIT_OK
