@@ -10,6 +10,7 @@ from __future__ import annotations
 import graphviz
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import GRAPHVIZ_MISSING
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 
 __all__ = ["convert", "FORMATS"]
@@ -151,7 +152,7 @@ def convert(rs: RuleSet, *, what: str = "all", fmt: str = "dot") -> bytes:
     except graphviz.ExecutableNotFound:
         raise GgcError(Diagnostic(
             f"drawing .{fmt} needs Graphviz's 'dot' program, which is not installed",
-            "graphviz-missing",
+            GRAPHVIZ_MISSING,
             hint="install Graphviz (Debian/Ubuntu: apt-get install graphviz; macOS: brew install "
                  "graphviz; conda: conda install graphviz), or write .dot and render it elsewhere")
         ) from None

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.errorcodes import BAD_LAYOUT_FILE, BAD_ORIENTATION, UNKNOWN_MODULE, UNKNOWN_PORT
 from ggc.ports import PORTS
 from ggc.rules.ir import Target
 
@@ -23,7 +24,6 @@ __all__ = [
     "FORMAT",
     "DEFAULT_TIMEOUT",
     "DEFAULT_OPTIMISE_TIME",
-    "PORTS",
     "Annotation",
     "LayoutProblem",
     "Placement",
@@ -103,10 +103,10 @@ def _orientations(names: Sequence[str], orient: dict[str, str] | None) -> list[A
     for mod, value in sorted((orient or {}).items()):
         if mod not in index:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: the target has no module '{mod}'",
-                                      "unknown-module"), exit_code=2)
+                                      UNKNOWN_MODULE))
         if value not in PORTS:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: an orientation is one of "
-                                      + " ".join(PORTS), "bad-orientation"), exit_code=2)
+                                      + " ".join(PORTS), BAD_ORIENTATION))
         out.append(Annotation(index[mod], value))
     return out
 
@@ -130,11 +130,11 @@ def problem_from_target(target: Target, rotations: bool = False,
             if port is not None:
                 if port not in PORTS:
                     raise GgcError(Diagnostic(f"unknown port '{port}' in the target's edge_ports",
-                                              "unknown-port", path=source))
+                                              UNKNOWN_PORT, path=source))
                 notes.append(Annotation(edges[k][end], port, k, end, span))
     if orient and not rotations:
         raise GgcError(Diagnostic("--orient needs --rotate: without it every module faces N",
-                                  "bad-orientation"), exit_code=2)
+                                  BAD_ORIENTATION))
     notes.extend(_orientations(target.nodes, orient))
     if source is None and target.span is not None:
         source = target.span.file
@@ -154,7 +154,9 @@ class Placement:
 class Layout:
     """A solution: ``modules[i]`` places ``problem.names[i]``; ``ports[k]`` are the ports of
     edge k's two ends (own-frame names). ``optimal`` says the bounding box is proved the
-    smallest semi-perimeter (False: the search stopped at its time budget)."""
+    smallest semi-perimeter (False: the search stopped at its time budget). ``chosen_by`` names
+    the solver whose choice among equally good layouts this one is (``"z3 4.12.0"``), None when
+    ggc alone chose it: the canonical tie-break or the depth-first search."""
 
     target: str
     modules: tuple[Placement, ...]
@@ -163,6 +165,7 @@ class Layout:
     rotations: bool
     optimal: bool
     source: str | None = None
+    chosen_by: str | None = None
 
     @property
     def width(self) -> int:
@@ -194,4 +197,4 @@ def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
         return Layout(str(d["target"]), mods, edges, ports, d["orientations"] == "free",
                       bool(d["optimal"]), d.get("source"))
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise GgcError(Diagnostic(f"cannot read layout: {exc}", "bad-layout-file", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read layout: {exc}", BAD_LAYOUT_FILE, path=path)) from None

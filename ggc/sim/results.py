@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
 from ggc.sim.metrics import TrialResult, summarize
@@ -57,6 +58,20 @@ class Trial:
     seed: int
 
 
+#: The engines that run on the C kernel of :mod:`ggc.sim.kernel`.
+_KERNEL_ENGINES = ("thesis", "ssa")
+
+
+def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
+    """Load (or build) the C kernel in this process before worker processes start, when a trial
+    needs it: forked workers inherit it, and a bad ``CC`` or the fallback to the Python kernel
+    is reported once, not once per worker."""
+    if any(t.engine in _KERNEL_ENGINES and not t.params.python_kernel for t in trials):
+        from ggc.sim.kernel import load
+
+        load()
+
+
 def run_trial(trial: Trial) -> TrialResult:
     """The result of ``trial``, a pure function of it. (A module-level function, so that worker
     processes and Dask can unpickle it.)"""
@@ -78,6 +93,7 @@ def run_trials(spec: RunSpec, jobs: int = 1,
         return out
     import multiprocessing
 
+    load_kernel_before_workers(work)
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
@@ -151,9 +167,9 @@ def load_results(path: str) -> dict[str, Any]:
         with open(path, encoding="utf-8") as fh:
             doc = json.load(fh)
     except FileNotFoundError:
-        raise GgcError(Diagnostic(f"cannot read '{path}': no such file", "file-not-found", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read '{path}': no such file", FILE_NOT_FOUND, path=path)) from None
     except (OSError, json.JSONDecodeError) as exc:
-        raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", "bad-json", path=path)) from None
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", BAD_JSON, path=path)) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", "bad-format", path=path))
+        raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", BAD_FORMAT, path=path))
     return doc

@@ -17,6 +17,7 @@ from ggc.layout import problem_from_target, solve
 from ggc.pipeline import compile_source, compile_text
 from ggc.ports import PORTS
 from ggc.randtree import random_tree, tree_to_gg
+from ggc.sim.model import build_model
 from tests.conftest import GOLDEN, GRAMMARS, ROOT, check_golden
 from tests.emit.cbuild import compile_c, write_tables
 
@@ -53,8 +54,6 @@ def test_entries_follow_the_scheduler_order(hexapod):
 
 
 def test_entries_are_the_sim_model_candidates(hexapod):
-    from ggc.sim.model import build_model
-
     rs, _, t = hexapod
     m = build_model(rs)
     assert tuple(m.labels) == t.labels

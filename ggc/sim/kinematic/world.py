@@ -28,7 +28,7 @@ One :meth:`World.step`:
    for that port on contact (or waits in contact until it has one);
 5. communication and destroy rules fire on structure edges at ``rule_rate`` x weight; a
    destroy frees a module, which slides out of its port and drives off;
-6. ASA broadcasts at MSI, 2 MSI, ... (ggc.sim.engine's decision logic, SEMANTICS.md §5).
+6. ASA broadcasts at MSI, 2 MSI, ... (ggc.sim.engine's decision logic, docs/semantics.md §5).
 
 ``rng`` is the only source of randomness, and the parts draw from it in this order.
 """
@@ -43,7 +43,7 @@ from ggc.layout.grid import direction_between as port_between
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.asa import SeedBroadcasts
-from ggc.sim.kinematic.assembly import Assembly, Structure, compile_rule_tables
+from ggc.sim.kinematic.assembly import Assembly, Structure, docking_tables
 from ggc.sim.kinematic.collision import overlapping_pairs, place_modules, reject_overlapping_moves
 from ggc.sim.kinematic.docking import Docking
 from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking
@@ -79,7 +79,7 @@ class World:
         #: Grid cell of each target node (indexed as ``rs.target.nodes``).
         self.node_cell: F64 = np.array(embedding.cells, dtype=np.float64).reshape(-1, 2)
         model = build_model(rs)
-        self.tables = compile_rule_tables(rs, embedding)
+        self.tables = docking_tables(rs, embedding)
         self.modules = Modules(n, self.rng.uniform(-math.pi, math.pi, n), self.tables.free)
         self.assembly = Assembly(self.modules, params, self.rng, self.tables, model, self.node_cell)
         self.docking = Docking(self.modules, params, self.rng, self.side, self.tables, self.node_cell,
