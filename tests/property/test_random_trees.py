@@ -11,11 +11,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ggc.dsl.parser import parse_text
+from ggc.emit import rules_json
 from ggc.pipeline import compile_text
 from ggc.randtree import tree_to_gg
 from ggc.rules.check import check_rsgp
 from ggc.rules.ir import Rule, RuleKind, RuleSet
-from ggc.rules.serial import from_json, to_json
+from ggc.rules.serial import from_json
 from ggc.testing import WrittenTree, target_trees
 from tests.conftest import ROOT
 
@@ -69,7 +70,7 @@ def test_rsgp_promises_on_random_trees(tree: WrittenTree) -> None:
     text, edges = tree.text, tree.edges
     assert parse_text(text, "random.gg") == parse_text(text, "random.gg", simple_chains=False)
     rs = compile_text(text, "random.gg").ruleset
-    doc = json.loads(to_json(rs, "random.gg"))
+    doc = json.loads(rules_json.convert(rs, source="random.gg"))
     jsonschema.validate(doc, SCHEMA)
     assert from_json(json.dumps(doc), "r.json").rules == rs.rules
     n = rs.target.size
