@@ -7,13 +7,13 @@
 #       hooks:
 #         - id: ggc-verify
 #
-# Each changed .gg or rules.json file is verified on its own (python -m ggc.verify.hook, which
+# Each changed .gg or rules.json file is verified on its own (python -m ggc.commands.hook, which
 # prints ggc verify's text report); a failing property, an input error or an undecided run
 # (state limit) blocks the commit.
 - id: ggc-verify
   name: ggc verify
   description: prove that each grammar's rule set assembles its target (exhaustive model checking)
-  entry: python -m ggc.verify.hook
+  entry: python -m ggc.commands.hook
   language: python
   files: '(\.gg|rules\.json)$'
   require_serial: false

@@ -1,7 +1,6 @@
-"""What one ``ggc verify`` invocation found (:class:`Report`), its text, and the format and JSON
+"""What one ``ggc verify`` invocation found (:class:`Report`), and the format and JSON
 Schema of its ``ggc-verify/1`` JSON. The writers of every format are in :mod:`ggc.emit`
-(``verify_text``, ``verify_json``, ``verify_junit``, ``verify_dot``); the text stays here because
-the pre-commit hook of this package prints it.
+(``verify_text``, ``verify_json``, ``verify_junit``, ``verify_dot``).
 
 Reports are deterministic: they hold no timings (``--timing`` adds them to the text report
 only), and everything is listed in a fixed order.
@@ -16,9 +15,8 @@ from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleSet
 from ggc.verify.alln import AllN
 from ggc.verify.properties import RunResult
-from ggc.verify.trace import render_state
 
-__all__ = ["Report", "text_report", "FORMAT", "JSON_SCHEMA"]
+__all__ = ["Report", "FORMAT", "JSON_SCHEMA"]
 
 FORMAT = "ggc-verify/1"
 
@@ -46,55 +44,6 @@ class Report:
     @property
     def exit_code(self) -> int:
         return {"pass": 0, "fail": 1, "limit": 3}[self.verdict]
-
-
-def _header(rep: Report) -> str:
-    rs = rep.ruleset
-    nf = len(rs.forward_rules)
-    return (f"ggc verify {rep.input}: target {rs.target.name} ({rs.target.size} modules), "
-            f"{len(rs.rules)} rules ({nf} forward, {len(rs.rules) - nf} reversals), frr {rs.frr}")
-
-
-def text_report(rep: Report, timing: bool = False) -> str:
-    """The text report of ``rep``; with ``timing`` each N's line adds its seconds and states/s."""
-    out = [_header(rep)]
-    for r in rep.runs:
-        head = (f"N = {r.modules}: {r.states:,} states, {r.transitions:,} transitions, "
-                f"{r.types} component types")
-        if r.truncated:
-            head += f" (stopped by the state limit: {r.expanded:,} expanded, {r.frontier:,} in the frontier)"
-        if timing:
-            rate = r.states / r.seconds if r.seconds > 0 else 0.0
-            head += f"; {r.seconds:.3f} s, {rate:,.0f} states/s"
-        out.append(head)
-        for f in r.findings:
-            out.append(f"  {f.verdict.upper():<7} {f.name:<20} {f.figure}")
-            for d in f.details:
-                out.append(f"            {d}")
-            if f.trace is not None and f.verdict in ("fail", "warn"):
-                steps = f.trace.steps
-                out.append(f"            shortest trace from all-free ({len(steps)} step{'s' * (len(steps) != 1)}):")
-                for k, st in enumerate(steps, 1):
-                    out.append(f"              {k:>3}. {st.text()}")
-                out.append("            offending state:")
-                for line in render_state(rep.types, f.trace.state):
-                    out.append(f"              {line}")
-        if r.truncated:
-            undecided = [f.name for f in r.findings if f.verdict == "unknown"]
-            out.append(f"  state limit {rep.max_states:,} reached at depth {r.depth}: not decided: "
-                       f"{', '.join(undecided)}. Rerun with a larger --max-states (or fewer --modules) "
-                       f"to decide them.")
-    if rep.all_n is not None:
-        out.extend(rep.all_n.text_lines())
-    verdict = rep.verdict
-    ns = ", ".join(str(r.modules) for r in rep.runs)
-    if verdict == "pass":
-        out.append(f"result: PASS (every property holds for N = {ns})")
-    elif verdict == "fail":
-        out.append("result: FAIL")
-    else:
-        out.append("result: UNDECIDED (state limit)")
-    return "\n".join(out) + "\n"
 
 
 _STEP = {

@@ -1,5 +1,5 @@
 """Verifying as ``ggc verify`` does, for the command line (:mod:`ggc.commands.verify`), the
-pre-commit hook (:mod:`ggc.verify.hook`) and Python callers: :func:`verify_input` loads a .gg or
+pre-commit hook (:mod:`ggc.commands.hook`) and Python callers: :func:`verify_input` loads a .gg or
 rules.json and verifies it; :func:`run` verifies a rule set, every property for a range of
 module counts, as one :class:`~ggc.verify.report.Report`; :func:`check_verifiable` says which
 rule sets the explorer can take.

@@ -20,8 +20,8 @@ def test_the_documented_schema_is_the_one_in_the_code() -> None:
 
 def test_the_pre_commit_hook_points_at_a_real_module() -> None:
     hooks = (DOC.parents[1] / ".pre-commit-hooks.yaml").read_text(encoding="utf-8")
-    assert "entry: python -m ggc.verify.hook" in hooks
-    from ggc.verify import hook
+    assert "entry: python -m ggc.commands.hook" in hooks
+    from ggc.commands import hook
 
     assert hook.main([str(DOC.parents[1] / "grammars" / "snake5.gg")]) == 0
     assert hook.main([str(DOC.parents[1] / "grammars" / "snake5.gg"), "--forward-only"]) == 1

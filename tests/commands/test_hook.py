@@ -1,4 +1,4 @@
-"""The pre-commit hook (ggc.verify.hook): one ggc verify per file, the worst status wins, and
+"""The pre-commit hook (ggc.commands.hook): one ggc verify per file, the worst status wins, and
 each report is the one ggc verify prints."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from ggc.commands import hook
 from ggc.commands.main import main as ggc
-from ggc.verify import hook
 from tests.conftest import GRAMMARS
 
 SNAKE = str(GRAMMARS / "snake5.gg")

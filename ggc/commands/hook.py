@@ -1,4 +1,4 @@
-"""The pre-commit hook: ``python -m ggc.verify.hook [OPTIONS] FILE…`` verifies each file in
+"""The pre-commit hook: ``python -m ggc.commands.hook [OPTIONS] FILE…`` verifies each file in
 turn and prints its text report, as ``ggc verify FILE [OPTIONS]`` does.
 
 pre-commit passes every changed .gg and rules.json file; the options (the hook's ``args`` in
@@ -26,7 +26,7 @@ _RANK = {EXIT_OK: 0, EXIT_UNDECIDED: 1, EXIT_FAIL: 2, EXIT_USAGE: 3}
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m ggc.verify.hook",
+    p = argparse.ArgumentParser(prog="python -m ggc.commands.hook",
                                 description="Verify each .gg or rules.json file as ggc verify does.")
     p.add_argument("files", nargs="*", metavar="FILE", help="the .gg and rules.json files to verify")
     p.add_argument("--modules", type=parse_modules, metavar="N|A..B",
@@ -51,9 +51,9 @@ def _verify(path: str, args: argparse.Namespace) -> int:
     except GgcError as exc:
         sys.stderr.write(render_error(exc, sources) + "\n")
         return exc.exit_code
-    from ggc.verify.report import text_report
+    from ggc.emit import verify_text
 
-    write_output("-", text_report(report))
+    write_output("-", verify_text.convert(report))
     return report.exit_code
 
 
