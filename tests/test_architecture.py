@@ -30,8 +30,9 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "ggc.verify": ("ggc.model", "ggc.rules", "ggc.pipeline"),
     "ggc.analyze": ("ggc.model", "ggc.rules"),
     "ggc.layout": ("ggc.rules",),
-    "ggc.sim": ("ggc.model", "ggc.rules", "ggc.layout", "ggc.pipeline"),
+    "ggc.sim": ("ggc.model", "ggc.rules", "ggc.layout"),
     "ggc.emit": ("ggc.model", "ggc.rules", "ggc.layout", "ggc.verify", "ggc.analyze", "ggc.sim"),
+    "ggc.experiments": ("ggc.pipeline", "ggc.rules", "ggc.sim", "ggc.emit"),
 }
 
 

@@ -13,7 +13,7 @@ from ggc.errorcodes import EXIT_OK
 
 __all__ = ["register", "run", "EXPERIMENT_NAMES"]
 
-#: The experiments of ggc.sim.experiments' table, named here so that
+#: The experiments of ggc.experiments.thesis' table, named here so that
 #: building the parser imports no simulator (a test keeps the two in step): every ggc command builds
 #: this parser, and most of them never simulate.
 EXPERIMENT_NAMES = ("fig5.2", "fig5.3", "fig5.4", "fig5.5", "fig5.5-ssa", "fig5.6", "fig5.7",
@@ -38,7 +38,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the experiment(s) named; each prints its comparison with the thesis on stdout."""
-    from ggc.sim.experiments import EXPERIMENTS, ExperimentOptions, hexapod
+    from ggc.experiments.thesis import EXPERIMENTS, ExperimentOptions, hexapod
 
     if args.name != "all" and args.name not in EXPERIMENTS:
         raise UsageError(f"no experiment '{args.name}'; choose one of {', '.join(EXPERIMENTS)}, or all")

@@ -1,6 +1,6 @@
 """The thesis's Player/Stage experiments (section 5.1.2.2, Figs. 5.8-5.10) with the kinematic
 engine, and the hexapod runs Player/Stage could not do, one function per figure.
-``ggc.sim.experiments.EXPERIMENTS`` lists them with their claims, so ``ggc experiment NAME``
+``ggc.experiments.thesis.EXPERIMENTS`` lists them with their claims, so ``ggc experiment NAME``
 runs them.
 
 The scenario: the 5-module snake, 8 robots, ASA with MSI 60 s vs 180 s (Psplit varied), under
@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ggc.diagnostics import Diagnostic, GgcError
+from ggc.emit import sim_results
 from ggc.errorcodes import FILE_NOT_FOUND
 from ggc.output import write_output
 from ggc.plotting import pyplot, save_figure
@@ -25,11 +26,11 @@ from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
 from ggc.sim.metrics import summarize
 from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_sweep
-from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
+from ggc.sim.results import ProgressBar, RunSpec, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
 
-if TYPE_CHECKING:  # ggc.sim.experiments imports this module to list its experiments
-    from ggc.sim.experiments import ExperimentOptions
+if TYPE_CHECKING:  # ggc.experiments.thesis imports this module to list its experiments
+    from ggc.experiments.thesis import ExperimentOptions
 
 __all__ = ["snake5", "fig58", "fig59", "fig510", "hexapod23", "hexapod115"]
 
@@ -44,7 +45,7 @@ PS_MAX_TIME = 3600.0
 def _grammar(name: str) -> RuleSet:
     from ggc.pipeline import compile_source
 
-    here = Path(__file__).resolve().parents[3] / "grammars" / f"{name}.gg"
+    here = Path(__file__).resolve().parents[2] / "grammars" / f"{name}.gg"
     if not here.exists():
         raise GgcError(Diagnostic(f"the experiments need {here}, which is not there", FILE_NOT_FOUND,
                                   path=str(here), hint="run ggc experiment from a ggc source checkout"))
@@ -91,7 +92,7 @@ def fig59(_: RuleSet, o: ExperimentOptions) -> str:
                                                             asa=ASAParams(msi=msi), sample_cap=1024),
                        o.seed, o.trials or 8)
         res = run_trials(spec, o.jobs)
-        write_output(_path(o, f"ps5.9-msi{msi:g}.json"), dump_results(results_document(spec, res, "snake5")))
+        write_output(_path(o, f"ps5.9-msi{msi:g}.json"), sim_results.convert(spec, res, source="snake5"))
         for i, r in enumerate(res):
             ax.plot(r.series.time, r.series.seeds, drawstyle="steps-post", lw=1.2 if i == 0 else 0.6,
                     color="C1" if i == 0 else "0.5", alpha=1.0 if i == 0 else 0.4)
@@ -139,7 +140,7 @@ def _hexapod(o: ExperimentOptions, name: str, n: int, default_trials: int) -> st
     spec = RunSpec(rs, "kinematic", n, SimParams(max_time=o.max_time or 7200.0, asa=ASAParams(msi=60.0)),
                    o.seed, o.trials or default_trials)
     res = run_trials(spec, o.jobs, ProgressBar(name, None if o.progress else False))
-    write_output(_path(o, f"{name}.json"), dump_results(results_document(spec, res, "hexapod")))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod"))
     s = summarize(res)
     mean = "-" if s.mean is None else f"{s.mean:.0f}"
     fails = sum(getattr(r, "failed_dockings", 0) for r in res)

@@ -1,6 +1,6 @@
 """The thesis's Matlab experiments (Chapter 5, Figs. 5.2-5.7) on the 23-module hexapod, one
 function per figure, and :data:`EXPERIMENTS`, the table of every experiment ``ggc experiment``
-runs (these and the kinematic engine's, :mod:`ggc.sim.kinematic.experiments`). Each writes
+runs (these and the kinematic engine's, :mod:`ggc.experiments.kinematic`). Each writes
 ``figN.png`` and its data (``.json`` ggc-sim/1 for runs, ``.csv`` tidy rows for sweeps) into an
 output folder, and returns a one-paragraph summary.
 
@@ -15,15 +15,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ggc.emit import sim_results
 from ggc.errorcodes import FILE_NOT_FOUND
+from ggc.experiments import kinematic
 from ggc.output import write_output
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
-from ggc.sim.kinematic import experiments as kinematic
 from ggc.sim.metrics import summarize
 from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_histogram, plot_progress, plot_seeds, plot_sweep
-from ggc.sim.results import ProgressBar, RunSpec, dump_results, results_document, run_trials
+from ggc.sim.results import ProgressBar, RunSpec, run_trials
 from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
 
 __all__ = ["EXPERIMENTS", "Experiment", "ExperimentOptions", "hexapod"]
@@ -68,7 +69,7 @@ def _sample_run(rs: RuleSet, o: ExperimentOptions, name: str, asa: ASAParams | N
     spec = RunSpec(rs.reweighed(6), "thesis", N_HEXAPOD, SimParams(max_time=o.max_time, asa=asa, sample_cap=1024),
                    o.seed, o.trials or 1)
     res = run_trials(spec, o.jobs)
-    write_output(_path(o, f"{name}.json"), dump_results(results_document(spec, res, "hexapod")))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod"))
     if asa is None:
         plot_progress(_path(o, f"{name}.png"), res[:1], N_HEXAPOD, "frames",
                       "Fig. 5.2: hexapod (23 modules), FRR 6, sample run")
@@ -131,7 +132,7 @@ def _histogram(rs: RuleSet, o: ExperimentOptions, name: str, msi: float) -> str:
                    SimParams(max_time=o.max_time, asa=ASAParams(msi=msi, mpp=1.0), sample_cap=8),
                    o.seed, o.trials or 100)
     res = run_trials(spec, o.jobs, ProgressBar(name, None if o.progress else False))
-    write_output(_path(o, f"{name}.json"), dump_results(results_document(spec, res, "hexapod", with_series=False)))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod", series=False))
     plot_histogram(_path(o, f"{name}.png"), res, "frames",
                    f"Fig. {name[3:]}: ASA, MSI {msi:g}, MPP 1, FRR 6", bins=25)
     s = summarize(res)

@@ -1,5 +1,6 @@
 """Simulation of rule sets: the thesis's scheduler, a CTMC (Gillespie) engine, ASA broadcast,
-metrics, results (``ggc-sim/1``), plots, sweeps and the thesis's experiments.
+metrics, results (``ggc-sim/1``: read here, written by :mod:`ggc.emit.sim_results`), plots,
+sweeps.
 
 The names below are loaded on first use, so that commands which do not simulate (every ``ggc``
 command builds the whole argument parser) do not pay for numpy and the kernels.

@@ -1,4 +1,5 @@
-"""Running K trials (in parallel when asked) and the results file, format ``ggc-sim/1``.
+"""Running K trials (in parallel when asked), and reading the results file, format ``ggc-sim/1``
+(its writer is :mod:`ggc.emit.sim_results`).
 
 Trial ``i`` of a run with ``--seed S`` has seed ``S + i``, so ``--seed S+i --trials 1``
 re-runs it alone and gives the same result. The file holds no timestamps or host names:
@@ -18,12 +19,10 @@ from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
-from ggc.sim.metrics import TrialResult, summarize
+from ggc.sim.metrics import TrialResult
 from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
-from ggc.version import __version__
 
-__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "results_document", "dump_results",
-           "load_results", "ProgressBar"]
+__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "load_results", "ProgressBar"]
 
 FORMAT = "ggc-sim/1"
 
@@ -119,46 +118,6 @@ class ProgressBar:
         if done >= total:
             sys.stderr.write("\n")
         sys.stderr.flush()
-
-
-def _number(x: float) -> float | int:
-    return int(x) if float(x).is_integer() and abs(x) < 2**53 else x
-
-
-def results_document(spec: RunSpec, results: Sequence[TrialResult], source: str | None = None,
-                     with_series: bool = True) -> dict[str, Any]:
-    engine = get_engine(spec.engine)
-    asa = spec.params.asa
-    params: dict[str, Any] = {
-        "engine": spec.engine, "time_unit": engine.time_unit, "modules": spec.n_modules,
-        "frr": _number(float(spec.ruleset.frr)), "trials": spec.trials, "seed": spec.seed,
-        "max_time": None if spec.max_time is None else _number(spec.max_time),
-        "asa": None if asa is None else {"msi": _number(asa.msi), "mpp": _number(asa.mpp),
-                                         "psplit": _number(asa.psplit)},
-    }
-    doc: dict[str, Any] = {"format": FORMAT, "generator": f"ggc {__version__}"}
-    if source is not None:
-        doc["source"] = source
-    doc["target"] = {"name": spec.ruleset.target.name, "size": spec.ruleset.target.size}
-    doc["rules"] = len(spec.ruleset.rules)
-    doc["parameters"] = params
-    doc["summary"] = summarize(results).to_json()
-    doc["trials"] = [r.to_json(with_series) for r in results]
-    return doc
-
-
-def dump_results(doc: dict[str, Any]) -> str:
-    """Deterministic text: fixed key order, one trial per line."""
-    head = {k: v for k, v in doc.items() if k != "trials"}
-    enc = json.JSONEncoder(ensure_ascii=False, separators=(", ", ": "), allow_nan=False).encode
-    lines = ["{"]
-    for k, v in head.items():
-        lines.append(f"  {enc(k)}: {enc(v)},")
-    lines.append('  "trials": [')
-    lines.append(",\n".join("    " + enc(t) for t in doc["trials"]))
-    lines.append("  ]")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
 
 
 def load_results(path: str) -> dict[str, Any]:

@@ -34,6 +34,6 @@ def test_experiment_sweep_quick(tmp_path: Path) -> None:
 
 def test_experiment_names_match_the_registry() -> None:
     from ggc.commands.experiment import EXPERIMENT_NAMES
-    from ggc.sim.experiments import EXPERIMENTS
+    from ggc.experiments.thesis import EXPERIMENTS
 
     assert tuple(EXPERIMENTS) == EXPERIMENT_NAMES

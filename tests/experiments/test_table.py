@@ -14,9 +14,9 @@ def test_the_table_lists_every_experiment_and_importing_one_registers_nothing() 
     # unimported (they used to add themselves to it on import).
     code = (
         "import sys\n"
-        "import ggc.sim.kinematic.experiments\n"
-        "assert 'ggc.sim.experiments' not in sys.modules\n"
-        "from ggc.sim.experiments import EXPERIMENTS\n"
+        "import ggc.experiments.kinematic\n"
+        "assert 'ggc.experiments.thesis' not in sys.modules\n"
+        "from ggc.experiments.thesis import EXPERIMENTS\n"
         "assert all(e.claim and callable(e.run) for e in EXPERIMENTS.values())\n"
         "print(' '.join(EXPERIMENTS))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -8,10 +8,11 @@ import json
 import numpy as np
 import pytest
 
+from ggc.emit import sim_results
 from ggc.sim.engine import ASAParams, SimParams, get_engine
 from ggc.sim.kinematic import KinematicParams, World, run_world
 from ggc.sim.kinematic.state import DOCKED, LEAVE
-from ggc.sim.results import RunSpec, dump_results, results_document
+from ggc.sim.results import RunSpec
 from tests.sim.helpers import grammar
 
 #: Detaching made frequent, so that short runs exercise reversals as well as docking.
@@ -73,7 +74,7 @@ def test_invariant_checker_can_fail() -> None:
 def _doc(name: str, n: int, seed: int, max_time: float, asa: ASAParams | None = None) -> str:
     spec = RunSpec(grammar(name), "kinematic", n, SimParams(max_time=max_time, asa=asa), seed, 1)
     res = [get_engine("kinematic").run(spec.ruleset, n, spec.params, seed)]
-    return dump_results(results_document(spec, res, name))
+    return sim_results.convert(spec, res, source=name)
 
 
 def test_same_seed_same_results_file() -> None:
