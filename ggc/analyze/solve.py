@@ -50,6 +50,9 @@ MAX_CURVE_WORK = 15_000_000_000
 HOPELESS = 1000
 #: L1 change of the normalised transient vector below which it counts as quasi-stationary.
 QSD_TOLERANCE = 1e-10
+#: A quasi-stationary decay rate this close to 1 is no decay: the mass left is stuck (a rule
+#: set that can reach a state with no way out), and the curve has settled.
+RHO_STUCK = 1e-9
 #: Beyond this many steps a CTMC curve is integrated with an implicit (stiff) method instead.
 UNIFORMISATION_BUDGET = 200_000
 #: Relative and absolute tolerances of that integration.
@@ -360,7 +363,7 @@ def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
         t1 = time.perf_counter()
         h = horizon if horizon is not None else (mean + 5.0 * std if math.isfinite(mean) else None)
         try:
-            grid, probs = completion_curve(chain, w, h, curve_points, sysm)
+            grid, probs = completion_curve(chain, w, h, curve_points, sysm, never=1.0 - prob)
         except CurveTooLong as exc:
             skipped = str(exc)
         else:
@@ -387,9 +390,11 @@ def _completion_probability(chain: Chain, sysm: _System) -> float:
 
 
 def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
-                     sysm: _System | None = None) -> tuple[F64, F64]:
+                     sysm: _System | None = None, never: float = 0.0) -> tuple[F64, F64]:
     """P(first completion by time t) at ``points`` evenly spaced t in [0, horizon] (frames for
-    ``thesis``, time units for ``ctmc``), by uniformisation.
+    ``thesis``, time units for ``ctmc``), by uniformisation. ``never`` is the probability of
+    never completing (a rule set that can get stuck): without a ``horizon`` the curve runs until
+    it is within 0.1% of its limit, ``1 - never``.
 
     Raises
     ------
@@ -453,15 +458,24 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
         return False
 
     if horizon is None:
-        # until 99.9% complete; the horizon is then where that happens
-        while surv[-1] > 1e-3 and rho is None:
+        # until within 0.1% of the limit (99.9% complete when completion is certain); the
+        # horizon is then where that happens
+        tol = 1e-3 * (1.0 - never)
+        while surv[-1] - never > tol and rho is None:
             if len(surv) > budget:
                 raise CurveTooLong(f"more than {budget:,} uniformisation steps")
             step()
-        if rho is not None and surv[-1] > 1e-3 and 0.0 < rho < 1.0:
-            extra = math.log(1e-3 / surv[-1]) / math.log(rho)
+        left = surv[-1] - never
+        if rho is not None and left > tol and 0.0 < rho < 1.0 - RHO_STUCK:
+            # The survival decays geometrically to its limit from here (the quasi-stationary
+            # part is what has not yet completed nor got stuck).
+            extra = math.log(tol / left) / math.log(rho)
+            if extra > HOPELESS * budget:
+                raise CurveTooLong(f"the curve settles only after about {extra:,.0f} uniformisation "
+                                   f"steps (decay {rho:.12g} per step; limit {HOPELESS * budget:,})")
             horizon = (len(surv) - 1 + extra) / q / scale
         else:
+            # settled: what has not completed is stuck (rho = 1) or is gone
             horizon = (len(surv) - 1) / q / scale
     steps_max = horizon * scale if thesis else horizon
     need = tail_end(steps_max)
@@ -473,6 +487,8 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
         step()
     s = np.array(surv)
     if rho is not None and len(s) <= need:
+        if need - len(s) > HOPELESS * budget:
+            raise CurveTooLong(f"{need:,} uniformisation steps needed (limit {HOPELESS * budget:,})")
         s = np.concatenate((s, s[-1] * rho ** np.arange(1, need - len(s) + 2)))
     grid = np.linspace(0.0, horizon, points)
     probs = np.empty(points)

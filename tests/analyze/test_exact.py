@@ -179,6 +179,25 @@ def test_forward_only_has_infinite_expected_time_and_completion_below_one() -> N
     assert 0 < a.completion_probability < 1
 
 
+@pytest.mark.parametrize("name,n", [("hexapod", 23), ("snake5", 7), ("snake5", 11), ("snake5", 30)])
+def test_the_curve_of_a_rule_set_that_can_get_stuck_settles_at_its_completion_probability(
+        name: str, n: int) -> None:
+    """Forward-only rule sets complete with probability below 1: the default horizon is where
+    the curve comes within 0.1% of that limit (it once tried to reach 99.9% and allocated
+    petabytes)."""
+    rs = grammar(name).without_reversals()
+    for semantics in ("thesis", "ctmc"):
+        a = analyse(build_chain(rs, n, semantics), frr=6, curve_points=50, horizon=None)
+        assert a.curve_skipped is None
+        p = np.array(a.curve_probability)
+        limit = a.completion_probability
+        assert 0 < limit < 1 and (np.diff(p) >= -1e-12).all()
+        # (a probability below the float resolution of 1 - limit leaves nothing to wait for)
+        assert math.isfinite(a.curve_times[-1]) and (a.curve_times[-1] > 0 or limit < 1e-15)
+        # within 0.1% in uniformisation steps; the last grid point averages over the steps around it
+        assert limit * (1 - 5e-3) - 1e-15 <= p[-1] <= limit + 1e-9
+
+
 def test_completion_curve_is_monotone_and_reaches_the_mean() -> None:
     ch = build_chain(grammar("snake5"), 6, "ctmc")
     a = analyse(ch, frr=3, curve_points=200, horizon=None)
