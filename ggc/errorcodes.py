@@ -164,6 +164,8 @@ FRESH_LABELS: Final = _code("fresh-labels", "(RSGP) a label is produced twice, c
 _S = "outputs"
 OUTPUT_UNWRITABLE: Final = _code("output-unwritable", "an output's directory is missing, it is a "
                                  "directory, or permission is denied", _S)
+OUTPUT_IS_INPUT: Final = _code("output-is-input", "an output path names one of the command's input "
+                               "files, which writing would replace", _S, EXIT_USAGE)
 GRAPHVIZ_MISSING: Final = _code("graphviz-missing", ".svg and .png drawings need Graphviz's dot program "
                                 "(.dot needs nothing)", _S)
 

@@ -4,6 +4,9 @@ one located diagnostic whatever command reads it."""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile, Span
@@ -12,11 +15,41 @@ from ggc.errorcodes import FILE_NOT_FOUND, FILE_UNREADABLE, NOT_UTF8
 __all__ = ["read_source"]
 
 
+#: Within :func:`guarding_inputs`: the files read so far, by (device, inode).
+_READ: list[set[tuple[int, int]]] = []
+
+
+@contextmanager
+def guarding_inputs() -> Iterator[None]:
+    """While active (a ``ggc`` command runs in it), every file :func:`read_source` reads is
+    remembered, and :func:`is_input` tells whether an output path would replace one of them."""
+    _READ.append(set())
+    try:
+        yield
+    finally:
+        _READ.pop()
+
+
+def is_input(path: str) -> bool:
+    """Whether ``path`` is (a link to) a file read by :func:`read_source` in the innermost
+    :func:`guarding_inputs` (False outside one)."""
+    if not _READ:
+        return False
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    return (st.st_dev, st.st_ino) in _READ[-1]
+
+
 def read_source(path: str) -> SourceFile:
     """Read a .gg file as UTF-8 text, or raise a located error saying why it cannot be read."""
     p = Path(path)
     try:
         data = p.read_bytes()
+        if _READ:
+            st = os.stat(path)
+            _READ[-1].add((st.st_dev, st.st_ino))
     except FileNotFoundError:
         raise GgcError(
             Diagnostic(f"no such file: '{path}'", FILE_NOT_FOUND, path=path,

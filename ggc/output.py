@@ -6,13 +6,15 @@ and a failure leaves no file behind (an existing one stays as it was).
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import OUTPUT_UNWRITABLE
+from ggc.errorcodes import OUTPUT_IS_INPUT, OUTPUT_UNWRITABLE
+from ggc.inputs import is_input
 
 __all__ = ["write_output"]
 
@@ -27,18 +29,40 @@ def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
             yield piece.encode("utf-8")
 
 
+def _unwritable(path: str, exc: OSError) -> GgcError:
+    where = "standard output" if path == "-" else f"'{path}'"
+    return GgcError(Diagnostic(f"cannot write {where}: {exc.strerror or exc}", OUTPUT_UNWRITABLE,
+                               path=None if path == "-" else path,
+                               hint="free some space, or write somewhere else with -o"
+                               if exc.errno == errno.ENOSPC else None))
+
+
 def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
     """Write to ``path`` atomically (``-``: stdout): readers see the old file or the whole new
-    one, and a failure (including one while ``data`` is still being produced) leaves no file."""
+    one, and a failure (including one while ``data`` is still being produced) leaves no file.
+    A full disk or any other refusal of the system is a GgcError (``output-unwritable``); a path
+    that names one of the command's input files is refused (``output-is-input``)."""
     if path == "-":
         buffer = getattr(sys.stdout, "buffer", None)  # absent when stdout is redirected to a StringIO
-        for piece in _chunks(data):
-            if buffer is not None:
-                buffer.write(piece)
-            else:
-                sys.stdout.write(piece.decode("utf-8"))
-        sys.stdout.flush()
+        try:
+            for piece in _chunks(data):
+                if buffer is not None:
+                    buffer.write(piece)
+                else:
+                    sys.stdout.write(piece.decode("utf-8"))
+            sys.stdout.flush()
+        except BrokenPipeError:
+            raise  # the reader left (ggc … | head): the command layer ends quietly
+        except OSError as exc:
+            raise _unwritable(path, exc) from None
         return
+    if path.endswith(("/", os.sep)):
+        raise GgcError(Diagnostic(f"cannot write '{path}': it names a folder; give a file name",
+                                  OUTPUT_UNWRITABLE, path=path))
+    if is_input(path):
+        raise GgcError(Diagnostic(f"'{path}' is an input of this command; writing it would replace "
+                                  "the input", OUTPUT_IS_INPUT, path=path,
+                                  hint="write the output to another file"))
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise GgcError(Diagnostic(f"cannot write '{path}': no such directory '{directory}'",
@@ -48,15 +72,20 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
                                   path=path))
     if os.path.exists(path) and not os.path.isfile(path):
         # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
-        with open(path, "wb") as fh:
-            for piece in _chunks(data):
-                fh.write(piece)
+        try:
+            with open(path, "wb") as fh:
+                for piece in _chunks(data):
+                    fh.write(piece)
+        except OSError as exc:
+            raise _unwritable(path, exc) from None
         return
     try:
         fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
     except PermissionError:
         raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", OUTPUT_UNWRITABLE,
                                   path=path)) from None
+    except OSError as exc:
+        raise _unwritable(path, exc) from None
     try:
         with os.fdopen(fd, "wb") as fh:
             for piece in _chunks(data):
@@ -66,9 +95,11 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise _unwritable(path, exc) from None
         raise

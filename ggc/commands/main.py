@@ -21,6 +21,7 @@ from ggc.commands import compile as compile_  # the module, not the builtin
 from ggc.commands.common import ArgParser, Handler
 from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
 from ggc.errorcodes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from ggc.inputs import guarding_inputs
 from ggc.version import __version__
 
 __all__ = ["SUBCOMMANDS", "main", "entry"]
@@ -63,7 +64,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
-        return func(args, sources)
+        with guarding_inputs():  # no output of this command may replace one of its inputs
+            return func(args, sources)
     except GgcError as exc:
         sys.stderr.write(render_error(exc, sources) + "\n")
         return exc.exit_code

@@ -1,0 +1,81 @@
+"""Writing outputs (ggc/output.py): a full disk, a folder name, or an output that would replace an
+input are clear errors that leave every file as it was, from every command."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from ggc.commands.main import main
+from ggc.inputs import guarding_inputs, read_source
+from ggc.output import write_output
+from tests.conftest import GRAMMARS
+
+HEX = str(GRAMMARS / "hexapod.gg")
+FULL = "/dev/full"
+
+
+@pytest.mark.skipif(not os.path.exists(FULL), reason="needs /dev/full (Linux)")
+@pytest.mark.parametrize("argv", [
+    ["compile", HEX, "-o", FULL],
+    ["layout", HEX, "-o", FULL],
+    ["simulate", HEX, "--trials", "2", "-o", FULL],
+    ["export", HEX, "--bngl", "-o", FULL],
+    ["compile", HEX, "-o", "-"],
+])
+def test_a_full_disk_is_an_output_error(argv: list[str], capsys: pytest.CaptureFixture[str],
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    if argv[-1] == "-":
+        full = open(FULL, "w", encoding="utf-8")  # noqa: SIM115 - closed below
+        monkeypatch.setattr("sys.stdout", full)
+    try:
+        assert main(argv) == 1
+    finally:
+        if argv[-1] == "-":
+            monkeypatch.undo()
+            try:
+                full.close()
+            except OSError:  # what the failed write left in its buffer cannot be flushed either
+                pass
+    err = capsys.readouterr().err
+    assert "No space left on device [output-unwritable]" in err and "internal error" not in err
+
+
+def test_a_folder_name_is_refused_and_nothing_is_made(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "newdir"
+    assert main(["compile", HEX, "-o", f"{out}/"]) == 1
+    assert "it names a folder; give a file name [output-unwritable]" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_output_that_would_replace_the_input_is_refused(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    src = tmp_path / "hex.gg"
+    shutil.copy(HEX, src)
+    before = src.read_bytes()
+    link = tmp_path / "link.gg"
+    link.symlink_to(src)
+    for target in (str(src), str(link), os.path.relpath(src)):
+        assert main(["compile", str(src), "-o", target]) == 2
+        assert "[output-is-input]" in capsys.readouterr().err
+    assert src.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hex.gg", "link.gg"]  # no temporary left
+    # Another file is fine, and the same file can be written again by a later command.
+    assert main(["compile", str(src), "-o", str(tmp_path / "r.json")]) == 0
+    assert main(["compile", str(src), "-o", str(tmp_path / "r.json")]) == 0
+
+
+def test_the_guard_is_the_command_layers_only(tmp_path: Path) -> None:
+    """Library callers may read a file and write it back; inside a command they may not."""
+    path = tmp_path / "a.gg"
+    path.write_text("target t { a -- b }\n", encoding="utf-8")
+    read_source(str(path))
+    write_output(str(path), "target t { a -- b -- c }\n")
+    with guarding_inputs():
+        read_source(str(path))
+        with pytest.raises(Exception, match="input of this command"):
+            write_output(str(path), "x")
+    assert path.read_text(encoding="utf-8") == "target t { a -- b -- c }\n"
