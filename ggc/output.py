@@ -10,13 +10,13 @@ import errno
 import os
 import sys
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import OUTPUT_IS_INPUT, OUTPUT_UNWRITABLE
 from ggc.inputs import is_input
 
-__all__ = ["write_output"]
+__all__ = ["write_output", "write_outputs"]
 
 
 def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
@@ -56,6 +56,38 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
         except OSError as exc:
             raise _unwritable(path, exc) from None
         return
+    _check(path)
+    if os.path.exists(path) and not os.path.isfile(path):
+        # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
+        try:
+            with open(path, "wb") as fh:
+                for piece in _chunks(data):
+                    fh.write(piece)
+        except OSError as exc:
+            raise _unwritable(path, exc) from None
+        return
+    tmp = _temporary(path, data)
+    _replace([(tmp, path)])
+
+
+def write_outputs(files: Mapping[str, bytes | str | Iterable[str]]) -> None:
+    """Write several files as one output (firmware's): every file is written in full to a
+    temporary beside it before any is renamed into place, so a failure while writing leaves
+    every old file as it was, and readers never see old and new files mixed by a half-done run
+    (only the renames, one system call each, come after the last byte is written)."""
+    for path in files:
+        _check(path)
+    done: list[tuple[str, str]] = []
+    try:
+        for path, data in files.items():
+            done.append((_temporary(path, data), path))
+    except BaseException:
+        _discard(done)
+        raise
+    _replace(done)
+
+
+def _check(path: str) -> None:
     if path.endswith(("/", os.sep)):
         raise GgcError(Diagnostic(f"cannot write '{path}': it names a folder; give a file name",
                                   OUTPUT_UNWRITABLE, path=path))
@@ -70,15 +102,12 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
     if os.path.isdir(path):
         raise GgcError(Diagnostic(f"cannot write '{path}': it is a directory", OUTPUT_UNWRITABLE,
                                   path=path))
-    if os.path.exists(path) and not os.path.isfile(path):
-        # A device or pipe (/dev/null, a FIFO): write through it; renaming over it would replace it.
-        try:
-            with open(path, "wb") as fh:
-                for piece in _chunks(data):
-                    fh.write(piece)
-        except OSError as exc:
-            raise _unwritable(path, exc) from None
-        return
+
+
+def _temporary(path: str, data: bytes | str | Iterable[str]) -> str:
+    """``data`` in full in a new temporary file beside ``path``, with the mode a plain open()
+    would give; nothing left behind on failure."""
+    directory = os.path.dirname(os.path.abspath(path))
     try:
         fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
     except PermissionError:
@@ -94,12 +123,28 @@ def write_output(path: str, data: bytes | str | Iterable[str]) -> None:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
     except BaseException as exc:
+        _discard([(tmp, path)])
+        if isinstance(exc, OSError):
+            raise _unwritable(path, exc) from None
+        raise
+    return tmp
+
+
+def _replace(pairs: list[tuple[str, str]]) -> None:
+    for k, (tmp, path) in enumerate(pairs):
+        try:
+            os.replace(tmp, path)
+        except BaseException as exc:
+            _discard(pairs[k:])
+            if isinstance(exc, OSError):
+                raise _unwritable(path, exc) from None
+            raise
+
+
+def _discard(pairs: list[tuple[str, str]]) -> None:
+    for tmp, _ in pairs:
         try:
             os.unlink(tmp)
         except OSError:
             pass
-        if isinstance(exc, OSError):
-            raise _unwritable(path, exc) from None
-        raise

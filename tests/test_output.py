@@ -5,6 +5,11 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -79,3 +84,56 @@ def test_the_guard_is_the_command_layers_only(tmp_path: Path) -> None:
         with pytest.raises(Exception, match="input of this command"):
             write_output(str(path), "x")
     assert path.read_text(encoding="utf-8") == "target t { a -- b -- c }\n"
+
+
+def test_a_failure_while_writing_a_multi_file_output_leaves_every_old_file(tmp_path: Path) -> None:
+    from ggc.output import write_outputs
+
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    a.write_text("old a", encoding="utf-8")
+    b.write_text("old b", encoding="utf-8")
+
+    def failing() -> Iterator[str]:
+        yield "new b, first half"
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(Exception, match="No space left on device"):
+        write_outputs({str(a): "new a", str(b): failing()})
+    assert a.read_text(encoding="utf-8") == "old a" and b.read_text(encoding="utf-8") == "old b"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+    write_outputs({str(a): "new a", str(b): "new b"})
+    assert a.read_text(encoding="utf-8") == "new a" and b.read_text(encoding="utf-8") == "new b"
+
+
+def test_sigterm_ends_a_command_with_143_and_leaves_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-m", "ggc", "simulate", HEX, "--trials", "1000000",
+                             "--seed", "1", "-q", "-o", str(out)], cwd=tmp_path,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "ggc: terminated" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigterm_while_writing_removes_the_temporary(tmp_path: Path) -> None:
+    from ggc.commands.main import Terminated, _terminate
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    out = tmp_path / "r.json"
+    out.write_text("old", encoding="utf-8")
+
+    def chunks() -> Iterator[str]:
+        yield "{"
+        os.kill(os.getpid(), signal.SIGTERM)
+        yield "}"
+
+    try:
+        with pytest.raises(Terminated):
+            write_output(str(out), chunks())
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert out.read_text(encoding="utf-8") == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["r.json"]

@@ -15,7 +15,7 @@ from ggc.commands.common import (
 )
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
-from ggc.output import write_output
+from ggc.output import write_outputs
 
 __all__ = ["register", "run"]
 
@@ -55,8 +55,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     files = firmware.convert(tables)
     if loaded.layout is not None:
         files["layout.json"] = layout_json.convert(loaded.layout)
-    for name, text in files.items():
-        write_output(os.path.join(out, name), text)
+    write_outputs({os.path.join(out, name): text for name, text in files.items()})
     if not args.quiet:
         sys.stderr.write(files["size.txt"])
         sys.stderr.write(f"ggc: wrote {', '.join(sorted(files))} into {out}\n")

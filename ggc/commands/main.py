@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Sequence
@@ -69,6 +70,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GgcError as exc:
         sys.stderr.write(render_error(exc, sources) + "\n")
         return exc.exit_code
+    except Terminated:
+        sys.stderr.write("ggc: terminated\n")
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         sys.stderr.write("ggc: interrupted\n")
         return EXIT_INTERRUPTED
@@ -106,6 +110,16 @@ def _report_crash(argv: Sequence[str] | None) -> None:
         f"that file.\n")
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: unwound like Ctrl-C, so every output being written is discarded."""
+
+
+def _terminate(signum: int, _frame: object) -> None:
+    raise Terminated(signum)
+
+
 def entry() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. SIGTERM ends the command as Ctrl-C does (nothing half-written
+    or temporary is left) with status 128 + 15."""
+    signal.signal(signal.SIGTERM, _terminate)
     sys.exit(main())
