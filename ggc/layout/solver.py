@@ -264,7 +264,12 @@ class _Encoding:
     def check(self, assumptions: Sequence[z3.BoolRef], budget: float | None) -> z3.CheckSatResult:
         ms = 0 if budget is None else max(1, int(budget * 1000))
         self.solver.set("timeout", ms if budget is not None else 4294967295)
-        return self.solver.check(*assumptions)
+        res = self.solver.check(*assumptions)
+        # z3 takes Ctrl-C itself and answers "unknown": it is the user stopping ggc, not a
+        # search out of time, so it must not end in a layout written as if all went well.
+        if res == z3.unknown and "interrupted" in self.solver.reason_unknown():
+            raise KeyboardInterrupt
+        return res
 
     def extract(self, model: z3.ModelRef, optimal: bool) -> Layout:
         p = self.problem

@@ -238,6 +238,8 @@ def _deadlock(types: ComponentTypes, places: list[int], arcs: list[Arc], V: int,
             opt.add(z3.Or([M[t] == 0 for t in set(c)]))
     opt.minimize(N)
     verdict = opt.check()
+    if verdict == z3.unknown and "interrupted" in opt.reason_unknown():
+        raise KeyboardInterrupt  # z3 took the Ctrl-C: the user stopped ggc, nothing is undecided
     if verdict == z3.unsat:
         return Claim("deadlock-freedom", "proved", f"z3: for every N >= {V}, every state the state equation "
                      f"allows without a complete target has an enabled rule ({len(arcs)} transitions)")
