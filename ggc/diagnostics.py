@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from ggc.errorcodes import USAGE, exit_status
 
@@ -92,6 +93,18 @@ class GgcError(Exception):
     def exit_code(self) -> int:
         """The exit status a command ends with on this error (decided by the codes' registry)."""
         return exit_status(d.code for d in self.diagnostics)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickled whole (it crosses from --jobs worker processes to the command): the default
+        # would call the class again with the message alone.
+        return (_rebuild_error, (type(self), self.args, self.__dict__))
+
+
+def _rebuild_error(cls: type[GgcError], args: tuple[Any, ...], state: dict[str, Any]) -> GgcError:
+    err = cls.__new__(cls)
+    Exception.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
 
 
 class UsageError(GgcError):

@@ -110,6 +110,8 @@ UNKNOWN_PARAMETER: Final = _code("unknown-parameter", "a range bound names no pa
 BAD_RANGE: Final = _code("bad-range", "a range's low bound is above its high bound, as in s[5..2]", _S)
 PORT_ON_RANGE: Final = _code("port-on-range", "a docking port is written on a range", _S)
 TOO_LARGE: Final = _code("too-large", "the target has more than two million modules", _S)
+NUMBER_TOO_LARGE: Final = _code("number-too-large", "a whole number has more digits than any count or "
+                                "setting can use", _S)
 UNKNOWN_SETTING: Final = _code("unknown-setting", "a setting other than frr, modules and start", _S)
 DUPLICATE_SETTING: Final = _code("duplicate-setting", "a setting is given twice", _S)
 BAD_SETTING: Final = _code("bad-setting", "frr is not a positive number, modules not a whole number of at "
@@ -193,6 +195,9 @@ UNSUPPORTED_RULE: Final = _code("unsupported-rule", "a rule joins two structures
                                 "engine does not move", _S)
 ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot place the modules in its "
                                "arena", _S)
+RUN_TOO_LARGE: Final = _code("run-too-large", "a simulation would need more memory than the machine has, "
+                             "or more attempts than a run can count (the message gives both)", _S,
+                             EXIT_USAGE)
 DASK_MISSING: Final = _code("dask-missing", "--dask needs the 'distributed' package (the dask extra)", _S)
 DASK_UNREACHABLE: Final = _code("dask-unreachable", "no Dask scheduler answers at the --dask address", _S)
 BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "

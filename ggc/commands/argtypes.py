@@ -42,6 +42,9 @@ def positive_number(text: str) -> float | int:
 
 
 def _whole(text: str) -> int:
+    if len(text.strip().lstrip("+-")) > 19:  # also keeps clear of Python's 4,300-digit limit
+        raise argparse.ArgumentTypeError(f"a whole number of {len(text.strip()):,} digits is more "
+                                         "than ggc can use")
     try:
         return int(text)
     except ValueError:
@@ -59,8 +62,8 @@ def positive_int(text: str) -> int:
 def seed_int(text: str) -> int:
     """A random seed, a whole number ≥ 0."""
     value = _whole(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, not {text}")
+    if not 0 <= value < 2**64:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number from 0 to 2^64 - 1, not {text}")
     return value
 
 
@@ -81,8 +84,8 @@ def seconds(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be 0 or more seconds, not {text}")
+    if not value >= 0 or not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds, 0 or more, not {text}")
     return value
 
 
@@ -95,9 +98,12 @@ def orientation(text: str) -> tuple[str, str]:
 
 
 def comma_list(kind: Callable[[str], T]) -> Callable[[str], list[T]]:
-    """A comma-separated list of ``kind`` values (empty items are skipped)."""
+    """A comma-separated list of at least one ``kind`` value (empty items are skipped)."""
     def parse(text: str) -> list[T]:
-        return [kind(part) for part in text.split(",") if part.strip()]
+        values = [kind(part) for part in text.split(",") if part.strip()]
+        if not values:
+            raise argparse.ArgumentTypeError("give at least one value (comma-separated)")
+        return values
     return parse
 
 

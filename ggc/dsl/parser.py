@@ -17,7 +17,7 @@ from lark import Lark, Token, Tree
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
 from ggc.dsl import ast
-from ggc.errorcodes import EMPTY_FILE, SYNTAX
+from ggc.errorcodes import EMPTY_FILE, NUMBER_TOO_LARGE, SYNTAX
 
 __all__ = ["parse_text", "grammar_text"]
 
@@ -165,6 +165,11 @@ def parse_text(text: str, path: str = "<string>", *, simple_chains: bool = True)
     return result
 
 
+#: Whole numbers in a .gg file have at most this many digits: a count above 10^18 could never
+#: be built, and Python refuses to convert much longer ones anyway.
+MAX_DIGITS = 18
+
+
 class _Builder:
     """Walks lark's parse tree into AST nodes (the second pass)."""
 
@@ -181,6 +186,15 @@ class _Builder:
         if getattr(meta, "empty", True):
             return Span(self.path, 1, 1, 1, 1)
         return Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def integer(self, token: Token) -> int:
+        """A whole number, or a located error when it has more than :data:`MAX_DIGITS` digits."""
+        text = str(token)
+        if len(text.lstrip("+-")) > MAX_DIGITS:
+            raise GgcError(Diagnostic(f"number with {len(text.lstrip('+-')):,} digits; ggc reads whole "
+                                      f"numbers of at most {MAX_DIGITS} digits", NUMBER_TOO_LARGE,
+                                      span=self.span(token)))
+        return int(text)
 
     def name(self, token: Token) -> ast.Name:
         return ast.Name(str(token), Span(self.path, token.line or 1, token.column or 1,
@@ -216,7 +230,8 @@ class _Builder:
     def param(self, tree: Tree[Token]) -> ast.Param:
         name_tok = tree.children[0]
         assert isinstance(name_tok, Token)
-        default = int(str(tree.children[1])) if len(tree.children) > 1 else None
+        default_tok = tree.children[1] if len(tree.children) > 1 else None
+        default = self.integer(default_tok) if isinstance(default_tok, Token) else None
         return ast.Param(self.name(name_tok), default, self.span(tree))
 
     def body(self, tree: Tree[Token]) -> tuple[ast.Statement, ...]:
@@ -263,7 +278,7 @@ class _Builder:
         value: float | int | ast.Name
         if value_tree.data == "number":
             text = str(raw)
-            value = int(text) if text.lstrip("+-").isdigit() else float(text)
+            value = self.integer(raw) if text.lstrip("+-").isdigit() else float(text)
         else:
             value = self.name(raw)
         return ast.Setting(self.name(key_tok), value, self.span(raw), self.span(tree))
@@ -290,7 +305,7 @@ class _Builder:
         tok = tree.children[0]
         assert isinstance(tok, Token)
         if tree.data == "int_bound":
-            return ast.Bound(int(tok), self.span(tok))
+            return ast.Bound(self.integer(tok), self.span(tok))
         return ast.Bound(self.name(tok), self.span(tok))
 
     def element(self, tree: Tree[Token]) -> ast.Element:

@@ -196,5 +196,5 @@ def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
         ports = tuple((str(e["port_u"]), str(e["port_v"])) for e in d["edges"])
         return Layout(str(d["target"]), mods, edges, ports, d["orientations"] == "free",
                       bool(d["optimal"]), d.get("source"))
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
         raise GgcError(Diagnostic(f"cannot read layout: {exc}", BAD_LAYOUT_FILE, path=path)) from None

@@ -119,6 +119,12 @@ def _is_label(x: Any) -> bool:
     return isinstance(x, str) and x != ""
 
 
+def _json_limit(exc: ValueError | RecursionError) -> str:
+    if isinstance(exc, RecursionError):
+        return "it is nested deeper than ggc reads (rules.json is at most a few levels deep)"
+    return "it holds a number of thousands of digits (rules.json holds no number that long)"
+
+
 def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
     """Read a ggc-rules/1 document.
 
@@ -133,6 +139,8 @@ def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
     except json.JSONDecodeError as exc:
         raise GgcError(Diagnostic(f"not valid JSON: {exc.msg}", BAD_JSON,
                                   span=Span(file, exc.lineno, exc.colno, exc.lineno, exc.colno + 1))) from None
+    except (ValueError, RecursionError) as exc:  # a number of thousands of digits; nesting too deep
+        raise GgcError(Diagnostic(f"cannot read this JSON: {_json_limit(exc)}", BAD_JSON, path=file)) from None
     rd = _Reader(text, file)
     if not isinstance(doc, dict):
         rd.error([], "a rules file is a JSON object")
@@ -217,8 +225,8 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
     names = set(nodes)
     pairs: list[tuple[str, str]] = []
     for i, e in enumerate(edges):
-        if (not isinstance(e, list) or len(e) != 2 or e[0] not in names or e[1] not in names
-                or e[0] == e[1]):
+        if (not isinstance(e, list) or len(e) != 2 or not all(isinstance(x, str) for x in e)
+                or e[0] not in names or e[1] not in names or e[0] == e[1]):
             rd.error(["target", "edges", i], "an edge is a pair of two different module names of target.nodes")
             ok = False
         else:

@@ -127,7 +127,7 @@ def load_results(path: str) -> dict[str, Any]:
             doc = json.load(fh)
     except FileNotFoundError:
         raise GgcError(Diagnostic(f"cannot read '{path}': no such file", FILE_NOT_FOUND, path=path)) from None
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, ValueError, RecursionError) as exc:  # JSONDecodeError is a ValueError
         raise GgcError(Diagnostic(f"cannot read '{path}': {exc}", BAD_JSON, path=path)) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise GgcError(Diagnostic(f"'{path}' is not a {FORMAT} results file", BAD_FORMAT, path=path))

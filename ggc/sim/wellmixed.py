@@ -8,10 +8,13 @@ is set.
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
 
 import numpy as np
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import RUN_TOO_LARGE
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.asa import ASAParams, broadcast
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
@@ -27,11 +30,28 @@ def _model(rs: RuleSet) -> SimModel:
     return build_model(rs)
 
 
+#: The most attempts (thesis) a run can count: the kernels keep them in 64-bit integers.
+MAX_ATTEMPTS = 2**62
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def _check_inputs(rs: RuleSet, n: int) -> None:
     if n < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n}")
     if not rs.rules:
         raise ValueError("the rule set has no rules")
+    need, have = KernelState.bytes_needed(n), _physical_memory()
+    if have is not None and need > have:
+        raise GgcError(Diagnostic(
+            f"a trial of {n:,} modules needs about {need / 2**30:,.1f} GiB (a module's adjacency "
+            f"row holds every other module), more than this machine's {have / 2**30:,.1f} GiB",
+            RUN_TOO_LARGE, hint="simulate fewer --modules"))
 
 
 def _complete(st: KernelState, model: SimModel) -> bool:
@@ -113,6 +133,11 @@ class ThesisEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_att = int(round(max_time * n))
+        if max_att > MAX_ATTEMPTS:
+            raise GgcError(Diagnostic(
+                f"--max-time {max_time:g} frames at {n:,} modules is {max_att:.3g} attempts; a run "
+                f"counts at most 2^62 ({MAX_ATTEMPTS:.3g})", RUN_TOO_LARGE,
+                hint=f"give a --max-time of at most {MAX_ATTEMPTS // n:,} frames"))
 
         def advance(stop: float) -> int:
             stop_att = int(stop)

@@ -59,6 +59,12 @@ _MODEL_ARRAYS = ("r_kind", "r_lhs0", "r_lhs1", "r_rhs0", "r_rhs1", "r_weight", "
 class KernelState:
     """All arrays and scalars of one trial. Attributes are named as in :data:`FIELDS`."""
 
+    @staticmethod
+    def bytes_needed(n: int) -> int:
+        """About how many bytes the arrays of a trial with ``n`` modules take: the adjacency
+        rows (``n`` × ``n - 1`` int32: a module may dock every other) and about 60 per module."""
+        return 4 * n * max(1, n - 1) + 64 * n
+
     def __init__(self, model: SimModel, n: int, seed: int, sample_cap: int = 512) -> None:
         i32, i64, f64 = np.int32, np.int64, np.float64
         L = model.n_labels

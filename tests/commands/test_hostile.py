@@ -1,0 +1,95 @@
+"""Hostile and extreme inputs end in a clear error with its code, never an internal error: each
+case here was once a crash (exit 70), an unbounded allocation or a silent wrong success."""
+
+from __future__ import annotations
+
+import json
+import pickle
+from pathlib import Path
+
+import pytest
+
+from ggc.commands.main import main
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.layout.solver import LayoutError
+from tests.conftest import GRAMMARS
+
+HEX = str(GRAMMARS / "hexapod.gg")
+BIG = "9" * 5000
+
+
+@pytest.fixture(scope="module")
+def rules(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    out = tmp_path_factory.mktemp("rules") / "r.json"
+    assert main(["compile", HEX, "-o", str(out), "-q"]) == 0
+    return dict(json.loads(out.read_text(encoding="utf-8")))
+
+
+def _write(tmp_path: Path, name: str, text: str) -> str:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def _edge(doc: dict[str, object], value: object) -> str:
+    target = dict(doc["target"])  # type: ignore[call-overload]
+    target["edges"] = [value, *target["edges"][1:]]
+    return json.dumps({**doc, "target": target})
+
+
+CASES = {
+    "target edge is a list": (lambda d: _edge(d, [["b1"], "m1"]), "rules.json", "[bad-rules]", 1),
+    "target edge is an object": (lambda d: _edge(d, [{"b1": 1}, "m1"]), "rules.json", "[bad-rules]", 1),
+    "5,000-digit number in JSON": (lambda d: json.dumps(d).replace('"frr": 6', f'"frr": {BIG}', 1),
+                                   "rules.json", "[bad-json]", 1),
+    "JSON nested 100,000 deep": (lambda d: "[" * 100_000 + "]" * 100_000, "rules.json", "[bad-json]", 1),
+    "5,000-digit .gg setting": (lambda d: f"target t {{ frr = {BIG}\n a -- b }}\n", "t.gg",
+                                "[number-too-large]", 1),
+    "30-digit range bound": (lambda d: "target t { s[1..%s] }\n" % ("9" * 30), "t.gg", "[number-too-large]", 1),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("command", ["verify", "simulate", "analyze", "export", "firmware"])
+def test_bad_input_files(case: str, command: str, rules: dict[str, object], tmp_path: Path,
+                         capsys: pytest.CaptureFixture[str]) -> None:
+    make, name, code, status = CASES[case]
+    path = _write(tmp_path, name, make(rules))
+    extra = {"simulate": ["--trials", "1", "-o", str(tmp_path / "s.json")], "export": ["--bngl"],
+             "firmware": ["-o", str(tmp_path / "fw"), "--no-layout"]}.get(command, [])
+    assert main([command, path, *extra]) == status
+    err = capsys.readouterr().err
+    assert code in err and "internal error" not in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("argv,code", [
+    (["layout", HEX, "--optimise-time", "inf"], "[usage]"),
+    (["sweep", HEX, "--frr", "", "--trials", "1", "--out", "s.csv"], "[usage]"),
+    (["simulate", HEX, "--seed", str(2**64)], "[usage]"),
+    (["simulate", HEX, "--seed", BIG], "[usage]"),
+    (["simulate", HEX, "--trials", BIG], "[usage]"),
+    (["simulate", HEX, "--max-time", "1e300", "--trials", "1"], "[run-too-large]"),
+    (["simulate", HEX, "--modules", "1000000000", "--trials", "1"], "[run-too-large]"),
+    (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "ssa"], "[run-too-large]"),
+    (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "kinematic"], "[run-too-large]"),
+    (["simulate", HEX, "--modules", "1000000000", "--trials", "4", "--jobs", "2"], "[run-too-large]"),
+])
+def test_extreme_options_are_refused_before_anything_runs(argv: list[str], code: str, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert code in err and "internal error" not in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_errors_cross_process_boundaries_whole() -> None:
+    """--jobs workers send their GgcError to the command pickled: every subclass survives."""
+    plain = GgcError([Diagnostic("one", "usage"), Diagnostic("two", "cycle")])
+    layout = LayoutError(Diagnostic("no room", "layout-impossible"), timed_out=True)
+    for err in (plain, layout):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and back.diagnostics == err.diagnostics
+        assert back.exit_code == err.exit_code and str(back) == str(err)
+    assert pickle.loads(pickle.dumps(layout)).timed_out
