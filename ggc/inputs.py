@@ -5,6 +5,7 @@ one located diagnostic whatever command reads it."""
 from __future__ import annotations
 
 import os
+import stat
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,6 +15,9 @@ from ggc.errorcodes import FILE_NOT_FOUND, FILE_UNREADABLE, NOT_UTF8
 
 __all__ = ["read_source"]
 
+
+#: The largest input file ggc reads (a rules.json of a million modules is about 1.3 GB).
+MAX_INPUT_BYTES = 4 * 2**30
 
 #: Within :func:`guarding_inputs`: the files read so far, by (device, inode).
 _READ: list[set[tuple[int, int]]] = []
@@ -46,6 +50,16 @@ def read_source(path: str) -> SourceFile:
     """Read a .gg file as UTF-8 text, or raise a located error saying why it cannot be read."""
     p = Path(path)
     try:
+        info = os.stat(path)
+        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_INPUT_BYTES:
+            raise GgcError(Diagnostic(
+                f"'{path}' is {info.st_size / 2**20:,.0f} MiB; ggc reads input files of at most "
+                f"{MAX_INPUT_BYTES // 2**20:,} MiB", FILE_UNREADABLE, path=path))
+        if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+            raise GgcError(Diagnostic(
+                f"'{path}' is not a regular file (a device, a pipe or a socket); ggc reads .gg and "
+                f"rules.json files", FILE_UNREADABLE, path=path,
+                hint="save the input to a file first"))
         data = p.read_bytes()
         if _READ:
             st = os.stat(path)

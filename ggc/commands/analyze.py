@@ -16,6 +16,11 @@ from ggc.output import write_output
 __all__ = ["register", "run"]
 
 
+#: The most points a completion curve is given (more are not visible and cost memory).
+MAX_CURVE_POINTS = 100_000
+#: The most FRR values an ``--frr A..B`` scan solves.
+MAX_FRR_SCAN = 10_000
+
 def register(sub: Subparsers) -> None:
     """Add ``ggc analyze`` to the subcommands."""
     a = sub.add_parser("analyze", help="exact expected assembly time, completion curve and optimal FRR",
@@ -63,8 +68,12 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.emit import analyze_json, analyze_text
     from ggc.model.chain import ChainTooLarge, build_chain
 
-    if args.curve_points < 0:
-        raise UsageError("--curve-points: must be >= 0")
+    if not 0 <= args.curve_points <= MAX_CURVE_POINTS:
+        raise UsageError(f"--curve-points: must be from 0 to {MAX_CURVE_POINTS:,}, not {args.curve_points}")
+    if args.frr_spec is not None and args.frr_spec[1] is not None \
+            and args.frr_spec[1] - args.frr_spec[0] + 1 > MAX_FRR_SCAN:
+        raise UsageError(f"--frr {args.frr_spec[0]:g}..{args.frr_spec[1]:g}: a scan takes at most "
+                         f"{MAX_FRR_SCAN:,} values (each is a full analysis)")
     if args.plot and not args.plot.endswith(".png"):
         raise UsageError(f"--plot {args.plot}: the plot is a PNG file (name it *.png)")
     if args.plot:

@@ -94,7 +94,7 @@ def run_trials(spec: RunSpec, jobs: int = 1,
 
     load_kernel_before_workers(work)
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
         for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
             out.append(r)
             if progress is not None:

@@ -120,7 +120,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
 
         load_kernel_before_workers(work)
         ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
             for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
                 results.append(r)
                 if progress is not None:

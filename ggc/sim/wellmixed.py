@@ -54,6 +54,18 @@ def _check_inputs(rs: RuleSet, n: int) -> None:
             RUN_TOO_LARGE, hint="simulate fewer --modules"))
 
 
+#: The most ASA broadcasts a run may make (--max-time / --msi).
+MAX_BROADCASTS = 10**8
+
+
+def _check_broadcasts(asa: ASAParams | None, max_time: float, unit: str) -> None:
+    if asa is not None and max_time / asa.msi > MAX_BROADCASTS:
+        raise GgcError(Diagnostic(
+            f"--msi {asa.msi:g} over --max-time {max_time:g} {unit} is {max_time / asa.msi:.3g} "
+            f"broadcasts; a run makes at most {MAX_BROADCASTS:.0e}", RUN_TOO_LARGE,
+            hint=f"give an --msi of at least {max_time / MAX_BROADCASTS:.3g}, or a shorter --max-time"))
+
+
 def _complete(st: KernelState, model: SimModel) -> bool:
     for cid in np.nonzero(st.csize == model.target_size)[0]:
         members, edges = st.component_members(int(cid))
@@ -133,6 +145,7 @@ class ThesisEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_att = int(round(max_time * n))
+        _check_broadcasts(params.asa, max_time, "frames")
         if max_att > MAX_ATTEMPTS:
             raise GgcError(Diagnostic(
                 f"--max-time {max_time:g} frames at {n:,} modules is {max_att:.3g} attempts; a run "
@@ -171,6 +184,7 @@ class SSAEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_events = self.max_events
+        _check_broadcasts(params.asa, max_time, "time units")
 
         def advance(stop: float) -> int:
             if kernel is not None:

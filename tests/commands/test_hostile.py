@@ -4,6 +4,7 @@ case here was once a crash (exit 70), an unbounded allocation or a silent wrong 
 from __future__ import annotations
 
 import json
+import os
 import pickle
 from pathlib import Path
 
@@ -43,6 +44,12 @@ CASES = {
     "5,000-digit number in JSON": (lambda d: json.dumps(d).replace('"frr": 6', f'"frr": {BIG}', 1),
                                    "rules.json", "[bad-json]", 1),
     "JSON nested 100,000 deep": (lambda d: "[" * 100_000 + "]" * 100_000, "rules.json", "[bad-json]", 1),
+    "target with a cycle": (lambda d: _edge(d, list(d["target"]["edges"][1])), "rules.json",  # type: ignore[index]
+                            "[bad-rules]", 1),
+    "target missing an edge": (lambda d: json.dumps({**d, "target": {**d["target"],  # type: ignore[dict-item]
+                                                                   "edges": d["target"]["edges"][1:],  # type: ignore[index]
+                                                                   "edge_ports": []}}),
+                               "rules.json", "[bad-rules]", 1),
     "5,000-digit .gg setting": (lambda d: f"target t {{ frr = {BIG}\n a -- b }}\n", "t.gg",
                                 "[number-too-large]", 1),
     "30-digit range bound": (lambda d: "target t { s[1..%s] }\n" % ("9" * 30), "t.gg", "[number-too-large]", 1),
@@ -69,6 +76,10 @@ def test_bad_input_files(case: str, command: str, rules: dict[str, object], tmp_
     (["simulate", HEX, "--seed", BIG], "[usage]"),
     (["simulate", HEX, "--trials", BIG], "[usage]"),
     (["simulate", HEX, "--max-time", "1e300", "--trials", "1"], "[run-too-large]"),
+    (["simulate", HEX, "--asa", "--msi", "1e-300", "--trials", "1"], "[run-too-large]"),
+    (["simulate", HEX, "--asa", "--msi", "1e-300", "--trials", "1", "--engine", "ssa"], "[run-too-large]"),
+    (["analyze", HEX, "--curve-points", "1000000000"], "[usage]"),
+    (["analyze", HEX, "--frr", "1..1000000000"], "[usage]"),
     (["simulate", HEX, "--modules", "1000000000", "--trials", "1"], "[run-too-large]"),
     (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "ssa"], "[run-too-large]"),
     (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "kinematic"], "[run-too-large]"),
@@ -93,3 +104,16 @@ def test_errors_cross_process_boundaries_whole() -> None:
         assert type(back) is type(err) and back.diagnostics == err.diagnostics
         assert back.exit_code == err.exit_code and str(back) == str(err)
     assert pickle.loads(pickle.dumps(layout)).timed_out
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo"])
+def test_devices_and_pipes_are_not_read(special: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    if special == "fifo":
+        special = str(tmp_path / "in.gg")
+        os.mkfifo(special)  # nobody writes it: reading would wait forever
+    elif not os.path.exists(special):
+        pytest.skip(f"{special} does not exist here")
+    assert main(["compile", special, "-o", str(tmp_path / "r.json")]) == 1
+    err = capsys.readouterr().err
+    assert "is not a regular file" in err and "[file-unreadable]" in err
+    assert not (tmp_path / "r.json").exists()
