@@ -1,7 +1,9 @@
 """A grid layout as ``ggc-layout/1`` JSON (docs/layout.md): a cell and an orientation per module,
 a pair of docking ports per edge. The reader is :func:`ggc.layout.model.layout_from_json`.
 
-The text is deterministic: fixed key order, one module or edge a line.
+The text is deterministic: fixed key order, one module or edge a line. A layout that is not
+canonical (its box not proved smallest, or the tie-break out of time: docs/layout.md) records
+which solver chose it, ``"chosen_by": "z3 <version>"``, since another z3 may choose another.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ def convert(layout: Layout) -> str:
              f'  "width": {layout.width},',
              f'  "height": {layout.height},',
              f'  "optimal": {dump(layout.optimal)},',
+             # Only a layout z3 chose names z3: a canonical one is the same from every version.
+             *([f'  "chosen_by": {dump(layout.chosen_by)},'] if layout.chosen_by is not None else []),
              '  "modules": [']
     mods = [f'    {dump({"name": p.name, "x": p.x, "y": p.y, "orientation": p.orientation})}'
             for p in layout.modules]

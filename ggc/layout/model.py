@@ -194,7 +194,9 @@ def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
                      for m in d["modules"])
         edges = tuple((str(e["u"]), str(e["v"])) for e in d["edges"])
         ports = tuple((str(e["port_u"]), str(e["port_v"])) for e in d["edges"])
+        chosen_by = d.get("chosen_by")
         return Layout(str(d["target"]), mods, edges, ports, d["orientations"] == "free",
-                      bool(d["optimal"]), d.get("source"))
+                      bool(d["optimal"]), d.get("source"),
+                      None if chosen_by is None else str(chosen_by))
     except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
         raise GgcError(Diagnostic(f"cannot read layout: {exc}", BAD_LAYOUT_FILE, path=path)) from None

@@ -95,3 +95,17 @@ def test_a_tie_break_out_of_time_keeps_the_solvers_choice_and_says_so(monkeypatc
     monkeypatch.setattr(solver, "_canonical", lambda *args: None)
     got = solver.solve(problem(names, edges), search=False)
     assert got.chosen_by is not None and got.chosen_by.startswith("z3 ")
+
+
+def test_a_layout_z3_chose_says_so_in_its_file(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ggc.emit import layout_json
+    from ggc.layout.model import layout_from_json
+
+    names, edges = grid_grown_tree(10, 1)
+    canonical = solver.solve(problem(names, edges), search=False)
+    assert '"chosen_by"' not in layout_json.convert(canonical)
+    monkeypatch.setattr(solver, "_canonical", lambda *args: None)
+    chosen = solver.solve(problem(names, edges), search=False)
+    text = layout_json.convert(chosen)
+    assert f'"chosen_by": "{chosen.chosen_by}"' in text
+    assert layout_from_json(text) == chosen
