@@ -198,6 +198,8 @@ ARENA_TOO_SMALL: Final = _code("arena-too-small", "the kinematic engine cannot p
 RUN_TOO_LARGE: Final = _code("run-too-large", "a simulation would need more memory than the machine has, "
                              "or more attempts than a run can count (the message gives both)", _S,
                              EXIT_USAGE)
+SWEEP_JOURNAL: Final = _code("sweep-journal", "a sweep's journal of finished trials (OUT.partial) is in the "
+                             "way without --resume, belongs to another sweep, or cannot be read", _S)
 DASK_MISSING: Final = _code("dask-missing", "--dask needs the 'distributed' package (the dask extra)", _S)
 DASK_UNREACHABLE: Final = _code("dask-unreachable", "no Dask scheduler answers at the --dask address", _S)
 BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "

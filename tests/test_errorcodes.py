@@ -107,7 +107,8 @@ def test_every_registered_code_is_used() -> None:
 def test_the_scan_sees_constants_and_helpers() -> None:
     found = {code: where for code, where in used_codes()}
     assert found["self-loop"].startswith("ggc/dsl/lower.py:")            # a constant
-    assert found["output-unwritable"].startswith("ggc/output.py:")       # another module's
+    places = {where for code, where in used_codes() if code == "output-unwritable"}
+    assert any(w.startswith("ggc/output.py:") for w in places)           # another module's
     assert "(error)" in found["bad-rules"]                               # a helper's default
     assert found["target-tree"].startswith("ggc/rules/check.py:")        # a Violation
 

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 
 from ggc.commands.argtypes import comma_list, positive_int, positive_number, probability, seed_int
-from ggc.commands.common import Subparsers, add_input_options, check_engine, check_png, load_input
+from ggc.commands.common import (
+    Subparsers,
+    add_input_options,
+    check_directory,
+    check_engine,
+    check_png,
+    load_input,
+)
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output
@@ -36,6 +45,9 @@ def register(sub: Subparsers) -> None:
     w.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:port)")
     w.add_argument("--out", "-o", required=True, metavar="sweep.csv")
     w.add_argument("--plot", metavar="out.png")
+    w.add_argument("--resume", action="store_true",
+                   help="finish an interrupted sweep: its finished trials are in OUT.partial, and "
+                        "only the others run (the CSV is the same as an uninterrupted run's)")
     w.set_defaults(func=run)
 
 
@@ -44,7 +56,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.sim.engine import get_engine
     from ggc.sim.plots import plot_sweep
     from ggc.sim.results import ProgressBar
-    from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+    from ggc.sim.sweep import Grid, journal_path, run_sweep, summary_rows, tidy_csv
 
     check_engine(args.engine)
     if args.msi is None and (args.mpp is not None or args.psplit is not None):
@@ -59,9 +71,18 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         raise UsageError("--modules: a simulation needs at least 2 modules")
     if args.plot:
         check_png(args.plot)
-    points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
-                       args.dask, ProgressBar("sweep"))
+    check_directory("--out", args.out)
+    journal = journal_path(args.out)
+    try:
+        points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
+                           args.dask, ProgressBar("sweep"), journal=journal, resume=args.resume)
+    except KeyboardInterrupt:
+        if os.path.exists(journal):
+            sys.stderr.write(f"\nggc: the finished trials are kept in {journal}; run the same "
+                             "command with --resume to finish the sweep\n")
+        raise
     write_output(args.out, tidy_csv(points, args.engine))
+    os.unlink(journal)
     if args.plot:
         varied = grid.varied() or ["frr"]
         plot_sweep(args.plot, summary_rows(points), varied[0], varied[1] if len(varied) > 1 else None,

@@ -8,9 +8,12 @@ numbers, and any trial can be re-run alone with ``ggc simulate``.
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import itertools
+import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -18,14 +21,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import DASK_MISSING, DASK_UNREACHABLE
+from ggc.errorcodes import DASK_MISSING, DASK_UNREACHABLE, OUTPUT_UNWRITABLE, SWEEP_JOURNAL
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
-from ggc.sim.metrics import TrialResult, summarize
+from ggc.sim.metrics import Series, TrialResult, summarize
 from ggc.sim.params import SimParams
 from ggc.sim.results import Trial, load_kernel_before_workers, run_trial
 
-__all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS"]
+__all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS", "journal_path",
+           "JOURNAL_FORMAT"]
 
 #: Seconds to wait for a Dask scheduler to answer before giving up on it.
 DASK_CONNECT_TIMEOUT = 20.0
@@ -90,10 +94,73 @@ def _dask_client(address: str) -> Any:
                  "or run on local cores with --jobs N")) from None
 
 
+#: The format of a sweep's journal, ``OUT.partial``: a header line, then one finished trial a line.
+JOURNAL_FORMAT = "ggc-sweep-journal/1"
+
+
+def journal_path(out: str) -> str:
+    """Where the sweep writing ``out`` keeps its finished trials until it is done."""
+    return out + ".partial"
+
+
+def _sweep_key(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int,
+               max_time: float | None) -> str:
+    """What a journal's trials depend on: a journal is resumed only by the same sweep."""
+    what = repr((rs.target, rs.rules, rs.free_label, engine, grid, trials, seed, max_time))
+    return hashlib.sha256(what.encode("utf-8")).hexdigest()
+
+
+def _trial_from_json(d: dict[str, Any]) -> TrialResult:
+    """A journal's trial: what the CSV and the summary use (the sampled series is not kept)."""
+    return TrialResult(seed=int(d["seed"]), completed=bool(d["completed"]),
+                       time=None if d["time"] is None else float(d["time"]),
+                       end_time=float(d["end_time"]), steps=int(d["steps"]),
+                       applications={str(k): int(v) for k, v in d["applications"].items()},
+                       messages_sent=int(d["messages"]["sent"]),
+                       messages_received=int(d["messages"]["received"]),
+                       series=Series((), (), (), ()))
+
+
+def _read_journal(path: str, key: str, total: int) -> dict[int, TrialResult]:
+    """The finished trials of the journal at ``path`` (GgcError if it is another sweep's)."""
+    done: dict[int, TrialResult] = {}
+    try:
+        with open(path, encoding="utf-8") as fh:
+            lines = fh.read().splitlines()
+        head = json.loads(lines[0]) if lines else {}
+        if head.get("format") != JOURNAL_FORMAT or head.get("sweep") != key:
+            raise GgcError(Diagnostic(
+                f"'{path}' holds the trials of another sweep (other input, grid, trials, seed or "
+                "limits)", SWEEP_JOURNAL, path=path,
+                hint="rerun exactly the command that was interrupted, or delete the file"))
+        for line in lines[1:]:
+            try:
+                entry = json.loads(line)
+                i = int(entry["i"])
+                if 0 <= i < total:
+                    done[i] = _trial_from_json(entry["trial"])
+            except (ValueError, KeyError, TypeError):
+                break  # a line cut short by the interruption: everything before it is whole
+    except OSError as exc:
+        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror or exc}", SWEEP_JOURNAL,
+                                  path=path)) from None
+    except (ValueError, AttributeError):
+        raise GgcError(Diagnostic(f"'{path}' is not a sweep journal", SWEEP_JOURNAL, path=path,
+                                  hint="delete it to start the sweep afresh")) from None
+    return done
+
+
 def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_time: float | None,
               jobs: int = 1, dask: str | None = None,
-              progress: Callable[[int, int], None] | None = None) -> list[SweepPoint]:
-    """Run every grid point's trials; the result does not depend on ``jobs`` or ``dask``."""
+              progress: Callable[[int, int], None] | None = None, journal: str | None = None,
+              resume: bool = False) -> list[SweepPoint]:
+    """Run every grid point's trials; the result does not depend on ``jobs`` or ``dask``.
+
+    With a ``journal`` path every finished trial is appended to it as it finishes, so an
+    interrupted sweep loses nothing finished: run again with ``resume`` and only the missing
+    trials run (the result is the same as an uninterrupted sweep's). Without ``resume`` an
+    existing journal is an error, so that nothing finished is thrown away unasked. The caller
+    removes the journal once it has written the results."""
     points = grid.points()
     work = []
     for p in points:
@@ -102,30 +169,62 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
         for i in range(trials):
             work.append(Trial(prs, engine, int(p["modules"]), params, seed + i))
     total = len(work)
-    results: list[TrialResult] = []
-    if dask is not None:
-        with _dask_client(dask) as client:
-            futures = client.map(run_trial, work, pure=False)
-            for i, r in enumerate(client.gather(futures)):
-                results.append(r)
-                if progress is not None:
-                    progress(i + 1, total)
-    elif jobs <= 1:
-        for i, w in enumerate(work):
-            results.append(run_trial(w))
-            if progress is not None:
-                progress(i + 1, total)
-    else:
-        import multiprocessing
+    done: dict[int, TrialResult] = {}
+    log: Any = None
+    if journal is not None:
+        key = _sweep_key(rs, engine, grid, trials, seed, max_time)
+        exists = os.path.exists(journal)
+        if exists and not resume:
+            raise GgcError(Diagnostic(
+                f"'{journal}' holds the finished trials of an interrupted sweep", SWEEP_JOURNAL,
+                path=journal, hint="add --resume to finish that sweep, or delete the file to start "
+                                   "afresh"))
+        if exists:
+            done = _read_journal(journal, key, total)
+        try:
+            log = open(journal, "w", encoding="utf-8")  # noqa: SIM115 - closed in the finally below
+            log.write(json.dumps({"format": JOURNAL_FORMAT, "sweep": key}) + "\n")
+            for i in sorted(done):
+                log.write(json.dumps({"i": i, "trial": done[i].to_json(False)}) + "\n")
+            log.flush()
+        except OSError as exc:
+            raise GgcError(Diagnostic(f"cannot write '{journal}': {exc.strerror or exc}",
+                                      OUTPUT_UNWRITABLE, path=journal)) from None
+    results: dict[int, TrialResult] = dict(done)
+    todo = [i for i in range(total) if i not in done]
 
-        load_kernel_before_workers(work)
-        ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
-            for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
-                results.append(r)
-                if progress is not None:
-                    progress(i + 1, total)
-    return [SweepPoint(p, tuple(results[k * trials:(k + 1) * trials])) for k, p in enumerate(points)]
+    def finished(i: int, r: TrialResult) -> None:
+        results[i] = r
+        if log is not None:
+            log.write(json.dumps({"i": i, "trial": r.to_json(False)}) + "\n")
+            log.flush()
+        if progress is not None:
+            progress(len(results), total)
+
+    try:
+        if not todo:
+            pass
+        elif dask is not None:
+            with _dask_client(dask) as client:
+                futures = client.map(run_trial, [work[i] for i in todo], pure=False)
+                for i, r in zip(todo, client.gather(futures)):
+                    finished(i, r)
+        elif jobs <= 1:
+            for i in todo:
+                finished(i, run_trial(work[i]))
+        else:
+            import multiprocessing
+
+            load_kernel_before_workers([work[i] for i in todo])
+            ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
+                for i, r in zip(todo, pool.map(run_trial, [work[i] for i in todo], chunksize=1)):
+                    finished(i, r)
+    finally:
+        if log is not None:
+            log.close()
+    ordered = [results[i] for i in range(total)]
+    return [SweepPoint(p, tuple(ordered[k * trials:(k + 1) * trials])) for k, p in enumerate(points)]
 
 
 def _fmt(x: Any) -> str:

@@ -70,3 +70,50 @@ def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path: Path, monkeypa
     err = capsys.readouterr().err
     assert "[dask-unreachable]" in err and "tcp://127.0.0.1:9" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def _interrupting(k: int) -> type:
+    class Bar:
+        def __init__(self, label: str) -> None:
+            pass
+
+        def __call__(self, done: int, total: int) -> None:
+            if done >= k:
+                raise KeyboardInterrupt
+
+    return Bar
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_an_interrupted_sweep_resumes_without_losing_finished_trials(
+        jobs: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import ggc.sim.results
+
+    args = ["sweep", SNAKE, "--frr", "2,4", "--modules", "5,6", "--trials", "5", "--seed", "3", "--jobs", jobs]
+    whole, out = tmp_path / "whole.csv", tmp_path / "s.csv"
+    assert run(*args, "--out", str(whole)) == 0
+    monkeypatch.setattr(ggc.sim.results, "ProgressBar", _interrupting(7))
+    assert run(*args, "--out", str(out)) == 130
+    assert "run the same command with --resume" in capsys.readouterr().err
+    journal = tmp_path / "s.csv.partial"
+    assert not out.exists() and len(journal.read_text().splitlines()) == 1 + 7
+    # Without --resume the finished trials are not thrown away.
+    assert run(*args, "--out", str(out)) == 1
+    assert "[sweep-journal]" in capsys.readouterr().err and len(journal.read_text().splitlines()) == 8
+    # Another sweep's journal is not taken for this one's.
+    assert run(*args[:-4], "--seed", "4", "--jobs", jobs, "--out", str(out), "--resume") == 1
+    assert "another sweep" in capsys.readouterr().err
+    monkeypatch.undo()
+    ran: list[int] = []
+    real = ggc.sim.sweep.run_trial
+
+    def counting(trial: object) -> object:
+        ran.append(1)
+        return real(trial)  # type: ignore[arg-type]
+
+    if jobs == "1":
+        monkeypatch.setattr(ggc.sim.sweep, "run_trial", counting)
+    assert run(*args, "--out", str(out), "--resume") == 0
+    assert out.read_bytes() == whole.read_bytes() and not journal.exists()
+    if jobs == "1":
+        assert len(ran) == 20 - 7
