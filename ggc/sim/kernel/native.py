@@ -45,8 +45,7 @@ _MANIFEST_FORMAT = "ggc-kernel/1"
 
 
 class CompilerError(GgcError):
-    """``CC`` names no working C compiler (exit 2, ``bad-compiler``). Built from its message
-    alone, so that it crosses from a worker process to the command intact."""
+    """``CC`` names no working C compiler (exit 2, ``bad-compiler``)."""
 
     def __init__(self, message: str) -> None:
         super().__init__(Diagnostic(message, BAD_COMPILER))
@@ -160,11 +159,7 @@ def _unsafe_dir(path: Path) -> str | None:
         return exc.strerror or str(exc)
     if not stat.S_ISDIR(st.st_mode):
         return "it is not a folder"
-    if st.st_uid != os.getuid():
-        return f"it is owned by uid {st.st_uid}, not by this user (uid {os.getuid()})"
-    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        return "it is writable by other users"
-    return None
+    return _not_ours(st)
 
 
 def _unsafe_file(path: Path) -> str | None:
@@ -176,6 +171,11 @@ def _unsafe_file(path: Path) -> str | None:
         return exc.strerror or str(exc)
     if not stat.S_ISREG(st.st_mode):
         return "it is not a regular file"
+    return _not_ours(st)
+
+
+def _not_ours(st: os.stat_result) -> str | None:
+    """Why a folder or file with status ``st`` is not the user's alone; None when it is."""
     if st.st_uid != os.getuid():
         return f"it is owned by uid {st.st_uid}, not by this user (uid {os.getuid()})"
     if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
