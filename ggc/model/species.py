@@ -59,9 +59,9 @@ class Network:
     free: int
 
 
-def _adjacency(sp: Species) -> list[list[int]]:
-    adj: list[list[int]] = [[] for _ in range(sp.size)]
-    for u, v in sp.edges:
+def _adjacency(n: int, edges: list[tuple[int, int]] | tuple[tuple[int, int], ...]) -> list[list[int]]:
+    adj: list[list[int]] = [[] for _ in range(n)]
+    for u, v in edges:
         adj[u].append(v)
         adj[v].append(u)
     return adj
@@ -69,10 +69,7 @@ def _adjacency(sp: Species) -> list[list[int]]:
 
 def _components(labels: list[str], edges: list[tuple[int, int]]) -> list[Species]:
     n = len(labels)
-    adj: list[list[int]] = [[] for _ in range(n)]
-    for u, v in edges:
-        adj[u].append(v)
-        adj[v].append(u)
+    adj = _adjacency(n, edges)
     seen = [-1] * n
     out = []
     for s in range(n):
@@ -99,10 +96,10 @@ def counter_abstraction(rs: RuleSet, n_modules: int, max_species: int = 20000) -
     label_ids: dict[str, int] = {}
 
     def canonical(sp: Species) -> int:
-        return canon.key([label_ids.setdefault(lab, len(label_ids)) for lab in sp.labels], _adjacency(sp))
+        return canon.key([label_ids.setdefault(lab, len(label_ids)) for lab in sp.labels], _adjacency(sp.size, sp.edges))
 
     def shape(sp: Species) -> int:
-        return canon.shape(_adjacency(sp))
+        return canon.shape(_adjacency(sp.size, sp.edges))
 
     target_shape = shape(Species(tuple("" for _ in rs.target.nodes),
                                  tuple((rs.target.nodes.index(u), rs.target.nodes.index(v))
