@@ -8,15 +8,18 @@ The engines themselves live in :mod:`ggc.sim.wellmixed` (``thesis``, ``ssa``) an
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import RUN_TOO_LARGE
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS
 from ggc.sim.metrics import TrialResult
 
-__all__ = ["ASAParams", "SimParams", "Engine", "DEFAULT_MAX_TIME"]
+__all__ = ["check_memory", "ASAParams", "SimParams", "Engine", "DEFAULT_MAX_TIME"]
 
 #: Default time limits: frames for ``thesis``, time units for ``ssa``, seconds for the
 #: kinematic engines.
@@ -53,3 +56,20 @@ class Engine(Protocol):
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
         """One trial; identical inputs give an identical result."""
         ...
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(need: int, what: str) -> None:
+    """GgcError ``run-too-large`` when ``what`` (a phrase: "a trial of 10 modules") would need
+    more than this machine's memory, ``need`` bytes: refused before anything is allocated."""
+    have = _physical_memory()
+    if have is not None and need > have:
+        raise GgcError(Diagnostic(
+            f"{what} needs about {need / 2**30:,.1f} GiB, more than this machine's "
+            f"{have / 2**30:,.1f} GiB", RUN_TOO_LARGE, hint="simulate fewer --modules"))

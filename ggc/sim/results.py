@@ -57,15 +57,12 @@ class Trial:
     seed: int
 
 
-#: The engines that run on the C kernel of :mod:`ggc.sim.kernel`.
-_KERNEL_ENGINES = ("thesis", "ssa")
-
-
 def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
     """Load (or build) the C kernel in this process before worker processes start, when a trial
     needs it: forked workers inherit it, and a bad ``CC`` or the fallback to the Python kernel
     is reported once, not once per worker."""
-    if any(t.engine in _KERNEL_ENGINES and not t.params.python_kernel for t in trials):
+    engines = {t.engine for t in trials if not t.params.python_kernel}
+    if any(getattr(get_engine(name), "uses_kernel", False) for name in engines):
         from ggc.sim.kernel import load
 
         load()

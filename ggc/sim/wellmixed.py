@@ -8,7 +8,6 @@ is set.
 from __future__ import annotations
 
 import functools
-import os
 from collections.abc import Callable
 
 import numpy as np
@@ -20,7 +19,7 @@ from ggc.sim.asa import ASAParams, broadcast
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
-from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
+from ggc.sim.params import DEFAULT_MAX_TIME, SimParams, check_memory
 
 __all__ = ["ThesisEngine", "SSAEngine"]
 
@@ -34,24 +33,13 @@ def _model(rs: RuleSet) -> SimModel:
 MAX_ATTEMPTS = 2**62
 
 
-def _physical_memory() -> int | None:
-    try:
-        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def _check_inputs(rs: RuleSet, n: int) -> None:
     if n < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n}")
     if not rs.rules:
         raise ValueError("the rule set has no rules")
-    need, have = KernelState.bytes_needed(n), _physical_memory()
-    if have is not None and need > have:
-        raise GgcError(Diagnostic(
-            f"a trial of {n:,} modules needs about {need / 2**30:,.1f} GiB (a module's adjacency "
-            f"row holds every other module), more than this machine's {have / 2**30:,.1f} GiB",
-            RUN_TOO_LARGE, hint="simulate fewer --modules"))
+    # A module's adjacency row holds every other module: the arrays grow with n².
+    check_memory(KernelState.bytes_needed(n), f"a trial of {n:,} modules")
 
 
 #: The most ASA broadcasts a run may make (--max-time / --msi).
@@ -135,6 +123,8 @@ class ThesisEngine:
 
     name = "thesis"
     time_unit = "frames"
+    #: It runs on the C kernel of :mod:`ggc.sim.kernel` (loaded before --jobs workers start).
+    uses_kernel = True
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
         _check_inputs(ruleset, n_modules)
@@ -172,6 +162,7 @@ class SSAEngine:
 
     name = "ssa"
     time_unit = "time units"
+    uses_kernel = True
     #: Initial sampling interval (it doubles whenever the sample buffer fills).
     sample_dt = 2.0 ** -10
     max_events = 2**62

@@ -8,18 +8,15 @@ generator seeded with ``seed`` drives everything. Time is in seconds of simulate
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import RUN_TOO_LARGE
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
-from ggc.sim.params import SimParams
+from ggc.sim.params import SimParams, check_memory
 
 __all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
 
@@ -91,18 +88,6 @@ def _kinds(w: World) -> dict[str, int]:
 BYTES_PER_MODULE = 1024
 
 
-def _check_memory(n: int) -> None:
-    try:
-        have: int | None = int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        have = None
-    need = n * BYTES_PER_MODULE
-    if have is not None and need > have:
-        raise GgcError(Diagnostic(
-            f"a kinematic world of {n:,} modules needs about {need / 2**30:,.1f} GiB, more than this "
-            f"machine's {have / 2**30:,.1f} GiB", RUN_TOO_LARGE, hint="simulate fewer --modules"))
-
-
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
               on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
@@ -111,7 +96,7 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
         raise ValueError("the rule set has no rules")
-    _check_memory(n_modules)
+    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
     kp = kparams if kparams is not None else KinematicParams()
     w = World(ruleset, n_modules, kp, seed, params.asa)
     max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
