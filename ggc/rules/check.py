@@ -24,7 +24,7 @@ from ggc.errorcodes import (
     TARGET_TREE,
     WEIGHT,
 )
-from ggc.rules.ir import RuleKind, RuleSet
+from ggc.rules.ir import RuleKind, RuleSet, Target
 
 __all__ = ["DisjointSets", "Violation", "check", "check_rsgp", "is_exact_reversal"]
 
@@ -94,16 +94,10 @@ def is_exact_reversal(forward_kind: RuleKind, forward_lhs: tuple[str, str],
     return lhs == forward_rhs[::-1] and rhs == forward_lhs[::-1]
 
 
-def check(rs: RuleSet) -> list[Violation]:
-    """The violated invariants of any ggc-rules/1 rule set (empty: all hold).
-
-    Checked: the target is a tree whose per-node and per-edge records line up; rule ids are
-    1…n in order; weights are positive and finite; every ``reverse_of`` names a forward rule
-    that it undoes exactly and no forward rule is reversed twice; exactly one rule is
-    irreversible, it is a forward rule, and nothing reverses it.
-    """
+def target_violations(t: Target) -> list[Violation]:
+    """The violated invariants of a target: distinct nodes, at least two, a tree (n - 1 edges
+    between its nodes, no cycle), and per-edge and per-node records that line up."""
     out: list[Violation] = []
-    t = rs.target
     names = set(t.nodes)
     if len(names) != len(t.nodes):
         out.append(Violation(TARGET_NODES, "target nodes are not distinct"))
@@ -124,7 +118,18 @@ def check(rs: RuleSet) -> list[Violation]:
         out.append(Violation(TARGET_PORTS, "edge_ports does not list one pair per edge"))
     if t.final_labels is not None and len(t.final_labels) != len(t.nodes):
         out.append(Violation(TARGET_LABELS, "final_labels does not list one label per node"))
+    return out
 
+
+def check(rs: RuleSet) -> list[Violation]:
+    """The violated invariants of any ggc-rules/1 rule set (empty: all hold).
+
+    Checked: the target is a tree whose per-node and per-edge records line up; rule ids are
+    1…n in order; weights are positive and finite; every ``reverse_of`` names a forward rule
+    that it undoes exactly and no forward rule is reversed twice; exactly one rule is
+    irreversible, it is a forward rule, and nothing reverses it.
+    """
+    out = target_violations(rs.target)
     by_id = {}
     for i, r in enumerate(rs.rules, start=1):
         if r.id != i:

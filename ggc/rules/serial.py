@@ -12,8 +12,8 @@ import math
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
-from ggc.errorcodes import BAD_FORMAT, BAD_JSON, BAD_RULES
-from ggc.rules.check import DisjointSets
+from ggc.errorcodes import BAD_FORMAT, BAD_JSON, BAD_RULES, TARGET_TREE
+from ggc.rules.check import target_violations
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 
 __all__ = ["FORMAT", "from_json"]
@@ -114,15 +114,6 @@ class _Reader:
         pointer = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in where).lstrip(".")
         self.diags.append(Diagnostic(f"{pointer}: {message}" if pointer else message, code,
                                      span=Span(self.file, line, col, line, col + 1), hint=hint))
-
-
-def _is_tree(nodes: list[str], edges: list[tuple[str, str]]) -> bool:
-    """Whether the edges join all the nodes without a cycle (union-find, no recursion)."""
-    if len(edges) != len(nodes) - 1:
-        return False
-    sets = DisjointSets(len(nodes))
-    index = {v: i for i, v in enumerate(nodes)}
-    return all(sets.union(index[u], index[v]) for u, v in edges)
 
 
 def _is_label(x: Any) -> bool:
@@ -241,14 +232,12 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
             ok = False
         else:
             pairs.append((e[0], e[1]))
-    if ok and not _is_tree(nodes, pairs):
-        if len(pairs) == len(nodes) - 1:
-            what = "they close a cycle, so they cannot join every module"
-        else:
-            what = f"there are {len(pairs)}"
-        rd.error(["target", "edges"], f"the target must be a tree: {len(nodes)} modules need "
-                                      f"{len(nodes) - 1} edges that join them all; {what}")
-        ok = False
+    if ok:
+        # A target that is no tree is refused by every reader, not only judged by verify.
+        for v in target_violations(Target(str(name), tuple(nodes), tuple(pairs))):
+            if v.code == TARGET_TREE:
+                rd.error(["target", "edges"], f"the target must be a tree: {v.message}")
+                ok = False
     ports_doc = t.get("edge_ports", [])
     edge_ports: list[tuple[str | None, str | None]] = []
     if ports_doc:
