@@ -62,8 +62,7 @@ def read_source(path: str) -> SourceFile:
                 hint="save the input to a file first"))
         data = p.read_bytes()
         if _READ:
-            st = os.stat(path)
-            _READ[-1].add((st.st_dev, st.st_ino))
+            _READ[-1].add((info.st_dev, info.st_ino))
     except FileNotFoundError:
         raise GgcError(
             Diagnostic(f"no such file: '{path}'", FILE_NOT_FOUND, path=path,

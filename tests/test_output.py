@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from ggc.commands.main import main
+from ggc.diagnostics import GgcError
 from ggc.inputs import guarding_inputs, read_source
 from ggc.output import write_output
 from tests.conftest import GRAMMARS
@@ -34,7 +35,7 @@ FULL = "/dev/full"
 def test_a_full_disk_is_an_output_error(argv: list[str], capsys: pytest.CaptureFixture[str],
                                         monkeypatch: pytest.MonkeyPatch) -> None:
     if argv[-1] == "-":
-        full = open(FULL, "w", encoding="utf-8")  # noqa: SIM115 - closed below
+        full = open(FULL, "w", encoding="utf-8")  # closed below
         monkeypatch.setattr("sys.stdout", full)
     try:
         assert main(argv) == 1
@@ -81,7 +82,7 @@ def test_the_guard_is_the_command_layers_only(tmp_path: Path) -> None:
     write_output(str(path), "target t { a -- b -- c }\n")
     with guarding_inputs():
         read_source(str(path))
-        with pytest.raises(Exception, match="input of this command"):
+        with pytest.raises(GgcError, match="input of this command"):
             write_output(str(path), "x")
     assert path.read_text(encoding="utf-8") == "target t { a -- b -- c }\n"
 
@@ -97,7 +98,7 @@ def test_a_failure_while_writing_a_multi_file_output_leaves_every_old_file(tmp_p
         yield "new b, first half"
         raise OSError(28, "No space left on device")
 
-    with pytest.raises(Exception, match="No space left on device"):
+    with pytest.raises(GgcError, match="No space left on device"):
         write_outputs({str(a): "new a", str(b): failing()})
     assert a.read_text(encoding="utf-8") == "old a" and b.read_text(encoding="utf-8") == "old b"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]

@@ -42,7 +42,8 @@ def positive_number(text: str) -> float | int:
 
 
 def _whole(text: str) -> int:
-    if len(text.strip().lstrip("+-")) > 19:  # also keeps clear of Python's 4,300-digit limit
+    # Far above any count or seed (2^64 has 20 digits) and far below Python's 4,300-digit limit.
+    if len(text.strip().lstrip("+-")) > 30:
         raise argparse.ArgumentTypeError(f"a whole number of {len(text.strip()):,} digits is more "
                                          "than ggc can use")
     try:

@@ -72,17 +72,21 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if args.plot:
         check_png(args.plot)
     check_directory("--out", args.out)
-    journal = journal_path(args.out)
+    # Written to stdout, the CSV has no folder for a journal: such a sweep cannot resume.
+    journal = journal_path(args.out) if args.out != "-" else None
+    if journal is None and args.resume:
+        raise UsageError("--resume: a sweep written to stdout (--out -) keeps no journal to resume")
     try:
         points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
                            args.dask, ProgressBar("sweep"), journal=journal, resume=args.resume)
     except KeyboardInterrupt:
-        if os.path.exists(journal):
+        if journal is not None and os.path.exists(journal):
             sys.stderr.write(f"\nggc: the finished trials are kept in {journal}; run the same "
                              "command with --resume to finish the sweep\n")
         raise
     write_output(args.out, tidy_csv(points, args.engine))
-    os.unlink(journal)
+    if journal is not None:
+        os.unlink(journal)
     if args.plot:
         varied = grid.varied() or ["frr"]
         plot_sweep(args.plot, summary_rows(points), varied[0], varied[1] if len(varied) > 1 else None,

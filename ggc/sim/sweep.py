@@ -182,7 +182,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
         if exists:
             done = _read_journal(journal, key, total)
         try:
-            log = open(journal, "w", encoding="utf-8")  # noqa: SIM115 - closed in the finally below
+            log = open(journal, "w", encoding="utf-8")  # closed in the finally below
             log.write(json.dumps({"format": JOURNAL_FORMAT, "sweep": key}) + "\n")
             for i in sorted(done):
                 log.write(json.dumps({"i": i, "trial": done[i].to_json(False)}) + "\n")
@@ -196,8 +196,12 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
     def finished(i: int, r: TrialResult) -> None:
         results[i] = r
         if log is not None:
-            log.write(json.dumps({"i": i, "trial": r.to_json(False)}) + "\n")
-            log.flush()
+            try:
+                log.write(json.dumps({"i": i, "trial": r.to_json(False)}) + "\n")
+                log.flush()
+            except OSError as exc:
+                raise GgcError(Diagnostic(f"cannot write '{journal}': {exc.strerror or exc}",
+                                          OUTPUT_UNWRITABLE, path=journal)) from None
         if progress is not None:
             progress(len(results), total)
 
