@@ -117,3 +117,9 @@ def test_devices_and_pipes_are_not_read(special: str, tmp_path: Path, capsys: py
     err = capsys.readouterr().err
     assert "is not a regular file" in err and "[file-unreadable]" in err
     assert not (tmp_path / "r.json").exists()
+
+
+def test_the_largest_seed_is_accepted(tmp_path: Path) -> None:
+    out = tmp_path / "s.json"
+    assert main(["simulate", str(GRAMMARS / "snake5.gg"), "--seed", str(2**64 - 1), "-q", "-o", str(out)]) == 0
+    assert json.loads(out.read_text(encoding="utf-8"))["parameters"]["seed"] == 2**64 - 1
