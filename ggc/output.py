@@ -7,7 +7,10 @@ and a failure leaves no file behind (an existing one stays as it was).
 from __future__ import annotations
 
 import errno
+import hashlib
 import os
+import re
+import socket
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator, Mapping
@@ -104,12 +107,52 @@ def _check(path: str) -> None:
                                   path=path))
 
 
+#: Temporaries are named ``.ggc-<host>-<pid>-<random>.tmp``: a run killed outright (SIGKILL, a
+#: power cut) cannot remove its own, so the next write into the same folder removes those whose
+#: process on this host is gone.
+_STALE = re.compile(r"^\.ggc-([0-9a-f]{8})-(\d+)-[0-9a-z_]+\.tmp$")
+
+
+def _host() -> str:
+    return hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # someone else's process, or not ours to ask: leave its files alone
+    return True
+
+
+def _sweep_stale(directory: str) -> None:
+    """Remove temporaries in ``directory`` left by ggc runs on this host that were killed."""
+    host, uid = _host(), os.getuid()
+    try:
+        names = os.listdir(directory)
+    except OSError:
+        return
+    for name in names:
+        m = _STALE.match(name)
+        if m is None or m.group(1) != host or int(m.group(2)) == os.getpid() or _alive(int(m.group(2))):
+            continue
+        full = os.path.join(directory, name)
+        try:
+            if os.lstat(full).st_uid == uid:
+                os.unlink(full)
+        except OSError:
+            pass
+
+
 def _temporary(path: str, data: bytes | str | Iterable[str]) -> str:
     """``data`` in full in a new temporary file beside ``path``, with the mode a plain open()
-    would give; nothing left behind on failure."""
+    would give; nothing left behind on failure (and what a killed run left is removed here)."""
     directory = os.path.dirname(os.path.abspath(path))
+    _sweep_stale(directory)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".ggc-", suffix=".tmp", dir=directory)
+        fd, tmp = tempfile.mkstemp(prefix=f".ggc-{_host()}-{os.getpid()}-", suffix=".tmp", dir=directory)
     except PermissionError:
         raise GgcError(Diagnostic(f"cannot write '{path}': permission denied", OUTPUT_UNWRITABLE,
                                   path=path)) from None

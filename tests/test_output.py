@@ -138,3 +138,22 @@ def test_sigterm_while_writing_removes_the_temporary(tmp_path: Path) -> None:
         signal.signal(signal.SIGTERM, previous)
     assert out.read_text(encoding="utf-8") == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["r.json"]
+
+
+def test_temporaries_of_killed_runs_are_removed_by_the_next_write(tmp_path: Path) -> None:
+    # A run killed outright (SIGKILL) cannot remove its temporary; the next write beside it does,
+    # but never one of a live process, another host's or another program's.
+    from ggc.output import _host
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    host = _host()
+    stale = tmp_path / f".ggc-{host}-{dead.pid}-abc123.tmp"
+    live = tmp_path / f".ggc-{host}-{os.getppid()}-abc123.tmp"
+    other_host = tmp_path / f".ggc-{'0' * 8 if host != '0' * 8 else '1' * 8}-{dead.pid}-abc123.tmp"
+    other = tmp_path / ".ggc-notours.tmp"
+    for path in (stale, live, other_host, other):
+        path.write_bytes(b"x" * 1000)
+    assert main(["compile", HEX, "-o", str(tmp_path / "r.json"), "-q"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [live.name, other_host.name, other.name, "r.json"])
