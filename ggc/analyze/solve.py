@@ -36,7 +36,7 @@ from scipy.sparse import csgraph
 from ggc.model.chain import KIND_NAMES, Chain
 from ggc.model.graph import can_reach
 
-__all__ = ["Analysis", "analyse", "balance", "completion_curve", "expected_time", "transition_matrix",
+__all__ = ["Analysis", "WeightsOverflow", "analyse", "balance", "completion_curve", "expected_time", "transition_matrix",
            "CurveTooLong", "SOLVERS"]
 
 F64 = npt.NDArray[np.float64]
@@ -113,9 +113,20 @@ def transition_matrix(chain: Chain, w: F64) -> sp.csr_matrix:
     return m
 
 
+class WeightsOverflow(FloatingPointError):
+    """The rates of a chain are beyond double precision (a weight or FRR near 1e308)."""
+
+    def __init__(self, largest: float) -> None:
+        super().__init__(f"the rates overflow double precision (the largest rule weight is {largest:.3g})")
+        self.largest = largest
+
+
 def _system(chain: Chain, w: F64) -> _System:
-    off = transition_matrix(chain, w)
-    exit_ = np.asarray(off.sum(axis=1)).ravel()
+    with np.errstate(over="ignore", invalid="ignore"):
+        off = transition_matrix(chain, w)
+        exit_ = np.asarray(off.sum(axis=1)).ravel()
+    if not (np.isfinite(off.data).all() and np.isfinite(exit_).all()):
+        raise WeightsOverflow(float(np.max(w)))
     goal = chain.goal
     transient = np.flatnonzero(~goal)
     pos = np.full(chain.n_states, -1, dtype=np.int64)

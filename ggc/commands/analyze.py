@@ -64,7 +64,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Build and solve the chain of ``args.file``; write the report and the plot asked for."""
     from ggc.analyze.optimise import frr_scan, optimise_frr
     from ggc.analyze.report import AnalysisReport
-    from ggc.analyze.solve import analyse
+    from ggc.analyze.solve import WeightsOverflow, analyse
     from ggc.emit import analyze_json, analyze_text
     from ggc.model.chain import ChainTooLarge, build_chain
 
@@ -107,6 +107,9 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         elif frr_range is not None:
             scan = tuple(frr_scan(chain, list(range(frr_range[0], frr_range[1] + 1)), args.solver))
         res = analyse(chain, frr, args.curve_points, args.horizon, args.solver)
+    except WeightsOverflow as exc:
+        raise GgcError(Diagnostic(f"N = {chain.modules}: {exc}", SOLVER_FAILED, path=args.file,
+                                  hint="use a smaller frr or smaller rule weights")) from None
     except ArithmeticError as exc:
         raise GgcError(Diagnostic(f"N = {chain.modules}: {chain.n_states:,} states: the linear solver "
                                   f"failed ({exc})", SOLVER_FAILED, path=args.file,

@@ -23,6 +23,7 @@ from ggc.commands.common import ArgParser, Handler
 from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
 from ggc.errorcodes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from ggc.inputs import guarding_inputs
+from ggc.sim.params import MEMORY_LIMIT_ENV, parse_size
 from ggc.version import __version__
 
 __all__ = ["SUBCOMMANDS", "main", "entry"]
@@ -42,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Documentation: docs/ in the ggc repository. Exit status: 0 ok, 1 input error, "
                "2 usage error, 70 internal error.")
     p.add_argument("--version", action="version", version=f"ggc {__version__}")
+    p.add_argument("--memory-limit", metavar="SIZE", type=_size,
+                   help="the memory that runs are estimated against before they allocate "
+                        "(e.g. 64G; default: this machine's physical memory)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgParser)
     for command in SUBCOMMANDS:
         command.register(sub)
@@ -60,6 +64,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     sources: dict[str, SourceFile] = {}
+    if args.memory_limit is not None:
+        # Through the environment, so that worker processes are held to it too.
+        saved = os.environ.get(MEMORY_LIMIT_ENV)
+        os.environ[MEMORY_LIMIT_ENV] = str(args.memory_limit)
+        try:
+            return _run(func, args, sources, argv)
+        finally:
+            if saved is None:
+                del os.environ[MEMORY_LIMIT_ENV]
+            else:
+                os.environ[MEMORY_LIMIT_ENV] = saved
+    return _run(func, args, sources, argv)
+
+
+def _size(text: str) -> int:
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _run(func: Handler, args: argparse.Namespace, sources: dict[str, SourceFile],
+         argv: Sequence[str] | None) -> int:
     # ggc's values are acyclic (frozen dataclasses of tuples): reference counting frees them, and
     # the cycle collector's repeated scans of millions of young objects only cost time.
     gc_was_enabled = gc.isenabled()

@@ -120,6 +120,8 @@ def build_chain(rs: RuleSet, modules: int, semantics: Semantics = "thesis",
         raise ValueError(f"unknown semantics {semantics!r}; choose one of {', '.join(SEMANTICS)}")
     if modules < 2:
         raise ValueError(f"need at least 2 modules, not {modules}")
+    if max_states is not None and least_states(rs, modules) > max_states:
+        raise ChainTooLarge(max_states)  # known at once: no need to explore up to the limit
     t0 = time.perf_counter()
     types = types if types is not None else ComponentTypes(rs)
     weighted = WeightedTransitions(types, semantics, modules)
@@ -143,3 +145,13 @@ def build_chain(rs: RuleSet, modules: int, semantics: Semantics = "thesis",
         rule_kind=np.array([_KIND_INDEX[k] for k in tables.kinds], dtype=np.int64),
         rule_forward=np.array([not rev for rev in tables.reversal], dtype=bool),
         types=types, seconds=time.perf_counter() - t0, weighted=weighted)
+
+
+def least_states(rs: RuleSet, modules: int) -> int:
+    """A lower bound on the number of reachable configurations of ``rs`` with ``modules``
+    modules, known without exploring: when a construction joins two free modules, firing it
+    k times from the all-free state gives a different configuration for each k = 0 … N // 2."""
+    free = rs.free_label
+    if any(r.kind is RuleKind.CONSTRUCT and r.lhs == (free, free) for r in rs.rules):
+        return modules // 2 + 1
+    return 1

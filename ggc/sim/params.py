@@ -58,18 +58,74 @@ class Engine(Protocol):
         ...
 
 
-def _physical_memory() -> int | None:
+#: The environment variable that replaces this machine's memory as the limit of the estimates
+#: below (bytes, or with a K/M/G/T suffix): ``GGC_MEMORY_LIMIT=64G`` for a run known to fit in
+#: swap or compressed memory, or a smaller figure on a shared machine. ``ggc --memory-limit``
+#: sets it.
+MEMORY_LIMIT_ENV = "GGC_MEMORY_LIMIT"
+
+
+def parse_size(text: str) -> int:
+    """Bytes in ``text``: a whole number with an optional K, M, G or T suffix (powers of 1024).
+    ValueError otherwise."""
+    t = text.strip().upper().removesuffix("B").removesuffix("I")
+    scale = 1
+    if t[-1:] in ("K", "M", "G", "T"):
+        scale = 1024 ** ("KMGT".index(t[-1]) + 1)
+        t = t[:-1]
+    if not t.isdigit() or len(t) > 15 or int(t) <= 0:
+        raise ValueError(f"{text!r} is not a size (a positive whole number, optionally with K, M, G or T)")
+    return int(t) * scale
+
+
+def _memory_limit() -> tuple[int | None, str]:
+    """The memory the estimates are held to, and what it is."""
+    env = os.environ.get(MEMORY_LIMIT_ENV)
+    if env:
+        try:
+            limit = parse_size(env)
+            return limit, f"limit of {_human(limit)} ({MEMORY_LIMIT_ENV})"
+        except ValueError:
+            pass  # the command line checks the flag; a bad variable falls back to the machine
     try:
-        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+        have = int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
     except (ValueError, OSError, AttributeError):
-        return None
+        return None, ""
+    return have, f"machine's {_human(have)}"
 
 
-def check_memory(need: int, what: str) -> None:
+def _human(n: int) -> str:
+    """``n`` bytes in binary units, three significant figures at most: ``3.6 TiB``."""
+    value, unit = float(n), "bytes"
+    for u in ("KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if value < 1024:
+            break
+        value, unit = value / 1024, u
+    return f"{n:,} bytes" if unit == "bytes" else f"{value:,.3g} {unit}" if value < 1000 else f"{value:,.0f} {unit}"
+
+
+def check_memory(need: int, what: str, hint: str = "simulate fewer --modules") -> None:
     """GgcError ``run-too-large`` when ``what`` (a phrase: "a trial of 10 modules") would need
-    more than this machine's memory, ``need`` bytes: refused before anything is allocated."""
-    have = _physical_memory()
+    more than this machine's memory (or the limit set by :data:`MEMORY_LIMIT_ENV`), ``need``
+    bytes: refused before anything is allocated."""
+    have, which = _memory_limit()
     if have is not None and need > have:
         raise GgcError(Diagnostic(
-            f"{what} needs about {need / 2**30:,.1f} GiB, more than this machine's "
-            f"{have / 2**30:,.1f} GiB", RUN_TOO_LARGE, hint="simulate fewer --modules"))
+            f"{what} needs about {_human(need)}, more than this {which}",
+            RUN_TOO_LARGE, hint=f"{hint}; or raise the limit with ggc --memory-limit SIZE if "
+                                "the estimate is wrong for this machine"))
+
+
+#: What one finished trial holds in memory, at least: the result and its sampled series (about
+#: 1.4–2 kB per module measured on snake5 and the hexapod; half that is assumed, so that the
+#: estimate never refuses a run that fits).
+TRIAL_BYTES = 500
+TRIAL_BYTES_PER_MODULE = 700
+
+
+def check_trials(trials: int, n_modules: int) -> None:
+    """GgcError ``run-too-large`` when the results of ``trials`` trials of ``n_modules``
+    modules, all kept until the run ends, would not fit in this machine's memory."""
+    check_memory(trials * (TRIAL_BYTES + TRIAL_BYTES_PER_MODULE * n_modules),
+                 f"keeping the results of {trials:,} trials of {n_modules:,} modules",
+                 hint="run fewer --trials")

@@ -20,7 +20,7 @@ from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
 from ggc.sim.metrics import TrialResult
-from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
+from ggc.sim.params import DEFAULT_MAX_TIME, SimParams, check_trials
 
 __all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "load_results", "ProgressBar"]
 
@@ -78,6 +78,7 @@ def run_trials(spec: RunSpec, jobs: int = 1,
                progress: Callable[[int, int], None] | None = None) -> list[TrialResult]:
     """The trials of ``spec`` in seed order; ``jobs`` > 1 runs them in worker processes
     (the results do not depend on ``jobs``)."""
+    check_trials(spec.trials, spec.n_modules)
     work = [Trial(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i)
             for i in range(spec.trials)]
     out: list[TrialResult] = []

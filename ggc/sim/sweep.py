@@ -25,7 +25,7 @@ from ggc.errorcodes import DASK_MISSING, DASK_UNREACHABLE, OUTPUT_UNWRITABLE, SW
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.metrics import Series, TrialResult, summarize
-from ggc.sim.params import SimParams
+from ggc.sim.params import SimParams, check_trials
 from ggc.sim.results import Trial, load_kernel_before_workers, run_trial
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS", "journal_path",
@@ -162,6 +162,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
     existing journal is an error, so that nothing finished is thrown away unasked. The caller
     removes the journal once it has written the results."""
     points = grid.points()
+    check_trials(trials * len(points), max(int(p["modules"]) for p in points))
     work = []
     for p in points:
         prs = rs.reweighed(p["frr"])

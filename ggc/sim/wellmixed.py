@@ -33,13 +33,16 @@ def _model(rs: RuleSet) -> SimModel:
 MAX_ATTEMPTS = 2**62
 
 
-def _check_inputs(rs: RuleSet, n: int) -> None:
+def _check_inputs(rs: RuleSet, n: int, sample_cap: int) -> None:
     if n < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n}")
     if not rs.rules:
         raise ValueError("the rule set has no rules")
-    # A module's adjacency row holds every other module: the arrays grow with n².
-    check_memory(KernelState.bytes_needed(n), f"a trial of {n:,} modules")
+    # A module's adjacency row holds every other module, and edges are counted per label pair:
+    # the arrays grow with n² and with the number of labels squared.
+    labels = len(rs.labels)
+    check_memory(KernelState.bytes_needed(n, labels, sample_cap),
+                 f"a trial of {n:,} modules with {labels:,} labels")
 
 
 #: The most ASA broadcasts a run may make (--max-time / --msi).
@@ -127,7 +130,7 @@ class ThesisEngine:
     uses_kernel = True
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        _check_inputs(ruleset, n_modules)
+        _check_inputs(ruleset, n_modules, params.sample_cap)
         model = _model(ruleset)
         n = n_modules
         st = KernelState(model, n, seed, params.sample_cap)
@@ -168,7 +171,7 @@ class SSAEngine:
     max_events = 2**62
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        _check_inputs(ruleset, n_modules)
+        _check_inputs(ruleset, n_modules, params.sample_cap)
         model = _model(ruleset)
         st = KernelState(model, n_modules, seed, params.sample_cap)
         st.sample_dt = self.sample_dt

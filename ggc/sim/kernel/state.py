@@ -60,10 +60,13 @@ class KernelState:
     """All arrays and scalars of one trial. Attributes are named as in :data:`FIELDS`."""
 
     @staticmethod
-    def bytes_needed(n: int) -> int:
-        """About how many bytes the arrays of a trial with ``n`` modules take: the adjacency
-        rows (``n`` × ``n - 1`` int32: a module may dock every other) and about 60 per module."""
-        return 4 * n * max(1, n - 1) + 64 * n
+    def bytes_needed(n: int, n_labels: int = 1, sample_cap: int = 512) -> int:
+        """About how many bytes the arrays of a trial with ``n`` modules and ``n_labels`` labels
+        take: the adjacency rows (``n`` × ``n - 1`` int32: a module may dock every other), the
+        members of each label (``n_labels`` × ``n`` int32), the edge counts per label pair
+        (``n_labels``² int64), the sampled histograms and about 60 bytes per module."""
+        return (4 * n * max(1, n - 1) + 4 * n_labels * n + 8 * n_labels * n_labels
+                + 4 * sample_cap * (n + 1) + 64 * n)
 
     def __init__(self, model: SimModel, n: int, seed: int, sample_cap: int = 512) -> None:
         i32, i64, f64 = np.int32, np.int64, np.float64
