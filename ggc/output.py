@@ -19,7 +19,7 @@ from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import OUTPUT_IS_INPUT, OUTPUT_UNWRITABLE
 from ggc.inputs import is_input
 
-__all__ = ["write_output", "write_outputs"]
+__all__ = ["make_folder", "write_output", "write_outputs"]
 
 
 def _chunks(data: bytes | str | Iterable[str]) -> Iterator[bytes]:
@@ -38,6 +38,23 @@ def _unwritable(path: str, exc: OSError) -> GgcError:
                                path=None if path == "-" else path,
                                hint="free some space, or write somewhere else with -o"
                                if exc.errno == errno.ENOSPC else None))
+
+
+def make_folder(path: str) -> None:
+    """Create the folder ``path`` (and its parents) unless it exists; a refusal of the system
+    (an empty or too long name, a file in the way, a read-only place) is a GgcError
+    (``output-unwritable``) naming the path and the reason."""
+    if not path:
+        raise GgcError(Diagnostic("cannot create a folder with an empty name", OUTPUT_UNWRITABLE,
+                                  hint="give the folder's path"))
+    try:
+        os.makedirs(path, exist_ok=True)
+    except FileExistsError:
+        raise GgcError(Diagnostic(f"cannot create the folder '{path}': a file of that name is in the way",
+                                  OUTPUT_UNWRITABLE, path=path)) from None
+    except OSError as exc:
+        raise GgcError(Diagnostic(f"cannot create the folder '{path}': {exc.strerror or exc}",
+                                  OUTPUT_UNWRITABLE, path=path)) from None
 
 
 def write_output(path: str, data: bytes | str | Iterable[str]) -> None:

@@ -15,7 +15,7 @@ from ggc.commands.common import (
 )
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
-from ggc.output import write_outputs
+from ggc.output import make_folder, write_outputs
 
 __all__ = ["register", "run"]
 
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
                                   OUTPUT_UNWRITABLE, path=out))
     loaded = load_input(args, sources, None if args.no_layout else settings)
     tables = firmware.build_tables(loaded.ruleset, loaded.layout, args.file)
-    os.makedirs(out, exist_ok=True)
+    make_folder(out)
     files = firmware.convert(tables)
     if loaded.layout is not None:
         files["layout.json"] = layout_json.convert(loaded.layout)

@@ -15,7 +15,7 @@ from ggc.commands.argtypes import positive_int
 from ggc.commands.common import Subparsers, add_input_options, read_input_file
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_UNDECIDED
-from ggc.output import write_output
+from ggc.output import make_folder, write_output
 from ggc.verify.run import DEFAULT_MAX_STATES, parse_modules, verify_input
 
 __all__ = ["register", "run"]
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         text = verify_text.convert(rep, timing=args.timing)
     write_output(args.output, text)
     if args.trace_dot is not None:
-        os.makedirs(args.trace_dot, exist_ok=True)
+        make_folder(args.trace_dot)
         for name, data in verify_dot.convert(rep).items():
             write_output(os.path.join(args.trace_dot, name), data)
     if args.format != "text" and args.output == "-" and rep.exit_code == EXIT_UNDECIDED:
