@@ -51,6 +51,9 @@ __all__ = [
 
 #: A guard against runaway ranges: no target may expand to more modules than this.
 MAX_MODULES = 2_000_000
+#: The most module mentions a target may expand to: a module is mentioned once per edge it has,
+#: so a tree of MAX_MODULES modules written edge by edge has about twice as many.
+MAX_MENTIONS = 4 * MAX_MODULES
 
 _SETTINGS = ("frr", "modules", "start")
 
@@ -168,7 +171,10 @@ class _Expander:
         self.mentions: list[tuple[str, Span]] = []
         self.edges: list[tuple[str, str | None, str, str | None, Span, Span | None, Span | None]] = []
         self.instances: dict[str, Span] = {}
+        #: Distinct modules so far (a module mentioned twice, as in a chain written edge by
+        #: edge, counts once), and every mention, which is bounded too (MAX_MENTIONS).
         self.count = 0
+        self.names: set[str] = set()
 
     def bound(self, b: ast.Bound, env: dict[str, int]) -> int | None:
         if isinstance(b.value, int):
@@ -181,8 +187,12 @@ class _Expander:
         return None
 
     def mention(self, name: str, span: Span) -> None:
-        self.count += 1
+        if name not in self.names:
+            self.names.add(name)
+            self.count += 1
         self.mentions.append((name, span))
+        if len(self.mentions) > MAX_MENTIONS:
+            self.count = MAX_MODULES + 1  # stops the expansion; reported as too large
 
     def statements(self, body: tuple[ast.Statement, ...], prefix: str, env: dict[str, int],
                    stack: tuple[str, ...]) -> str | None:
@@ -365,7 +375,8 @@ def lower(file: ast.File, target: ast.Target) -> TargetTree:
     exp.statements(target.body, "", {}, ())
     diags.extend(exp.diags)
     if exp.count > MAX_MODULES:
-        diags.append(Diagnostic(f"the target has more than {MAX_MODULES} modules", TOO_LARGE,
+        diags.append(Diagnostic(f"the target has more than {MAX_MODULES:,} modules (or more than "
+                                f"{MAX_MENTIONS:,} mentions of modules)", TOO_LARGE,
                                 span=target.name.span))
         raise GgcError(_sorted(diags))
 
