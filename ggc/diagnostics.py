@@ -133,7 +133,19 @@ def _quote(source: SourceFile | None, span: Span | None) -> list[str]:
         width = max(span.end_column - span.column, 1)
     else:
         width = max(len(text) - start, 1)
+    if len(text) > QUOTE_WIDTH:
+        # A long line (minified JSON, a generated file) is quoted around the mistake only.
+        left = max(0, min(start - QUOTE_WIDTH // 3, len(text) - QUOTE_WIDTH))
+        shown = text[left:left + QUOTE_WIDTH]
+        head = "…" if left > 0 else ""
+        tail = "…" if left + QUOTE_WIDTH < len(text) else ""
+        width = min(width, QUOTE_WIDTH - (start - left))
+        text, start = head + shown + tail, start - left + len(head)
     return ["    " + text, "    " + " " * start + "^" + "~" * (width - 1)]
+
+
+#: The most characters of a source line a diagnostic quotes.
+QUOTE_WIDTH = 200
 
 
 def render(diagnostic: Diagnostic, source: SourceFile | None = None) -> str:

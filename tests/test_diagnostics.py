@@ -88,3 +88,15 @@ def test_every_code_of_the_golden_cases_is_registered() -> None:
     for err in CASES.glob("*.err"):
         found |= set(re.findall(r"(?:error|warning): .* \[([a-z0-9-]+)\]$", err.read_text(), re.M))
     assert found and found <= set(REGISTRY), found - set(REGISTRY)
+
+
+def test_a_long_line_is_quoted_around_the_mistake_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # A minified rules.json is one line: quoting it whole would print megabytes.
+    path = tmp_path / "long.gg"
+    path.write_text("target t { a -- " + "b -- " * 10_000 + "}\n", encoding="utf-8")
+    assert main(["compile", str(path), "-o", str(tmp_path / "r.json")]) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith(f"{path}:1:50017: error: unexpected '}}'") and lines[0].endswith("[syntax]")
+    quote, caret = lines[1], lines[2]
+    assert len(quote) < 220 and quote.lstrip().startswith("…")
+    assert quote[caret.index("^")] == "}"
