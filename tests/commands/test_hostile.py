@@ -84,6 +84,12 @@ def test_bad_input_files(case: str, command: str, rules: dict[str, object], tmp_
     (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "ssa"], "[run-too-large]"),
     (["simulate", HEX, "--modules", "1000000000", "--trials", "1", "--engine", "kinematic"], "[run-too-large]"),
     (["simulate", HEX, "--modules", "1000000000", "--trials", "4", "--jobs", "2"], "[run-too-large]"),
+    (["simulate", HEX, "--trials", "1000000000"], "[run-too-large]"),
+    (["sweep", HEX, "--frr", "6", "--trials", "1000000000", "--out", "s.csv"], "[run-too-large]"),
+    (["experiment", "fig5.2", "--trials", "1000000000", "--out-dir", "."], "[run-too-large]"),
+    (["--memory-limit", "1K", "simulate", HEX, "--trials", "2"], "[run-too-large]"),
+    (["--memory-limit", "lots", "simulate", HEX], "[usage]"),
+    (["analyze", HEX, "--modules", "1000000000"], "[usage]"),
 ])
 def test_extreme_options_are_refused_before_anything_runs(argv: list[str], code: str, tmp_path: Path,
                                                           monkeypatch: pytest.MonkeyPatch,
@@ -123,3 +129,39 @@ def test_the_largest_seed_is_accepted(tmp_path: Path) -> None:
     out = tmp_path / "s.json"
     assert main(["simulate", str(GRAMMARS / "snake5.gg"), "--seed", str(2**64 - 1), "-q", "-o", str(out)]) == 0
     assert json.loads(out.read_text(encoding="utf-8"))["parameters"]["seed"] == 2**64 - 1
+
+
+def test_rates_beyond_double_precision_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _write(tmp_path, "t.gg", "target t { frr = 1e308\n a -- b }\n")
+    assert main(["analyze", path]) == 1
+    err = capsys.readouterr().err
+    assert "[solver-failed]" in err and "overflow" in err and "RuntimeWarning" not in err
+
+
+def test_the_module_limit_counts_modules_not_mentions(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A chain written edge by edge mentions every inner module twice: it is as large as its
+    # modules, not its mentions (1,050,000 modules written so were refused as over 2,000,000).
+    from ggc.dsl import lower
+    from ggc.pipeline import compile_text
+
+    chain = "target t {\n" + "".join(f"  m{i} -- m{i + 1}\n" for i in range(5)) + "}\n"
+    monkeypatch.setattr(lower, "MAX_MODULES", 6)
+    assert len(compile_text(chain, "t.gg").tree.nodes) == 6
+    monkeypatch.setattr(lower, "MAX_MODULES", 5)
+    with pytest.raises(GgcError, match="more than 5 modules"):
+        compile_text(chain, "t.gg")
+
+
+@pytest.mark.parametrize("argv", [
+    ["firmware", HEX, "-o", "", "--no-layout"],
+    ["firmware", HEX, "-o", "9" * 5000, "--no-layout"],
+    ["verify", HEX, "--trace-dot", ""],
+    ["verify", HEX, "--trace-dot", "/proc/ggc-trace"],
+])
+def test_output_folders_that_cannot_be_made_are_named(argv: list[str], tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "[output-unwritable]" in err and "cannot create" in err and "internal error" not in err
