@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ggc.diagnostics import Diagnostic, GgcError, SourceFile
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
 from ggc.errorcodes import LABELS, RULE_IDS, WEIGHT
 from ggc.pipeline import load
 from ggc.rules.check import check
@@ -85,6 +85,14 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
 
     default = rs.modules if rs.modules is not None else rs.target.size
     lo, hi = modules if modules is not None else (default, default)
+    from ggc.model.chain import least_states
+
+    for n in (lo, hi):
+        least = least_states(rs, n)
+        if max_states is not None and least > max_states:
+            # Known without exploring: refused at once, not after minutes of exploration.
+            raise UsageError(f"N = {n:,}: at least {least:,} reachable states, more than --max-states "
+                             f"{max_states:,}; raise --max-states or verify fewer --modules")
     model = ComponentTypes(rs)
     runs = []
     for n in range(lo, hi + 1):
