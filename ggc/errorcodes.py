@@ -90,6 +90,8 @@ BAD_ORIENTATION: Final = _code("bad-orientation", "--orient is not MODULE=D with
 _S = "input files"
 FILE_NOT_FOUND: Final = _code("file-not-found", "an input file does not exist (or is a directory)", _S)
 FILE_UNREADABLE: Final = _code("file-unreadable", "an input file exists but cannot be read", _S)
+BAD_EXPERIMENT: Final = _code("bad-experiment", "an experiment file is not TOML, or one of its fields is "
+                              "missing, unknown or out of range (the message names the field)", _S)
 NOT_UTF8: Final = _code("not-utf8", "the file is not UTF-8 text (a bad byte or a NUL), located at the "
                         "first bad byte", _S)
 

@@ -1,18 +1,37 @@
 """Matplotlib set up the one way every ggc figure is drawn: off screen, and byte-stable.
 
-The simulator's and the analyser's plots both draw through :func:`pyplot` and write through
-:func:`save_figure`, so that the same data gives the same file with the same matplotlib.
+The simulator's and the analyser's plots all draw through :func:`pyplot` and write through
+:func:`save_figure`, so that the same data gives the same file with the same matplotlib, as
+PNG, PDF or SVG (:data:`FORMATS`).
 """
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
-__all__ = ["pyplot", "save_figure"]
+__all__ = ["FORMATS", "DEFAULT_DPI", "plot_format", "pyplot", "save_figure"]
 
-# No "Software" entry: it names the matplotlib version, which would make PNGs differ between
-# machines for the same data.
-_METADATA = {"Software": None}
+#: The file types a figure can be written as, by extension.
+FORMATS = (".png", ".pdf", ".svg")
+#: Dots per inch of a raster figure unless asked otherwise (PDF and SVG are vector graphics;
+#: the dpi only sizes what they embed as images).
+DEFAULT_DPI = 90
+
+# No entry that names the matplotlib version or the date, which would make files differ between
+# machines or runs for the same data.
+_METADATA: dict[str, dict[str, Any]] = {
+    ".png": {"Software": None},
+    ".pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+    ".svg": {"Creator": None, "Date": None},
+}
+
+
+def plot_format(path: str) -> str | None:
+    """The extension of ``path`` if a figure can be written as it (``.png``, ``.pdf``,
+    ``.svg``, any case), else None."""
+    ext = os.path.splitext(path)[1].lower()
+    return ext if ext in FORMATS else None
 
 
 def pyplot() -> Any:
@@ -27,8 +46,12 @@ def pyplot() -> Any:
     return plt
 
 
-def save_figure(fig: Any, path: str) -> None:
-    """Lay ``fig`` out tightly and write it to ``path`` (format from the extension, 90 dpi,
-    no metadata that varies between machines)."""
+def save_figure(fig: Any, path: str, dpi: float = DEFAULT_DPI) -> None:
+    """Lay ``fig`` out tightly and write it to ``path`` (format from the extension, one of
+    :data:`FORMATS`; ``dpi`` for raster output; no metadata that varies between machines)."""
+    ext = plot_format(path)
+    if ext is None:
+        raise ValueError(f"{path}: a figure is written as {', '.join(FORMATS)}")
     fig.tight_layout()
-    fig.savefig(path, dpi=90, metadata=_METADATA)
+    # "tight" also takes in what stands outside the axes (a legend beside them).
+    fig.savefig(path, dpi=dpi, metadata=_METADATA[ext], format=ext[1:], bbox_inches="tight", pad_inches=0.08)

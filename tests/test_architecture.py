@@ -17,7 +17,7 @@ PACKAGE = ROOT / "ggc"
 
 #: The foundation: every package may import these (and they import only each other).
 FOUNDATION = ("ggc.diagnostics", "ggc.errorcodes", "ggc.ports", "ggc.inputs", "ggc.output",
-              "ggc.plotting", "ggc._lazy", "ggc.version", "ggc.randtree")
+              "ggc.plotting", "ggc._lazy", "ggc.version", "ggc.randtree", "ggc.progress")
 
 #: docs/architecture.md's table: what each library package may import besides the foundation
 #: (and itself).

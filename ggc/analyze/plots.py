@@ -1,9 +1,11 @@
-"""Plots of exact analyses (matplotlib, drawn off screen; no timestamps, so byte-stable)."""
+"""Plots of exact analyses (matplotlib, drawn off screen, as PNG, PDF or SVG; no timestamps, so
+byte-stable)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
+from ggc.plotting import DEFAULT_DPI
 from ggc.plotting import pyplot as _pyplot
 from ggc.plotting import save_figure as _save
 
@@ -11,7 +13,7 @@ __all__ = ["plot_curve", "plot_frr"]
 
 
 def plot_curve(path: str, times: Sequence[float], probs: Sequence[float], unit: str, title: str,
-               mean: float | None = None) -> None:
+               mean: float | None = None, dpi: float = DEFAULT_DPI) -> None:
     """P(complete within t) against t."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.4))
@@ -24,12 +26,12 @@ def plot_curve(path: str, times: Sequence[float], probs: Sequence[float], unit: 
     ax.set_ylim(0, 1.02)
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
-    _save(fig, path)
+    _save(fig, path, dpi)
     plt.close(fig)
 
 
 def plot_frr(path: str, scan: Sequence[tuple[float, float]], unit: str, title: str,
-             best: tuple[float, float] | None = None) -> None:
+             best: tuple[float, float] | None = None, dpi: float = DEFAULT_DPI) -> None:
     """Exact expected time against FRR (the exact counterpart of the thesis's Fig. 5.3)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.4))
@@ -45,5 +47,5 @@ def plot_frr(path: str, scan: Sequence[tuple[float, float]], unit: str, title: s
     ax.set_ylabel(f"expected time ({unit})")
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3, which="both")
-    _save(fig, path)
+    _save(fig, path, dpi)
     plt.close(fig)

@@ -8,7 +8,7 @@ import math
 import sys
 
 from ggc.commands.argtypes import analysis_modules, frr_or_range, positive_number
-from ggc.commands.common import Subparsers, add_input_options, check_directory, load_input
+from ggc.commands.common import Subparsers, add_input_options, add_plot_options, check_plot, load_input
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK, SOLVER_FAILED
 from ggc.output import write_output
@@ -49,8 +49,7 @@ def register(sub: Subparsers) -> None:
                    help="linear solver: sparse LU (direct), or BiCGSTAB preconditioned by multigrid "
                         "on reversible chains (iterative); auto: direct up to 2,000 states (default)")
     a.add_argument("--format", choices=("text", "json"), default="text")
-    a.add_argument("--plot", metavar="FILE.png",
-                   help="the completion curve (with --optimise: expected time against FRR)")
+    add_plot_options(a, "the completion curve (with --optimise: expected time against FRR)")
     a.add_argument("--timing", action="store_true", help="report seconds (reports are otherwise byte-stable)")
     a.add_argument("-o", "--output", default="-", metavar="OUT")
     a.set_defaults(func=run)
@@ -74,10 +73,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
             and args.frr_spec[1] - args.frr_spec[0] + 1 > MAX_FRR_SCAN:
         raise UsageError(f"--frr {args.frr_spec[0]:g}..{args.frr_spec[1]:g}: a scan takes at most "
                          f"{MAX_FRR_SCAN:,} values (each is a full analysis)")
-    if args.plot and not args.plot.endswith(".png"):
-        raise UsageError(f"--plot {args.plot}: the plot is a PNG file (name it *.png)")
     if args.plot:
-        check_directory("--plot", args.plot)
+        check_plot(args.plot)
     rs = load_input(args, sources).ruleset
     n = args.modules if args.modules is not None else (rs.modules or rs.target.size)
     if n < 2:
@@ -124,9 +121,9 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         title = f"{rs.target.name}: {args.semantics}, N = {chain.modules}"
         if optimum is not None:
             best = (optimum.real, optimum.real_time) if optimum.real is not None else None
-            plot_frr(args.plot, list(optimum.scan), chain.time_unit, title + " (exact)", best)
+            plot_frr(args.plot, list(optimum.scan), chain.time_unit, title + " (exact)", best, args.dpi)
         elif res.curve_times:
             plot_curve(args.plot, res.curve_times, res.curve_probability, chain.time_unit,
-                       title + f", FRR {shown_frr:g}", _num(res.expected))
+                       title + f", FRR {shown_frr:g}", _num(res.expected), args.dpi)
     return EXIT_OK
 

@@ -22,6 +22,7 @@ from ggc.errorcodes import EXIT_USAGE, USAGE
 from ggc.inputs import read_source
 from ggc.layout.model import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
 from ggc.pipeline import LayoutSettings, Loaded, load
+from ggc.plotting import DEFAULT_DPI
 from ggc.rules.ir import RuleSet
 
 __all__ = [
@@ -34,7 +35,10 @@ __all__ = [
     "read_input_file",
     "load_input",
     "check_directory",
-    "check_png",
+    "add_plot_options",
+    "add_dpi_option",
+    "command_arguments",
+    "check_plot",
     "check_engine",
     "simulation_modules",
 ]
@@ -116,11 +120,51 @@ def check_directory(option: str, path: str) -> None:
         raise UsageError(f"{option} {path}: no such directory '{d}'")
 
 
-def check_png(path: str) -> None:
-    """UsageError unless ``--plot path`` names a .png file in an existing directory."""
-    if not path.lower().endswith(".png"):
-        raise UsageError(f"--plot {path}: plots are written as .png")
+def add_plot_options(p: argparse.ArgumentParser, help: str, *flags: str) -> None:
+    """Add ``--plot FILE.png|.pdf|.svg`` (or the option named by ``flags``) with ``help``, and
+    ``--dpi``; the path is ``args.plot``."""
+    p.add_argument(*(flags or ("--plot",)), dest="plot", metavar="FILE.png|.pdf|.svg", help=help)
+    add_dpi_option(p)
+
+
+def add_dpi_option(p: argparse.ArgumentParser) -> None:
+    """Add ``--dpi D``, the resolution of the PNG figures a command writes."""
+    p.add_argument("--dpi", type=_dpi, default=DEFAULT_DPI, metavar="D",
+                   help=f"dots per inch of a PNG figure (default {DEFAULT_DPI}, at most {MAX_DPI}; "
+                        "PDF and SVG are vector graphics)")
+
+
+#: The largest --dpi: a 7 x 11 inch figure at 1,200 dpi is already a 110-megapixel image.
+MAX_DPI = 1200
+
+
+def _dpi(text: str) -> float | int:
+    value = positive_number(text)
+    if value > MAX_DPI:
+        raise argparse.ArgumentTypeError(f"at most {MAX_DPI}, not {text}")
+    return value
+
+
+def check_plot(path: str) -> None:
+    """UsageError unless ``--plot path`` names a .png, .pdf or .svg file in an existing
+    directory: checked before the work whose figure it will be."""
+    from ggc.plotting import FORMATS, plot_format
+
+    if plot_format(path) is None:
+        raise UsageError(f"--plot {path}: a figure is written as {', '.join(f[1:] for f in FORMATS)} "
+                         "(name it FILE.png, FILE.pdf or FILE.svg)")
     check_directory("--plot", path)
+
+
+#: Options that change nothing in a results file: where things are written, how many processes
+#: run the trials (the results do not depend on it), what is shown.
+_NOT_RECORDED = frozenset({"func", "command", "progress", "quiet", "jobs", "out", "plot", "dpi", "animate"})
+
+
+def command_arguments(args: argparse.Namespace) -> dict[str, Any]:
+    """The options of a parsed command line that determine its results, by name, as a results
+    file records them (so that the same run writes the same file wherever it writes it)."""
+    return {k: v for k, v in sorted(vars(args).items()) if k not in _NOT_RECORDED}
 
 
 def check_engine(name: str) -> None:

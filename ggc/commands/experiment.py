@@ -7,7 +7,8 @@ import os
 import sys
 
 from ggc.commands.argtypes import positive_int, positive_number, seed_int
-from ggc.commands.common import Subparsers
+from ggc.commands.common import Subparsers, add_dpi_option
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 
@@ -33,6 +34,8 @@ def register(sub: Subparsers) -> None:
     e.add_argument("--trials", type=positive_int, metavar="K", help="trials per point (default: the thesis's)")
     e.add_argument("--jobs", type=positive_int, default=1, metavar="J")
     e.add_argument("--max-time", type=positive_number, metavar="T", help="frames (default 200000)")
+    add_progress_option(e)
+    add_dpi_option(e)
     e.set_defaults(func=run)
 
 
@@ -45,11 +48,12 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
 
     if not os.path.isdir(args.out_dir):
         raise UsageError(f"--out-dir {args.out_dir}: no such directory")
-    opts = ExperimentOptions(args.out_dir, args.seed, args.trials, args.jobs, args.max_time,
-                             progress=sys.stderr.isatty())
     rs = hexapod()
     names = list(EXPERIMENTS) if args.name == "all" else [args.name]
-    for name in names:
-        sys.stdout.write(EXPERIMENTS[name].run(rs, opts) + "\n")
-        sys.stdout.flush()
+    with ProgressDisplay(args.progress) as display:
+        opts = ExperimentOptions(args.out_dir, args.seed, args.trials, args.jobs, args.max_time,
+                                 progress=display, dpi=args.dpi)
+        for name in names:
+            sys.stdout.write(EXPERIMENTS[name].run(rs, opts) + "\n")
+            sys.stdout.flush()
     return EXIT_OK

@@ -17,8 +17,9 @@ import traceback
 from collections.abc import Sequence
 from types import ModuleType
 
-from ggc.commands import analyze, draw, experiment, export, firmware, layout, simulate, sweep, verify
+from ggc.commands import analyze, draw, experiment, export, firmware, layout, plot, simulate, sweep, verify
 from ggc.commands import compile as compile_  # the module, not the builtin
+from ggc.commands import run as run_  # (a module named like the handlers' function)
 from ggc.commands.common import ArgParser, Handler
 from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
 from ggc.errorcodes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
@@ -30,7 +31,7 @@ __all__ = ["SUBCOMMANDS", "main", "entry"]
 #: The subcommands, in the order ``ggc --help`` lists them. Each module's ``register(subparsers)``
 #: adds its parser and sets its handler as the parser's ``func``.
 SUBCOMMANDS: tuple[ModuleType, ...] = (compile_, draw, verify, simulate, sweep, experiment, export,
-                                       layout, firmware, analyze)
+                                       layout, firmware, analyze, plot, run_)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -4,21 +4,31 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from ggc.commands.argtypes import positive_int, positive_number, probability, seed_int
 from ggc.commands.common import (
     Subparsers,
     add_input_options,
+    add_plot_options,
     check_engine,
-    check_png,
+    check_plot,
+    command_arguments,
     load_input,
     simulation_modules,
 )
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output
 
-__all__ = ["register", "run"]
+if TYPE_CHECKING:  # the simulator loads on use (see docs/architecture.md, rule 4)
+    from ggc.sim.metrics import TrialResult
+    from ggc.sim.plots import ExactCurve
+    from ggc.sim.results import RunSpec
+
+__all__ = ["register", "run", "exact_curve", "EXACT_SEMANTICS", "EXACT_MAX_STATES"]
 
 
 def register(sub: Subparsers) -> None:
@@ -51,12 +61,44 @@ def register(sub: Subparsers) -> None:
     s.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
     s.add_argument("--out", "-o", metavar="results.json",
                    help="ggc-sim/1 results ('-': stdout); without it only the summary is printed")
-    s.add_argument("--plot", metavar="out.png", help="draw progress, seeds and the completion-time histogram")
+    add_plot_options(s, "draw progress, seeds, the completion curve (with the exact one of ggc analyze "
+                        "overlaid when the chain is small) and the completion-time histogram")
     s.add_argument("--no-series", action="store_true", help="leave the time series out of the results")
+    add_progress_option(s)
     s.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     s.add_argument("--animate", metavar="out.html|out.gif",
                    help="kinematic engine: animate the first trial (self-contained HTML page or GIF)")
     s.set_defaults(func=run)
+
+
+#: The engines whose trials ``ggc analyze`` solves exactly, with its semantics for each.
+EXACT_SEMANTICS = {"thesis": "thesis", "ssa": "ctmc"}
+#: The largest chain solved for the exact curve of a plot (a few seconds at most).
+EXACT_MAX_STATES = 20_000
+
+
+def exact_curve(spec: RunSpec, results: Sequence[TrialResult]) -> ExactCurve | None:
+    """The exact completion curve of the chain ``spec``'s trials sample, over the span they
+    ran, when ``ggc analyze`` gives it: an engine it models (thesis, ssa), no ASA, and a chain of
+    at most :data:`EXACT_MAX_STATES` states. None otherwise."""
+    from ggc.analyze.solve import analyse
+    from ggc.model.chain import ChainTooLarge, build_chain
+    from ggc.sim.engine import get_engine
+
+    semantics = EXACT_SEMANTICS.get(spec.engine)
+    if semantics is None or spec.params.asa is not None or not results:
+        return None
+    try:
+        chain = build_chain(spec.ruleset, spec.n_modules, semantics, EXACT_MAX_STATES)
+    except ChainTooLarge:
+        return None
+    if chain.time_unit != get_engine(spec.engine).time_unit:
+        return None
+    try:
+        res = analyse(chain, None, 201, max(r.end_time for r in results))
+    except ArithmeticError:
+        return None
+    return (res.curve_times, res.curve_probability) if res.curve_times else None
 
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
@@ -65,7 +107,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.sim.engine import ASAParams, SimParams, get_engine
     from ggc.sim.metrics import summarize
     from ggc.sim.plots import plot_run
-    from ggc.sim.results import ProgressBar, RunSpec, run_trials
+    from ggc.sim.results import RunSpec, reproducibility, run_trials
 
     check_engine(args.engine)
     asa = None
@@ -80,24 +122,30 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
-    if args.animate:  # checked before the trials run, so that a bad path costs nothing
+    if args.plot:  # checked before the trials run, so that a bad path costs nothing
+        check_plot(args.plot)
+    if args.animate:
         from ggc.sim.kinematic.animation import check_animation_path
 
         check_animation_path(args.animate)
-    results = run_trials(spec, args.jobs, ProgressBar("simulate"))
+    with ProgressDisplay(args.progress) as display:
+        results = run_trials(spec, args.jobs, display("ggc simulate"))
     if args.out is not None:
-        write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series))
+        how = {"command": {"name": "simulate", "arguments": command_arguments(args)}}
+        record = reproducibility(args.file, sources[args.file].text, how,
+                                 getattr(get_engine(args.engine), "kparams", None))
+        write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series,
+                                                   record=record))
     if args.animate:
         from ggc.sim.kinematic.animation import write_animation
 
         write_animation(args.animate, rs, n, spec.params, args.seed,
                         getattr(get_engine(args.engine), "kparams", None))
     if args.plot:
-        check_png(args.plot)
         unit = get_engine(args.engine).time_unit
         title = f"{rs.target.name}: {args.engine}, N = {n}, FRR {rs.frr:g}" + (
             f", ASA MSI {asa.msi:g} MPP {asa.mpp:g}" if asa else "")
-        plot_run(args.plot, results, rs.target.size, unit, title)
+        plot_run(args.plot, results, rs.target.size, unit, title, exact_curve(spec, results), args.dpi)
     if not args.quiet:
         s = summarize(results)
         mean = "-" if s.mean is None else f"{s.mean:.6g}"

@@ -10,11 +10,13 @@ from ggc.commands.argtypes import comma_list, positive_int, positive_number, pro
 from ggc.commands.common import (
     Subparsers,
     add_input_options,
+    add_plot_options,
     check_directory,
     check_engine,
-    check_png,
+    check_plot,
     load_input,
 )
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output
@@ -44,7 +46,9 @@ def register(sub: Subparsers) -> None:
     w.add_argument("--jobs", type=positive_int, default=1, metavar="J")
     w.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:port)")
     w.add_argument("--out", "-o", required=True, metavar="sweep.csv")
-    w.add_argument("--plot", metavar="out.png")
+    add_plot_options(w, "the completion time against the first varied parameter, one line per value "
+                        "of the second, with the yield below")
+    add_progress_option(w)
     w.add_argument("--resume", action="store_true",
                    help="finish an interrupted sweep: its finished trials are in OUT.partial, and "
                         "only the others run (the CSV is the same as an uninterrupted run's)")
@@ -55,8 +59,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the grid; write the tidy CSV and the plot asked for."""
     from ggc.sim.engine import get_engine
     from ggc.sim.plots import plot_sweep
-    from ggc.sim.results import ProgressBar
-    from ggc.sim.sweep import Grid, journal_path, run_sweep, summary_rows, tidy_csv
+    from ggc.sim.sweep import Grid, journal_path, observations, run_sweep, tidy_csv
 
     check_engine(args.engine)
     if args.msi is None and (args.mpp is not None or args.psplit is not None):
@@ -70,15 +73,16 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if min(grid.modules) < 2:
         raise UsageError("--modules: a simulation needs at least 2 modules")
     if args.plot:
-        check_png(args.plot)
+        check_plot(args.plot)
     check_directory("--out", args.out)
     # Written to stdout, the CSV has no folder for a journal: such a sweep cannot resume.
     journal = journal_path(args.out) if args.out != "-" else None
     if journal is None and args.resume:
         raise UsageError("--resume: a sweep written to stdout (--out -) keeps no journal to resume")
     try:
-        points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
-                           args.dask, ProgressBar("sweep"), journal=journal, resume=args.resume)
+        with ProgressDisplay(args.progress) as display:
+            points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
+                               args.dask, display("ggc sweep"), journal=journal, resume=args.resume)
     except KeyboardInterrupt:
         if journal is not None and os.path.exists(journal):
             sys.stderr.write(f"\nggc: the finished trials are kept in {journal}; run the same "
@@ -89,6 +93,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         os.unlink(journal)
     if args.plot:
         varied = grid.varied() or ["frr"]
-        plot_sweep(args.plot, summary_rows(points), varied[0], varied[1] if len(varied) > 1 else None,
-                   get_engine(args.engine).time_unit, f"{rs.target.name}: sweep over {', '.join(varied)}")
+        plot_sweep(args.plot, observations(points), varied[0], varied[1] if len(varied) > 1 else None,
+                   get_engine(args.engine).time_unit, f"{rs.target.name}: sweep over {', '.join(varied)}",
+                   dpi=args.dpi)
     return EXIT_OK

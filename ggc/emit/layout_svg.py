@@ -1,6 +1,7 @@
 """A grid layout drawn as SVG (north up): one square per module on its grid cell, a bar for each
 docked edge, the port letters where it docks, and a notch on each module's own N side (its
-orientation).
+orientation). The port letters stand in the gap between two modules, beside the bar, so that
+they never cover a module's name; a long name is set smaller to fit its square.
 
 The SVG is written by hand (no Graphviz needed) and is deterministic.
 """
@@ -19,6 +20,12 @@ __all__ = ["convert"]
 _CELL = 64
 _BOX = 48
 _MARGIN = 16
+
+
+def _name_size(name: str) -> float:
+    """The font size at which ``name`` fits across a module's square (10 at most)."""
+    # A sans-serif character is about 0.6 em wide; leave 6 px of the square free.
+    return round(min(10.0, (_BOX - 6) / (0.6 * max(len(name), 1))), 1)
 
 
 def convert(layout: Layout) -> str:
@@ -60,12 +67,15 @@ def convert(layout: Layout) -> str:
                    'fill="#dde8f5" stroke="#245" stroke-width="1.5"/>')
         dx, dy = STEP[PORTS.index(p.orientation)]
         out.append(f'<circle cx="{cx + dx * (half - 5):g}" cy="{cy - dy * (half - 5):g}" r="3" fill="#245"/>')
-        out.append(f'<text x="{cx:g}" y="{cy + 4:g}" font-size="10" text-anchor="middle">'
-                   f"{escape(p.name)}</text>")
+        out.append(f'<text x="{cx:g}" y="{cy + 4:g}" font-size="{_name_size(p.name):g}" '
+                   f'text-anchor="middle">{escape(p.name)}</text>')
     for (u, v), (pu, pv) in zip(layout.edges, layout.ports):
         for mod, port, other in ((u, pu, v), (v, pv, u)):
             (x1, y1), (x2, y2) = centre(mod), centre(other)
-            lx, ly = x1 + (x2 - x1) * 0.3, y1 + (y2 - y1) * 0.3
+            ux, uy = (x2 - x1) / _CELL, (y2 - y1) / _CELL  # a unit step towards the neighbour
+            # Just outside the module's square, in the gap, and off the bar to one side.
+            lx = x1 + ux * (half + 4) + (0 if ux else 7)
+            ly = y1 + uy * (half + 4) - (0 if uy else 6)
             out.append(f'<text x="{lx:g}" y="{ly + 3:g}" font-size="8" text-anchor="middle" '
                        f'fill="#a30">{port}</text>')
     out.append("</svg>")

@@ -18,10 +18,16 @@ __all__ = ["convert"]
 
 
 def convert(spec: RunSpec, results: Sequence[TrialResult], *, source: str | None = None,
-            series: bool = True) -> str:
+            series: bool = True, record: dict[str, Any] | None = None) -> str:
     """The ggc-sim/1 text of the ``results`` of ``spec`` (``source``: the input they were made
-    from; without ``series`` the trials leave out their sampled progress)."""
-    return _dump(_document(spec, results, source, with_series=series))
+    from; without ``series`` the trials leave out their sampled progress; ``record``: what
+    reproduces them, :func:`ggc.sim.results.reproducibility`, written as ``reproduce``)."""
+    doc = _document(spec, results, source, with_series=series)
+    if record is not None:
+        trials = doc.pop("trials")
+        doc["reproduce"] = record
+        doc["trials"] = trials
+    return _dump(doc)
 
 
 def _number(x: float) -> float | int:

@@ -18,19 +18,22 @@ from typing import TYPE_CHECKING
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.emit import sim_results
 from ggc.errorcodes import FILE_NOT_FOUND
+from ggc.experiments.files import checkout_record as record
 from ggc.output import write_output
 from ggc.plotting import pyplot, save_figure
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.params import PLAYER_STAGE as PS_PARAMS
+from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.metrics import summarize
 from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_sweep
-from ggc.sim.results import ProgressBar, RunSpec, run_trials
-from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+from ggc.sim.results import RunSpec, run_trials
+from ggc.sim.sweep import Grid, observations, run_sweep, summary_rows, tidy_csv
 
 if TYPE_CHECKING:  # ggc.experiments.thesis imports this module to list its experiments
     from ggc.experiments.thesis import ExperimentOptions
+
 
 __all__ = ["snake5", "fig58", "fig59", "fig510", "hexapod23", "hexapod115"]
 
@@ -65,13 +68,12 @@ def fig58(_: RuleSet, o: ExperimentOptions) -> str:
     rs = snake5()
     grid = Grid(frr=(float(rs.frr),), modules=(N_ROBOTS,), msi=(30.0, 60.0, 120.0, 180.0),
                 mpp=(1.0,), psplit=(0.0, 1.0))
-    bar = ProgressBar("ps5.8", None if o.progress else False)
     pts = run_sweep(rs, PS_ENGINE, grid, o.trials or 8, o.seed, o.max_time or PS_MAX_TIME, o.jobs,
-                    progress=bar)
+                    progress=o.progress_of("ps5.8"))
     write_output(_path(o, "ps5.8.csv"), tidy_csv(pts, PS_ENGINE))
     rows = summary_rows(pts)
-    plot_sweep(_path(o, "ps5.8.png"), rows, "msi", "psplit", UNIT,
-               "Fig. 5.8 (kinematic): snake5, 8 robots: assembly time vs MSI")
+    plot_sweep(_path(o, "ps5.8.png"), observations(pts), "msi", "psplit", UNIT,
+               "Fig. 5.8 (kinematic): snake5, 8 robots: assembly time vs MSI", dpi=o.dpi)
     lines = ["ps5.8:"]
     for r in rows:
         mean = "-" if r["mean"] is None else f"{r['mean']:.0f}"
@@ -92,7 +94,8 @@ def fig59(_: RuleSet, o: ExperimentOptions) -> str:
                                                             asa=ASAParams(msi=msi), sample_cap=1024),
                        o.seed, o.trials or 8)
         res = run_trials(spec, o.jobs)
-        write_output(_path(o, f"ps5.9-msi{msi:g}.json"), sim_results.convert(spec, res, source="snake5"))
+        write_output(_path(o, f"ps5.9-msi{msi:g}.json"), sim_results.convert(
+            spec, res, source="snake5", record=record("ps5.9", "snake5", PS_PARAMS)))
         for i, r in enumerate(res):
             ax.plot(r.series.time, r.series.seeds, drawstyle="steps-post", lw=1.2 if i == 0 else 0.6,
                     color="C1" if i == 0 else "0.5", alpha=1.0 if i == 0 else 0.4)
@@ -106,7 +109,7 @@ def fig59(_: RuleSet, o: ExperimentOptions) -> str:
     axes[0].set_ylabel("number of seeds")
     axes[0].yaxis.get_major_locator().set_params(integer=True)
     fig.suptitle("Fig. 5.9 (kinematic): seeds over time, snake5, 8 robots")
-    save_figure(fig, _path(o, "ps5.9.png"))
+    save_figure(fig, _path(o, "ps5.9.png"), o.dpi)
     plt.close(fig)
     return "\n".join(lines)
 
@@ -129,7 +132,7 @@ def fig510(_: RuleSet, o: ExperimentOptions) -> str:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5.3))
     draw_frame(ax, rec, k)
-    save_figure(fig, _path(o, "ps5.10.png"))
+    save_figure(fig, _path(o, "ps5.10.png"), o.dpi)
     plt.close(fig)
     outcome = f"completed at {res.time:g} s" if res.time is not None else "not completed"
     return f"ps5.10: seed {seed}: {count} structures at once at t = {rec.times[k]:.0f} s (MSI 180); trial {outcome}"
@@ -139,8 +142,9 @@ def _hexapod(o: ExperimentOptions, name: str, n: int, default_trials: int) -> st
     rs = _grammar("hexapod")
     spec = RunSpec(rs, "kinematic", n, SimParams(max_time=o.max_time or 7200.0, asa=ASAParams(msi=60.0)),
                    o.seed, o.trials or default_trials)
-    res = run_trials(spec, o.jobs, ProgressBar(name, None if o.progress else False))
-    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod"))
+    res = run_trials(spec, o.jobs, o.progress_of(name))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(
+        spec, res, source="hexapod", record=record(name, "hexapod", KinematicParams())))
     s = summarize(res)
     mean = "-" if s.mean is None else f"{s.mean:.0f}"
     fails = sum(getattr(r, "failed_dockings", 0) for r in res)

@@ -18,14 +18,17 @@ from pathlib import Path
 from ggc.emit import sim_results
 from ggc.errorcodes import FILE_NOT_FOUND
 from ggc.experiments import kinematic
+from ggc.experiments.files import checkout_record as record
 from ggc.output import write_output
+from ggc.plotting import DEFAULT_DPI
+from ggc.progress import Progress, ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.metrics import summarize
 from ggc.sim.params import SimParams
 from ggc.sim.plots import plot_histogram, plot_progress, plot_seeds, plot_sweep
-from ggc.sim.results import ProgressBar, RunSpec, run_trials
-from ggc.sim.sweep import Grid, run_sweep, summary_rows, tidy_csv
+from ggc.sim.results import RunSpec, run_trials
+from ggc.sim.sweep import Grid, observations, run_sweep, summary_rows, tidy_csv
 
 __all__ = ["EXPERIMENTS", "Experiment", "ExperimentOptions", "hexapod"]
 
@@ -39,7 +42,14 @@ class ExperimentOptions:
     trials: int | None = None  # None: the thesis's count
     jobs: int = 1
     max_time: float | None = None
-    progress: bool = False
+    #: How the runs report their progress (None: they do not).
+    progress: ProgressFactory | None = None
+    #: Dots per inch of the PNG figures.
+    dpi: float = DEFAULT_DPI
+
+    def progress_of(self, label: str) -> Progress | None:
+        """The progress callback of the stage ``label`` (None without a factory)."""
+        return None if self.progress is None else self.progress(label)
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,14 +78,15 @@ def _path(o: ExperimentOptions, name: str) -> str:
 def _sample_run(rs: RuleSet, o: ExperimentOptions, name: str, asa: ASAParams | None) -> str:
     spec = RunSpec(rs.reweighed(6), "thesis", N_HEXAPOD, SimParams(max_time=o.max_time, asa=asa, sample_cap=1024),
                    o.seed, o.trials or 1)
-    res = run_trials(spec, o.jobs)
-    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod"))
+    res = run_trials(spec, o.jobs, o.progress_of(name))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod",
+                                                                 record=record(name, "hexapod")))
     if asa is None:
         plot_progress(_path(o, f"{name}.png"), res[:1], N_HEXAPOD, "frames",
-                      "Fig. 5.2: hexapod (23 modules), FRR 6, sample run")
+                      "Fig. 5.2: hexapod (23 modules), FRR 6, sample run", o.dpi)
     else:
         plot_seeds(_path(o, f"{name}.png"), res[:1], "frames",
-                   f"Fig. 5.4: ASA, MSI {asa.msi:g}, MPP {asa.mpp:g}: seeds over time")
+                   f"Fig. 5.4: ASA, MSI {asa.msi:g}, MPP {asa.mpp:g}: seeds over time", o.dpi)
     r = res[0]
     return (f"{name}: seed {r.seed}: completed={r.completed} at {r.time} frames; "
             f"peak seeds {max(r.series.seeds)}")
@@ -91,12 +102,12 @@ def fig54(rs: RuleSet, o: ExperimentOptions) -> str:
 
 def _sweep(rs: RuleSet, o: ExperimentOptions, name: str, grid: Grid, x: str, group: str | None,
            trials: int, title: str, logy: bool = False, engine: str = "thesis") -> str:
-    bar = ProgressBar(name, None if o.progress else False)
-    pts = run_sweep(rs, engine, grid, o.trials or trials, o.seed, o.max_time, o.jobs, progress=bar)
+    pts = run_sweep(rs, engine, grid, o.trials or trials, o.seed, o.max_time, o.jobs,
+                    progress=o.progress_of(name))
     write_output(_path(o, f"{name}.csv"), tidy_csv(pts, engine))
     rows = summary_rows(pts)
     unit = "frames" if engine == "thesis" else "time units"
-    plot_sweep(_path(o, f"{name}.png"), rows, x, group, unit, title, logy)
+    plot_sweep(_path(o, f"{name}.png"), observations(pts), x, group, unit, title, logy, o.dpi)
     lines = [f"{name}:"]
     for r in rows:
         key = ", ".join(f"{k}={r[k]}" for k in ("frr", "msi", "mpp") if r[k] is not None)
@@ -110,31 +121,32 @@ def fig53(rs: RuleSet, o: ExperimentOptions) -> str:
     grid = Grid(frr=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0, 40.0, 50.0),
                 modules=(N_HEXAPOD,))
     return _sweep(rs, o, "fig5.3", grid, "frr", None, 30,
-                  "Fig. 5.3: hexapod, mean completion time vs FRR (± std)", logy=True)
+                  "Fig. 5.3: hexapod, completion time vs FRR", logy=True)
 
 
 def fig55(rs: RuleSet, o: ExperimentOptions) -> str:
     grid = Grid(frr=(6.0,), modules=(N_HEXAPOD,), msi=(50.0, 100.0, 200.0, 300.0, 400.0, 500.0),
                 mpp=(1.0, 0.75, 0.5, 0.25), psplit=(0.0,))
     return _sweep(rs, o, "fig5.5", grid, "msi", "mpp", 30,
-                  "Fig. 5.5: ASA, mean completion time vs MSI per MPP (FRR 6)")
+                  "Fig. 5.5: ASA, completion time vs MSI per MPP (FRR 6)")
 
 
 def fig55_ssa(rs: RuleSet, o: ExperimentOptions) -> str:
     grid = Grid(frr=(6.0,), modules=(N_HEXAPOD,), msi=(0.5, 1.0, 2.0, 4.0, 8.0, 16.0),
                 mpp=(1.0, 0.5, 0.25), psplit=(0.0,))
     return _sweep(rs, o, "fig5.5-ssa", grid, "msi", "mpp", 30,
-                  "Fig. 5.5 with the CTMC engine: mean time vs MSI per MPP (FRR 6)", engine="ssa")
+                  "Fig. 5.5 with the CTMC engine: completion time vs MSI per MPP (FRR 6)", engine="ssa")
 
 
 def _histogram(rs: RuleSet, o: ExperimentOptions, name: str, msi: float) -> str:
     spec = RunSpec(rs.reweighed(6), "thesis", N_HEXAPOD,
                    SimParams(max_time=o.max_time, asa=ASAParams(msi=msi, mpp=1.0), sample_cap=8),
                    o.seed, o.trials or 100)
-    res = run_trials(spec, o.jobs, ProgressBar(name, None if o.progress else False))
-    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod", series=False))
+    res = run_trials(spec, o.jobs, o.progress_of(name))
+    write_output(_path(o, f"{name}.json"), sim_results.convert(spec, res, source="hexapod", series=False,
+                                                                 record=record(name, "hexapod")))
     plot_histogram(_path(o, f"{name}.png"), res, "frames",
-                   f"Fig. {name[3:]}: ASA, MSI {msi:g}, MPP 1, FRR 6", bins=25)
+                   f"Fig. {name[3:]}: ASA, MSI {msi:g}, MPP 1, FRR 6", bins=25, dpi=o.dpi)
     s = summarize(res)
     return (f"{name}: {s.completed}/{s.trials} completed; mean {s.mean:.0f}, median {s.median:.0f}, "
             f"std {s.std:.0f} frames" if s.mean is not None and s.std is not None and s.median is not None

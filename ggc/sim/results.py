@@ -10,19 +10,22 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
+from ggc.progress import Progress
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
-from ggc.sim.metrics import TrialResult
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
 
-__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "load_results", "ProgressBar"]
+__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "load_results", "trial_from_json", "reproducibility",
+           "KEY_DEPENDENCIES"]
 
 FORMAT = "ggc-sim/1"
 
@@ -37,6 +40,8 @@ class RunSpec:
     params: SimParams
     seed: int
     trials: int
+    #: The kinematic world's parameters, for a kinematic engine (None: the engine's own).
+    kinematic: KinematicParams | None = None
 
     @property
     def max_time(self) -> float | None:
@@ -55,6 +60,8 @@ class Trial:
     n_modules: int
     params: SimParams
     seed: int
+    #: The kinematic world's parameters (None: the engine's own).
+    kinematic: KinematicParams | None = None
 
 
 def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
@@ -71,14 +78,20 @@ def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
 def run_trial(trial: Trial) -> TrialResult:
     """The result of ``trial``, a pure function of it. (A module-level function, so that worker
     processes and Dask can unpickle it.)"""
-    return get_engine(trial.engine).run(trial.ruleset, trial.n_modules, trial.params, trial.seed)
+    if trial.kinematic is not None:
+        from ggc.sim.kinematic.engine import KinematicEngine
+
+        engine: Any = KinematicEngine(trial.kinematic, trial.engine)
+    else:
+        engine = get_engine(trial.engine)
+    return engine.run(trial.ruleset, trial.n_modules, trial.params, trial.seed)  # type: ignore[no-any-return]
 
 
-def run_trials(spec: RunSpec, jobs: int = 1,
-               progress: Callable[[int, int], None] | None = None) -> list[TrialResult]:
+def run_trials(spec: RunSpec, jobs: int = 1, progress: Progress | None = None) -> list[TrialResult]:
     """The trials of ``spec`` in seed order; ``jobs`` > 1 runs them in worker processes
-    (the results do not depend on ``jobs``)."""
-    work = [Trial(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i)
+    (the results do not depend on ``jobs``). ``progress(done, total)`` is called as each trial
+    finishes, in the order they finish."""
+    work = [Trial(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i, spec.kinematic)
             for i in range(spec.trials)]
     out: list[TrialResult] = []
     if jobs <= 1 or spec.trials <= 1:
@@ -91,30 +104,67 @@ def run_trials(spec: RunSpec, jobs: int = 1,
 
     load_kernel_before_workers(work)
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    results: dict[int, TrialResult] = {}
     with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
-        for i, r in enumerate(pool.map(run_trial, work, chunksize=1)):
-            out.append(r)
-            if progress is not None:
-                progress(i + 1, spec.trials)
+        futures = {pool.submit(run_trial, w): i for i, w in enumerate(work)}
+        try:
+            for f in as_completed(futures):
+                results[futures[f]] = f.result()
+                if progress is not None:
+                    progress(len(results), spec.trials)
+        except BaseException:  # interrupted: wait for the running trials only, not the queued
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+    return [results[i] for i in range(len(work))]
+
+
+#: The packages whose versions a results file records beside ggc's and Python's.
+KEY_DEPENDENCIES = ("numpy", "scipy", "matplotlib", "z3-solver", "lark")
+
+
+def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
+                    kinematic: Any = None) -> dict[str, Any]:
+    """What a results file records to be reproduced: the input's path and SHA-256, ``how`` it was
+    made (a command and its arguments, or an experiment file and its SHA-256), the versions of
+    ggc, Python and :data:`KEY_DEPENDENCIES`, and for a kinematic engine every field of its
+    :class:`~ggc.sim.kinematic.params.KinematicParams`. No time or host: the same run on the same
+    installation records the same."""
+    import dataclasses
+    import hashlib
+    import platform
+    from importlib import metadata
+
+    from ggc.version import __version__
+
+    versions: dict[str, str | None] = {"ggc": __version__, "python": platform.python_version()}
+    for name in KEY_DEPENDENCIES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    out: dict[str, Any] = {
+        "input": {"path": input_path, "sha256": hashlib.sha256(input_text.encode("utf-8")).hexdigest()},
+        **how, "versions": versions}
+    if kinematic is not None:
+        out["kinematic"] = {f.name: getattr(kinematic, f.name) for f in dataclasses.fields(kinematic)}
     return out
 
 
-class ProgressBar:
-    """A one-line progress bar on stderr, shown only on a terminal."""
-
-    def __init__(self, label: str, enabled: bool | None = None) -> None:
-        self.label = label
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        width = 30
-        filled = width * done // max(total, 1)
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+def trial_from_json(d: dict[str, Any]) -> TrialResult:
+    """A trial as ggc-sim/1 writes it (:meth:`TrialResult.to_json`), with its series if it has
+    one. KeyError, TypeError or ValueError if ``d`` is not such a trial."""
+    s = d.get("series")
+    series = Series((), (), (), ()) if s is None else Series(
+        tuple(float(t) for t in s["time"]), tuple(int(x) for x in s["largest"]),
+        tuple(int(x) for x in s["seeds"]),
+        tuple(tuple((int(a), int(b)) for a, b in h) for h in s["histogram"]))
+    return TrialResult(seed=int(d["seed"]), completed=bool(d["completed"]),
+                       time=None if d["time"] is None else float(d["time"]),
+                       end_time=float(d["end_time"]), steps=int(d["steps"]),
+                       applications={str(k): int(v) for k, v in d["applications"].items()},
+                       messages_sent=int(d["messages"]["sent"]),
+                       messages_received=int(d["messages"]["received"]),
+                       series=series)
 
 
 def load_results(path: str) -> dict[str, Any]:

@@ -15,21 +15,26 @@ import json
 import math
 import os
 import sys
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import DASK_MISSING, DASK_UNREACHABLE, OUTPUT_UNWRITABLE, SWEEP_JOURNAL
+from ggc.errorcodes import BAD_FORMAT, DASK_MISSING, DASK_UNREACHABLE, OUTPUT_UNWRITABLE, SWEEP_JOURNAL
+from ggc.progress import Progress
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
-from ggc.sim.metrics import Series, TrialResult, summarize
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.metrics import TrialResult, summarize
 from ggc.sim.params import SimParams
-from ggc.sim.results import Trial, load_kernel_before_workers, run_trial
+from ggc.sim.results import Trial, load_kernel_before_workers, run_trial, trial_from_json
+
+if TYPE_CHECKING:  # (ggc.sim.estimates loads numpy)
+    from ggc.sim.estimates import Observation
 
 __all__ = ["Grid", "SweepPoint", "run_sweep", "tidy_csv", "summary_rows", "PARAMETERS", "journal_path",
-           "JOURNAL_FORMAT"]
+           "JOURNAL_FORMAT", "observations", "read_tidy_csv"]
 
 #: Seconds to wait for a Dask scheduler to answer before giving up on it.
 DASK_CONNECT_TIMEOUT = 20.0
@@ -104,21 +109,11 @@ def journal_path(out: str) -> str:
 
 
 def _sweep_key(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int,
-               max_time: float | None) -> str:
+               max_time: float | None, kinematic: KinematicParams | None = None) -> str:
     """What a journal's trials depend on: a journal is resumed only by the same sweep."""
-    what = repr((rs.target, rs.rules, rs.free_label, engine, grid, trials, seed, max_time))
+    what = repr((rs.target, rs.rules, rs.free_label, engine, grid, trials, seed, max_time)
+                + (() if kinematic is None else (kinematic,)))
     return hashlib.sha256(what.encode("utf-8")).hexdigest()
-
-
-def _trial_from_json(d: dict[str, Any]) -> TrialResult:
-    """A journal's trial: what the CSV and the summary use (the sampled series is not kept)."""
-    return TrialResult(seed=int(d["seed"]), completed=bool(d["completed"]),
-                       time=None if d["time"] is None else float(d["time"]),
-                       end_time=float(d["end_time"]), steps=int(d["steps"]),
-                       applications={str(k): int(v) for k, v in d["applications"].items()},
-                       messages_sent=int(d["messages"]["sent"]),
-                       messages_received=int(d["messages"]["received"]),
-                       series=Series((), (), (), ()))
 
 
 def _read_journal(path: str, key: str, total: int) -> dict[int, TrialResult]:
@@ -138,7 +133,7 @@ def _read_journal(path: str, key: str, total: int) -> dict[int, TrialResult]:
                 entry = json.loads(line)
                 i = int(entry["i"])
                 if 0 <= i < total:
-                    done[i] = _trial_from_json(entry["trial"])
+                    done[i] = trial_from_json(entry["trial"])
             except (ValueError, KeyError, TypeError):
                 break  # a line cut short by the interruption: everything before it is whole
     except OSError as exc:
@@ -152,8 +147,8 @@ def _read_journal(path: str, key: str, total: int) -> dict[int, TrialResult]:
 
 def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_time: float | None,
               jobs: int = 1, dask: str | None = None,
-              progress: Callable[[int, int], None] | None = None, journal: str | None = None,
-              resume: bool = False) -> list[SweepPoint]:
+              progress: Progress | None = None, journal: str | None = None,
+              resume: bool = False, kinematic: KinematicParams | None = None) -> list[SweepPoint]:
     """Run every grid point's trials; the result does not depend on ``jobs`` or ``dask``.
 
     With a ``journal`` path every finished trial is appended to it as it finishes, so an
@@ -167,12 +162,12 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
         prs = rs.reweighed(p["frr"])
         params = _params(p, max_time)
         for i in range(trials):
-            work.append(Trial(prs, engine, int(p["modules"]), params, seed + i))
+            work.append(Trial(prs, engine, int(p["modules"]), params, seed + i, kinematic))
     total = len(work)
     done: dict[int, TrialResult] = {}
     log: Any = None
     if journal is not None:
-        key = _sweep_key(rs, engine, grid, trials, seed, max_time)
+        key = _sweep_key(rs, engine, grid, trials, seed, max_time, kinematic)
         exists = os.path.exists(journal)
         if exists and not resume:
             raise GgcError(Diagnostic(
@@ -209,10 +204,15 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
         if not todo:
             pass
         elif dask is not None:
-            with _dask_client(dask) as client:
+            with _dask_client(dask) as client:  # (a GgcError first if distributed is missing)
+                import distributed
+
+                dask_as_completed: Any = distributed.as_completed  # untyped package
                 futures = client.map(run_trial, [work[i] for i in todo], pure=False)
-                for i, r in zip(todo, client.gather(futures)):
-                    finished(i, r)
+                index = {f.key: i for f, i in zip(futures, todo)}
+                # As each trial finishes, not all at the end: the journal and the progress follow.
+                for f, r in dask_as_completed(futures, with_results=True, loop=client.loop):
+                    finished(index[f.key], r)
         elif jobs <= 1:
             for i in todo:
                 finished(i, run_trial(work[i]))
@@ -222,8 +222,13 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
             load_kernel_before_workers([work[i] for i in todo])
             ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
             with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
-                for i, r in zip(todo, pool.map(run_trial, [work[i] for i in todo], chunksize=1)):
-                    finished(i, r)
+                pending = {pool.submit(run_trial, work[i]): i for i in todo}
+                try:
+                    for f in as_completed(pending):
+                        finished(pending[f], f.result())
+                except BaseException:  # interrupted: wait for the running trials, not the queued
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise
     finally:
         if log is not None:
             log.close()
@@ -263,3 +268,36 @@ def summary_rows(points: Sequence[SweepPoint]) -> list[dict[str, Any]]:
         rows.append({**sp.point, "mean": s.mean, "std": s.std, "yield": s.yield_, "median": s.median,
                      "trials": s.trials, "completed": s.completed})
     return rows
+
+
+def observations(points: Sequence[SweepPoint]) -> list[tuple[dict[str, Any], list[Observation]]]:
+    """Each grid point with its trials' observations (:func:`ggc.sim.plots.observations`), as
+    :func:`ggc.sim.plots.plot_sweep` takes them."""
+    return [(sp.point, [(t.time if t.completed and t.time is not None else t.end_time, t.completed)
+                        for t in sp.trials]) for sp in points]
+
+
+def read_tidy_csv(path: str) -> tuple[str, list[tuple[dict[str, Any], list[Observation]]]]:
+    """The engine and the grid points with their observations of a sweep's tidy CSV (as
+    :func:`tidy_csv` writes it); GgcError if the file is not one."""
+    from ggc.inputs import read_source
+
+    text = read_source(path).text
+    rows = list(csv.DictReader(io.StringIO(text)))
+    need = {"engine", *PARAMETERS, "completed", "time", "end_time"}
+    if not rows or not need <= set(rows[0]):
+        raise GgcError(Diagnostic(f"'{path}' is not a ggc sweep CSV (it needs the columns "
+                                  f"{', '.join(sorted(need))})", BAD_FORMAT, path=path))
+    points: dict[tuple[Any, ...], tuple[dict[str, Any], list[Observation]]] = {}
+    try:
+        for r in rows:
+            point = {"frr": float(r["frr"]), "modules": int(r["modules"]),
+                     "msi": float(r["msi"]) if r["msi"] else None, "mpp": float(r["mpp"]),
+                     "psplit": float(r["psplit"])}
+            done = r["completed"] == "true"
+            obs = (float(r["time"]) if done else float(r["end_time"]), done)
+            points.setdefault(tuple(point.values()), (point, []))[1].append(obs)
+    except (ValueError, TypeError):
+        raise GgcError(Diagnostic(f"'{path}' is not a ggc sweep CSV (a value is not a number)",
+                                  BAD_FORMAT, path=path)) from None
+    return rows[0]["engine"], list(points.values())

@@ -54,7 +54,7 @@ def test_frr_range_tabulates(capsys: pytest.CaptureFixture[str]) -> None:
 
 @pytest.mark.parametrize("argv", [
     ["--frr", "0"], ["--frr", "5..2"], ["--frr", "x"], ["--modules", "1"], ["--semantics", "markov"],
-    ["--optimise", "frr", "--frr", "6"], ["--plot", "x.svg"], ["--curve-points", "-1"],
+    ["--optimise", "frr", "--frr", "6"], ["--plot", "x.jpg"], ["--dpi", "0"], ["--curve-points", "-1"],
     ["--max-states", "10"],
 ])
 def test_usage_errors_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:

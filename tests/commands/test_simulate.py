@@ -82,7 +82,8 @@ def test_time_limit_and_null_times(tmp_path: Path) -> None:
     ["--trials", "0"],
     ["--modules", "1"],
     ["--engine", "nope"],
-    ["--plot", "x.svg"],
+    ["--plot", "x.jpg"],            # not a figure format
+    ["--dpi", "5000"],              # past the largest dpi
 ])
 def test_usage_errors_exit_2(tmp_path: Path, argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert run("simulate", SNAKE, "--out", str(tmp_path / "r.json"), *argv) == 2

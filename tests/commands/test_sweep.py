@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -46,6 +47,14 @@ def test_sweep_on_a_local_dask_cluster(tmp_path: Path) -> None:
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
         assert run(*args, "--dask", cluster.scheduler_address, "--out", str(remote)) == 0
+        # Progress arrives trial by trial as the cluster finishes them.
+        from ggc.pipeline import compile_source
+        from ggc.sim.sweep import Grid, run_sweep
+
+        seen: list[int] = []
+        run_sweep(compile_source(SNAKE).ruleset, "thesis", Grid(frr=(2.0,), modules=(5,)), 4, 1, None,
+                  dask=cluster.scheduler_address, progress=lambda done, total: seen.append(done))
+        assert seen == [1, 2, 3, 4]
     assert local.read_text() == remote.read_text()
 
 
@@ -73,26 +82,35 @@ def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path: Path, monkeypa
 
 
 def _interrupting(k: int) -> type:
-    class Bar:
-        def __init__(self, label: str) -> None:
+    """A progress display whose callback stops the sweep (Ctrl-C) at the k-th finished trial."""
+    class Display:
+        def __init__(self, mode: str) -> None:
             pass
 
-        def __call__(self, done: int, total: int) -> None:
-            if done >= k:
-                raise KeyboardInterrupt
+        def __enter__(self) -> Display:
+            return self
 
-    return Bar
+        def __exit__(self, *exc: object) -> None:
+            pass
+
+        def __call__(self, label: str) -> Callable[[int, int], None]:
+            def progress(done: int, total: int) -> None:
+                if done >= k:
+                    raise KeyboardInterrupt
+            return progress
+
+    return Display
 
 
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_an_interrupted_sweep_resumes_without_losing_finished_trials(
         jobs: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    import ggc.sim.results
+    import ggc.commands.sweep
 
     args = ["sweep", SNAKE, "--frr", "2,4", "--modules", "5,6", "--trials", "5", "--seed", "3", "--jobs", jobs]
     whole, out = tmp_path / "whole.csv", tmp_path / "s.csv"
     assert run(*args, "--out", str(whole)) == 0
-    monkeypatch.setattr(ggc.sim.results, "ProgressBar", _interrupting(7))
+    monkeypatch.setattr(ggc.commands.sweep, "ProgressDisplay", _interrupting(7))
     assert run(*args, "--out", str(out)) == 130
     assert "run the same command with --resume" in capsys.readouterr().err
     journal = tmp_path / "s.csv.partial"

@@ -30,3 +30,22 @@ def test_an_unproved_box_says_so() -> None:
 
     text = layout_svg.convert(replace(L_SHAPE, optimal=False))
     assert "2×2 cells (box not proved minimal)" in text
+
+
+def test_port_letters_stand_outside_every_module_square() -> None:
+    from ggc.commands.common import layout_settings
+    from ggc.inputs import read_source
+    from ggc.pipeline import lay_out, layout_problem, read_input
+    from tests.conftest import GRAMMARS
+
+    path = str(GRAMMARS / "hexapod.gg")
+    settings = layout_settings()
+    layout = lay_out(layout_problem(path, read_input(read_source(path), None), settings), settings)
+    root = ElementTree.fromstring(layout_svg.convert(layout))
+    squares = [tuple(float(r.get(k, "0")) for k in ("x", "y", "width", "height"))
+               for r in root.findall(f"{SVG}rect")[1:]]
+    ports = [e for e in root.findall(f"{SVG}text") if e.get("fill") == "#a30"]
+    assert len(ports) == 2 * len(layout.edges)
+    for e in ports:
+        x, y = float(e.get("x", "0")), float(e.get("y", "0")) - 3  # the letter's middle
+        assert not any(sx <= x <= sx + w and sy <= y <= sy + h for sx, sy, w, h in squares), e.text

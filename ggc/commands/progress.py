@@ -1,0 +1,130 @@
+"""How the commands show the progress the library reports (:mod:`ggc.progress`): one
+implementation for every long command, on tqdm.
+
+``--progress auto`` (the default) shows a tqdm bar on stderr when it is a terminal, once a stage
+has taken a second, and off a terminal (a CI log) a plain line every :data:`LOG_INTERVAL`
+seconds, with the last line when the stage ends if any was written; ``always`` shows the bar at
+once, or off a terminal writes a line every interval and always the last one; ``never`` shows
+nothing. Progress goes to stderr only: reports and output files never contain it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from typing import IO, Any
+
+__all__ = ["MODES", "LOG_INTERVAL", "add_progress_option", "ProgressLine", "ProgressDisplay"]
+
+MODES = ("auto", "always", "never")
+#: Seconds between two progress lines off a terminal.
+LOG_INTERVAL = 30.0
+
+
+def add_progress_option(p: argparse.ArgumentParser) -> None:
+    """Add ``--progress auto|always|never`` to a long command's parser."""
+    p.add_argument("--progress", choices=MODES, default="auto",
+                   help="progress on stderr: auto (a bar on a terminal after 1 s, a line every "
+                        f"{LOG_INTERVAL:g} s in a log), always (the bar at once; in a log also the "
+                        "last line), never")
+
+
+class ProgressLine:
+    """The progress of one stage (a :data:`ggc.progress.Progress` callback): a tqdm bar on a
+    terminal, periodic plain lines elsewhere. It closes itself when ``done`` reaches ``total``;
+    :meth:`close` ends it early (an interrupted stage)."""
+
+    def __init__(self, label: str, mode: str, unit: str = "trial", stream: IO[str] | None = None,
+                 interval: float = LOG_INTERVAL, clock: Callable[[], float] = time.monotonic) -> None:
+        self.label = label
+        self.mode = mode
+        self.unit = unit
+        self.stream: IO[str] = stream if stream is not None else sys.stderr
+        self.interval = interval
+        self.clock = clock
+        self.terminal = mode != "never" and self.stream.isatty()
+        self.start = clock()
+        self.last_line: float | None = None
+        self.bar: Any = None
+        self.state: tuple[int, int] | None = None
+        self.first_done: int | None = None
+        self.closed = mode == "never"
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.closed:
+            return
+        if self.first_done is None:
+            # A resumed stage starts with work already done: the rate counts only this run's.
+            self.first_done = done - 1 if done > 0 else 0
+        self.state = (done, total)
+        if self.terminal:
+            self._bar_update(done, total)
+        elif self.clock() - (self.last_line if self.last_line is not None else self.start) >= self.interval:
+            self._write_line()
+        if done >= total:
+            self.close()
+
+    def _bar_update(self, done: int, total: int) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=self.first_done or 0, desc=self.label,
+                            unit=self.unit, file=self.stream, dynamic_ncols=True, leave=True,
+                            delay=1.0 if self.mode == "auto" else 0.0, mininterval=0.2)
+        self.bar.total = total
+        self.bar.update(done - self.bar.n)
+
+    def _write_line(self) -> None:
+        from tqdm import tqdm
+
+        assert self.state is not None
+        done, total = self.state
+        self.last_line = self.clock()
+        text = tqdm.format_meter(done, total, self.last_line - self.start, prefix=self.label,
+                                 unit=self.unit, ncols=0, initial=self.first_done or 0)
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the stage: close the bar, or write the last line off a terminal (when one was
+        written before, or with ``always``)."""
+        if self.closed:
+            return
+        self.closed = True
+        if self.bar is not None:
+            self.bar.close()
+        elif not self.terminal and self.state is not None and (
+                self.last_line is not None or self.mode == "always"):
+            self._write_line()
+
+
+class ProgressDisplay:
+    """The progress of a command's stages (a :data:`ggc.progress.ProgressFactory`): ``display(label)``
+    is the :class:`ProgressLine` of a new stage. As a context manager it closes every stage on
+    the way out, so that an interrupted bar ends its line before the error message."""
+
+    def __init__(self, mode: str, unit: str = "trial", stream: IO[str] | None = None,
+                 interval: float = LOG_INTERVAL) -> None:
+        self.mode = mode
+        self.unit = unit
+        self.stream = stream
+        self.interval = interval
+        self.lines: list[ProgressLine] = []
+
+    def __call__(self, label: str) -> ProgressLine:
+        line = ProgressLine(label, self.mode, self.unit, self.stream, self.interval)
+        self.lines.append(line)
+        return line
+
+    def close(self) -> None:
+        """Close every stage still open."""
+        for line in self.lines:
+            line.close()
+
+    def __enter__(self) -> ProgressDisplay:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

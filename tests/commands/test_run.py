@@ -1,0 +1,139 @@
+"""``ggc run EXPERIMENT.toml``: the shipped experiment files, their checks, the reproducibility
+record, and a sweep interrupted in a subprocess that resumes without losing or repeating trials."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ggc.commands.main import main
+from ggc.experiments.files import read_experiment
+from tests.conftest import GRAMMARS
+
+ROOT = GRAMMARS.parent
+SHIPPED = sorted((ROOT / "experiments").glob("*.toml"))
+
+
+def test_the_shipped_experiment_files_read() -> None:
+    assert len(SHIPPED) >= 8
+    for path in SHIPPED:
+        exp = read_experiment(str(path))
+        assert exp.name == path.stem and Path(exp.input).exists()
+
+
+def test_a_run_gives_the_trials_of_the_experiment_command(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    assert main(["run", str(ROOT / "experiments" / "fig5.2.toml"), "--out-dir", str(a)]) == 0
+    assert "fig5.2: 1/1 trials completed" in capsys.readouterr().out
+    assert main(["experiment", "fig5.2", "--out-dir", str(b)]) == 0
+    ours, theirs = (json.loads((d / "fig5.2.json").read_text()) for d in (a, b))
+    assert ours["trials"] == theirs["trials"] and ours["summary"] == theirs["summary"]
+    rec = ours["reproduce"]
+    assert rec["input"]["path"] == "../grammars/hexapod.gg" and len(rec["input"]["sha256"]) == 64
+    assert rec["experiment"]["name"] == "fig5.2" and rec["versions"]["ggc"] and rec["versions"]["numpy"]
+    assert (a / "fig5.2.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _write(tmp_path: Path, body: str) -> Path:
+    p = tmp_path / "e.toml"
+    p.write_text(f'[input]\nfile = "{GRAMMARS / "snake5.gg"}"\n' + body, encoding="utf-8")
+    return p
+
+
+def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
+    p = _write(tmp_path, '[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\nmodules = 6\n'
+                         'trials = 1\nseed = 2\nmax_time = 60\n[kinematic]\narena = 9.5\nwander_time = [2, 4]\n'
+                         '[output]\nresults = "r.json"\n')
+    assert main(["run", str(p), "--out-dir", str(tmp_path)]) == 0
+    kin = json.loads((tmp_path / "r.json").read_text())["reproduce"]["kinematic"]
+    assert kin["arena"] == 9.5 and kin["wander_time"] == [2, 4] and kin["speed"] == 1.0
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[experiment]\nkind = "walk"\n[output]\nresults = "r.json"\n', "kind is one of run, sweep"),
+    ('[experiment]\nkind = "run"\n[simulation]\ntrails = 3\n[output]\nresults = "r.json"\n',
+     "[simulation] has no field 'trails'"),
+    ('[experiment]\nkind = "run"\n[simulation]\ntrials = "3"\n[output]\nresults = "r.json"\n',
+     "trials must be int"),
+    ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\n[kinematic]\nspeeed = 2\n'
+     '[output]\nresults = "r.json"\n', "[kinematic] has no field 'speeed'"),
+    ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\n[kinematic]\nspeed = -1\n'
+     '[output]\nresults = "r.json"\n', "speed must be a positive number"),
+    ('[experiment]\nkind = "sweep"\n[output]\nresults = "s.csv"\n', "needs a [grid] table"),
+    ('[experiment]\nkind = "run"\n[output]\nresults = "r.json"\nplot = "r.jpg"\n', "a figure is .png"),
+    ('[experiment\nkind = "run"\n', "not TOML"),
+])
+def test_a_bad_experiment_file_names_the_field(body: str, message: str, tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", str(_write(tmp_path, body)), "--out-dir", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "[bad-experiment]" in err and message in err and "Traceback" not in err
+
+
+SWEEP = """[experiment]
+kind = "sweep"
+[simulation]
+engine = "thesis"
+modules = 23
+trials = 8
+seed = 4
+max_time = 30000
+[grid]
+frr = [4, 6, 8]
+[output]
+results = "s.csv"
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_resumes_without_losing_or_repeating_trials(sig: int, tmp_path: Path) -> None:
+    exp = tmp_path / "e.toml"
+    exp.write_text(f'[input]\nfile = "{GRAMMARS / "hexapod.gg"}"\n' + SWEEP, encoding="utf-8")
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    whole.mkdir()
+    cut.mkdir()
+    assert main(["run", str(exp), "--out-dir", str(whole)]) == 0
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
+                            stderr=subprocess.PIPE, text=True, env=env)
+    journal = cut / "s.csv.partial"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 3:
+            break
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the sweep finished before it could be interrupted (a very fast machine)")
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode in (130, 128 + signal.SIGTERM), err
+    assert "with --resume" in err and not (cut / "s.csv").exists()
+    kept = len(journal.read_text().splitlines()) - 1
+    assert 3 <= kept < 24
+    ran: list[int] = []
+    import ggc.sim.sweep
+
+    real = ggc.sim.sweep.run_trial
+
+    def counting(trial: object) -> object:
+        ran.append(1)
+        return real(trial)  # type: ignore[arg-type]
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(ggc.sim.sweep, "run_trial", counting)
+    try:
+        assert main(["run", str(exp), "--out-dir", str(cut), "--resume"]) == 0
+    finally:
+        mp.undo()
+    assert len(ran) == 24 - kept  # only the missing trials ran
+    assert (cut / "s.csv").read_bytes() == (whole / "s.csv").read_bytes() and not journal.exists()
