@@ -110,8 +110,12 @@ def journal_path(out: str) -> str:
 
 def _sweep_key(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int,
                max_time: float | None, kinematic: KinematicParams | None = None) -> str:
-    """What a journal's trials depend on: a journal is resumed only by the same sweep."""
-    what = repr((rs.target, rs.rules, rs.free_label, engine, grid, trials, seed, max_time)
+    """What a journal's trials depend on: a journal is resumed only by the same sweep. The
+    rules enter without their provenance, whose source spans name the input's path: the same
+    rules read from a moved or renamed file are the same sweep."""
+    rules = tuple((r.id, r.kind.value, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible, r.ports)
+                  for r in rs.rules)
+    what = repr((rs.target, rules, rs.free_label, engine, grid, trials, seed, max_time)
                 + (() if kinematic is None else (kinematic,)))
     return hashlib.sha256(what.encode("utf-8")).hexdigest()
 

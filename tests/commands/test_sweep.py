@@ -135,3 +135,23 @@ def test_an_interrupted_sweep_resumes_without_losing_finished_trials(
     assert out.read_bytes() == whole.read_bytes() and not journal.exists()
     if jobs == "1":
         assert len(ran) == 20 - 7
+
+
+def test_a_journal_resumes_when_the_input_has_moved(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import shutil
+
+    import ggc.commands.sweep
+
+    first, moved = tmp_path / "a" / "snake5.gg", tmp_path / "b" / "renamed.gg"
+    for p in (first, moved):
+        p.parent.mkdir()
+    shutil.copy(SNAKE, first)
+    shutil.copy(SNAKE, moved)
+    whole, out = tmp_path / "whole.csv", tmp_path / "s.csv"
+    grid = ["--frr", "2,4", "--trials", "3", "--seed", "1"]
+    assert run("sweep", str(first), *grid, "--out", str(whole)) == 0
+    monkeypatch.setattr(ggc.commands.sweep, "ProgressDisplay", _interrupting(2))
+    assert run("sweep", str(first), *grid, "--out", str(out)) == 130
+    monkeypatch.undo()
+    assert run("sweep", str(moved), *grid, "--out", str(out), "--resume") == 0
+    assert out.read_bytes() == whole.read_bytes()
