@@ -1,14 +1,17 @@
-"""``ggc export``: a rule set's counter abstraction as BNGL, Kappa, PRISM or JANI."""
+"""``ggc export``: a rule set as a model for another tool — BNGL, Kappa, PRISM (with its
+properties file) or JANI."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 
-from ggc.commands.argtypes import positive_int
-from ggc.commands.common import Subparsers, add_input_options, load_input, simulation_modules
-from ggc.diagnostics import SourceFile
+from ggc.commands.argtypes import positive_int, positive_number
+from ggc.commands.common import Subparsers, add_input_options, check_directory, load_input, simulation_modules
+from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
-from ggc.output import write_output
+from ggc.output import write_output, write_outputs
 
 __all__ = ["register", "run"]
 
@@ -25,29 +28,83 @@ def register(sub: Subparsers) -> None:
     fmt.add_argument("--kappa", action="store_true", help="Kappa (KaSim), as plain agents")
     fmt.add_argument("--prism", action="store_true",
                      help="PRISM CTMC (counter abstraction with a completion label and a time "
-                          "reward; see docs/analyze.md)")
+                          "reward) and its properties file; see docs/analyze.md")
     fmt.add_argument("--jani", action="store_true",
                      help="the same CTMC as a JANI model (JSON), with the expected time to "
                           "completion as its property")
     x.add_argument("--semantics", choices=("ctmc", "thesis"), default="ctmc",
                    help="with --prism or --jani: mass action (ctmc) or the thesis scheduler at N "
                         "attempts per frame")
+    x.add_argument("--dialect", choices=("storm", "prism"), default="storm",
+                   help="with --prism: Storm's Markovian commands '<>' (read by Storm as written) "
+                        "or the PRISM tool's '[]' (Storm needs its flag -pc for them); default storm")
+    x.add_argument("--props", metavar="FILE.props",
+                   help="with --prism: where the properties go (default: OUT with the suffix "
+                        ".props; none when OUT is stdout)")
+    x.add_argument("--within", type=positive_number, metavar="T",
+                   help="with --prism: the time bound of the properties' completion probability "
+                        "(default: the exact expected time, as ggc analyze computes it)")
     x.add_argument("--modules", type=positive_int, metavar="N")
     x.add_argument("--max-species", type=positive_int, default=20000, metavar="S")
     x.add_argument("-o", "--output", default="-", metavar="OUT")
     x.set_defaults(func=run)
 
 
+def props_path(output: str, props: str | None) -> str | None:
+    """Where ``--prism``'s properties go: ``--props``, else OUT with the suffix ``.props``, else
+    (OUT is stdout) nowhere."""
+    if props is not None:
+        return props
+    if output == "-":
+        return None
+    return os.path.splitext(output)[0] + ".props"
+
+
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Write the model of ``args.file`` in the format asked for."""
+    for option, given in (("--dialect", args.dialect != "storm"), ("--props", args.props is not None),
+                          ("--within", args.within is not None)):
+        if given and not args.prism:
+            raise UsageError(f"{option} goes with --prism")
+    props = props_path(args.output, args.props) if args.prism else None
+    if props is not None:
+        if os.path.abspath(props) == os.path.abspath(args.output):
+            raise UsageError(f"--props {props}: the same file as the model")
+        check_directory("--props", props)
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
-    if args.prism or args.jani:
-        from ggc.emit import jani, prism
+    if args.jani:
+        from ggc.emit import jani
         from ggc.model.chain import build_chain
 
         chain = build_chain(rs, n, args.semantics)  # the rule set's own weights; no state limit
-        write_output(args.output, (jani if args.jani else prism).convert(chain, source=args.file))
+        write_output(args.output, jani.convert(chain, source=args.file))
+        return EXIT_OK
+    if args.prism:
+        from ggc.emit import prism, prism_props
+        from ggc.model.chain import build_chain
+
+        chain = build_chain(rs, n, args.semantics)
+        model = prism.convert(chain, source=args.file, dialect=args.dialect)
+        if props is None:
+            write_output(args.output, model)
+            return EXIT_OK
+        within = args.within
+        if within is None:
+            from ggc.analyze import analyse
+
+            within = analyse(chain).expected
+            if not math.isfinite(within):
+                raise UsageError("--within: the expected time is infinite (completion is not certain); "
+                                 "give the time bound")
+            within = float(f"{within:.6g}")
+        name = None if args.output == "-" else os.path.basename(args.output)
+        text = prism_props.convert(float(within), model=name)
+        if args.output == "-":
+            write_output(args.output, model)
+            write_output(props, text)
+        else:
+            write_outputs({args.output: model, props: text})
         return EXIT_OK
     from ggc.emit import bngl, kappa
     from ggc.model.species import counter_abstraction

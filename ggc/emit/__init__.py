@@ -18,6 +18,7 @@ rules drawn (DOT, SVG, …)  ``dot``            ``RuleSet``                     
 BioNetGen (BNGL)           ``bngl``           ``ggc.model.species.Network``           ``str``
 Kappa                      ``kappa``          ``ggc.model.species.Network``           ``str``
 PRISM                      ``prism``          ``ggc.model.chain.Chain``               ``str``
+PRISM properties (.props)  ``prism_props``    the time bound                          ``str``
 JANI                       ``jani``           ``ggc.model.chain.Chain``               ``str``
 firmware (C, JSON, size)   ``firmware``       ``FirmwareTables`` (``build_tables``)   ``dict``
 layout (ggc-layout/1)      ``layout_json``    ``ggc.layout.model.Layout``             ``str``

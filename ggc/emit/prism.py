@@ -1,8 +1,15 @@
 """A reachable chain's counter abstraction (:mod:`ggc.emit._counters`) as a PRISM CTMC, for
-cross-checking ``ggc analyze`` with PRISM or Storm.
+cross-checking ``ggc analyze`` with Storm or PRISM.
 
 States holding a complete target are absorbing (label ``"complete"``); the reward ``"time"`` is
-1 per time unit, so ``R{"time"}=? [ F "complete" ]`` is the expected assembly time.
+1 per time unit, so ``R{"time"}=? [ F "complete" ]`` is the expected assembly time
+(:mod:`ggc.emit.prism_props` writes it and the time-bounded completion probability as a
+properties file).
+
+Two dialects differ in one token: Storm reads a CTMC's commands as rates only when they are
+*Markovian*, written ``<> guard -> rate : update;`` (dialect ``storm``, which Storm parses in its
+default mode); the PRISM tool knows only ``[] guard -> rate : update;`` (dialect ``prism``,
+which Storm reads only with its PRISM-compatibility flag ``-pc``).
 """
 
 from __future__ import annotations
@@ -11,12 +18,18 @@ from ggc.emit._counters import counter_model, describe, variable
 from ggc.emit._header import comment
 from ggc.model.chain import Chain
 
-__all__ = ["convert"]
+__all__ = ["DIALECTS", "convert"]
+
+#: The opening token of a command, by dialect.
+DIALECTS = {"storm": "<>", "prism": "[]"}
 
 
-def convert(chain: Chain, *, frr: float | None = None, source: str | None = None) -> str:
+def convert(chain: Chain, *, frr: float | None = None, source: str | None = None,
+            dialect: str = "storm") -> str:
     """The PRISM text of ``chain``'s counter abstraction under FRR ``frr`` (None: the rule
-    set's own weights); ``source`` is named in its opening comment."""
+    set's own weights) in ``dialect`` (a key of :data:`DIALECTS`); ``source`` is named in its
+    opening comment."""
+    opening = DIALECTS[dialect]
     ab = counter_model(chain, frr)
     n = ab.modules
     lines = comment([describe(chain, frr)] + ([f"source: {source}"] if source else []), "//")
@@ -31,7 +44,7 @@ def convert(chain: Chain, *, frr: float | None = None, source: str | None = None
         guard = " & ".join(f"{variable(t)}>={m}" for t, m in c.guard)
         first = variable(c.rate[0])
         rate = f"{first}*({first}-1)" if c.same else "*".join(variable(t) for t in c.rate)
-        lines.append(f"  [] !complete & {guard} -> {rate}*{float(c.k)!r} : {' & '.join(ups)};")
+        lines.append(f"  {opening} !complete & {guard} -> {rate}*{float(c.k)!r} : {' & '.join(ups)};")
     lines += ["endmodule", "", 'label "complete" = complete;', "",
               'rewards "time"', "  true : 1;", "endrewards", ""]
     return "\n".join(lines)

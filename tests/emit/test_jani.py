@@ -19,7 +19,7 @@ def test_the_snake_as_a_jani_model() -> None:
     names = [v["name"] for v in doc["variables"]]
     assert names == ["f", "c1", "c2", "c3", "c4"]
     assert doc["variables"][0]["initial-value"] == 5 and doc["variables"][1]["type"]["upper-bound"] == 2
-    prism_commands = [line for line in prism.convert(ch).splitlines() if line.startswith("  [] ")]
+    prism_commands = [line for line in prism.convert(ch).splitlines() if line.startswith("  <> ")]
     assert len(doc["automata"][0]["edges"]) == len(prism_commands)
     prop = doc["properties"][0]
     assert prop["name"] == "time" and prop["expression"]["values"]["op"] == "Emin"

@@ -1,9 +1,11 @@
 """PRISM: the counter abstraction's counters and commands, the completion label and the time
-reward (Storm checks the numbers: tests/analyze/test_storm.py)."""
+reward, in Storm's dialect and PRISM's, and the properties file (Storm checks the numbers:
+tests/optional/test_storm.py, tests/optional/test_prism_export.py)."""
 
 from __future__ import annotations
 
-from ggc.emit import prism
+from ggc import __version__
+from ggc.emit import prism, prism_props
 from ggc.model.chain import build_chain
 from tests.sim.helpers import grammar
 
@@ -16,10 +18,10 @@ def test_the_snake_as_a_prism_ctmc() -> None:
     assert "formula complete = c4>=1;" in lines and "  f : [0..5] init 5;" in lines
     assert "  c1 : [0..2] init 0;  // 2 modules" in lines
     # Two free modules meet at rate 3 (the pair's weight per ordered pair, c·(c − 1) of them) …
-    assert "  [] !complete & f>=2 -> f*(f-1)*3.0 : (f'=f-2) & (c1'=c1+1);" in lines
+    assert "  <> !complete & f>=2 -> f*(f-1)*3.0 : (f'=f-2) & (c1'=c1+1);" in lines
     # … a pair breaks at its reversal's weight 1.
-    assert "  [] !complete & c1>=1 -> c1*1.0 : (f'=f+2) & (c1'=c1-1);" in lines
-    commands = [line for line in lines if line.startswith("  [] ")]
+    assert "  <> !complete & c1>=1 -> c1*1.0 : (f'=f+2) & (c1'=c1-1);" in lines
+    commands = [line for line in lines if line.startswith("  <> ")]
     assert len(commands) == 7  # four constructions and three reversals
     assert lines[-5:] == ['label "complete" = complete;', "", 'rewards "time"', "  true : 1;", "endrewards"]
 
@@ -38,5 +40,20 @@ def test_thesis_semantics_scales_by_the_attempt_rate() -> None:
     text = prism.convert(ch)
     assert "semantics thesis" in text.splitlines()[0]
     rates = [float(line.split(" -> ")[1].split(" : ")[0].rsplit("*", 1)[1])
-             for line in text.splitlines() if line.startswith("  [] ")]
+             for line in text.splitlines() if line.startswith("  <> ")]
     assert rates and all(0 < k <= 5 for k in rates)
+
+
+def test_the_prism_dialect_differs_in_the_commands_opening_only() -> None:
+    ch = build_chain(grammar("snake5"), 5, "ctmc")
+    storm, plain = prism.convert(ch), prism.convert(ch, dialect="prism")
+    assert storm.count("\n  <> ") == 7 and "[]" not in storm
+    assert plain == storm.replace("\n  <> ", "\n  [] ")
+
+
+def test_the_properties_file() -> None:
+    lines = prism_props.convert(12.5, model="m.prism").splitlines()
+    assert lines[0] == f"// properties of m.prism, written by ggc {__version__}"
+    assert lines[3:] == ["const double t_within = 12.5;", "",
+                         '"expected_time": R{"time"}=? [ F "complete" ];',
+                         '"complete_within": P=? [ F<=t_within "complete" ];']
