@@ -41,20 +41,27 @@ def _quiet(capfd: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(("path", "target"), CASES, ids=case_id)
 def test_storm_checks_the_export_as_written(tmp_path: Path, path: Path, target: str,
                                             capfd: pytest.CaptureFixture[str]) -> None:
+    rs = compile_source(str(path), target=target).ruleset
+    chain = build_chain(rs, rs.modules or rs.target.size, "ctmc")
+    ours = analyse(chain)
+    # Storm's and ggc's time-bounded probabilities cost time in proportion to the bound on
+    # these stiff chains (the hexapod's takes minutes at its mean, 4,380): from 20 modules on,
+    # the bound is a tenth of the mean, given with --within.
+    short = rs.target.size >= 20
     model = tmp_path / "m.prism"
-    assert main(["export", "--prism", str(path), "--target", target, "--semantics", "ctmc", "-o", str(model)]) == 0
+    within_option = ["--within", f"{ours.expected / 10:.6g}"] if short else []
+    assert main(["export", "--prism", str(path), "--target", target, "--semantics", "ctmc", "-o", str(model),
+                 *within_option]) == 0
     props = tmp_path / "m.props"
     capfd.readouterr()
     values = _storm(model, props)
     _quiet(capfd)
-    rs = compile_source(str(path), target=target).ruleset
-    chain = build_chain(rs, rs.modules or rs.target.size, "ctmc")
-    ours = analyse(chain)
     assert values["expected_time"] == pytest.approx(ours.expected, rel=1e-6)
     within = float(props.read_text().split("const double t_within = ")[1].split(";")[0])
-    assert within == pytest.approx(ours.expected, rel=1e-5)  # the default bound: the expected time
+    # the default bound is the expected time
+    assert within == pytest.approx(ours.expected / 10 if short else ours.expected, rel=1e-5)
     _times, probability = completion_curve(chain, chain.weights(None), within, 2)
-    assert 0.05 < values["complete_within"] < 0.95
+    assert 1e-4 < values["complete_within"] < 0.95
     assert values["complete_within"] == pytest.approx(float(probability[-1]), rel=1e-6)
 
 
