@@ -4,14 +4,16 @@
    completion through the public API (per-trial overhead included) and (b) in one long run of the
    kernel; and the pure-Python kernel for reference.
 2. ``ssa`` engine against BioNetGen's ``run_network`` SSA and gillespy2's SSACSolver on the same
-   exported model (``ggc export --bngl``): events per second.
+   exported model (``ggc export --bngl --counters``): events per second.
+3. ``ssa`` engine against NFsim, network-free, on the site graph (``ggc export --bngl --method
+   nf``): events per second (NFsim's own count and CPU time; goal: ggc >= 10x NFsim).
 
 For (2) the model is the hexapod's rule set without its final, irreversible rule, so that no
 run is absorbed at completion and every simulator runs the same CTMC for the same simulated
-time. BNG prints its event count; gillespy2 does not, so its events/s uses the mean event count
+time (for (3) likewise). BNG prints its event count; gillespy2 does not, so its events/s uses the mean event count
 of the other two simulators for the same time span (the same CTMC, so the same expectation).
 
-Usage: python benchmarks/simulate.py [--repeats R] [--quick]
+Usage: python benchmarks/simulate.py [--repeats R] [--quick] [--only thesis|ssa|nfsim]
 Needs ``pip install -e '.[bench]'`` for BioNetGen and gillespy2 (skipped when missing).
 """
 
@@ -32,7 +34,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ggc.emit import bngl  # noqa: E402
+from ggc.emit import bngl, bngl_counters  # noqa: E402
 from ggc.model.species import Network, counter_abstraction  # noqa: E402
 from ggc.pipeline import compile_source  # noqa: E402
 from ggc.rules.ir import RuleSet  # noqa: E402
@@ -89,7 +91,8 @@ def bng_network(bngl: str, work: Path) -> Path | None:
     if d is None or shutil.which("perl") is None:
         return None
     model = work / "model.bngl"
-    model.write_text(bngl.replace('simulate({method=>"ssa",t_end=>100,n_steps=>100})', ""))
+    lines = [line for line in bngl.splitlines() if not line.startswith("simulate(")]
+    model.write_text("\n".join(lines + ["generate_network({overwrite=>1})", ""]))
     subprocess.run(["perl", str(d / "BNG2.pl"), model.name], cwd=work, capture_output=True, check=True)
     net = work / "model.net"
     return net if net.exists() else None
@@ -112,6 +115,22 @@ def ssa_bng(net: Path, t_end: float, seed: int) -> tuple[float, int, float, floa
     steps = int(re.search(r"TOTAL STEPS:\s*(\d+)", proc.stdout).group(1))  # type: ignore[union-attr]
     m = re.search(r"Propagation took\s*([0-9.eE+-]+)\s*CPU", proc.stdout)
     return wall, steps, float(m.group(1)) if m else float("nan"), cpu
+
+
+def nfsim(rs: RuleSet, t_end: float, seed: int, work: Path) -> tuple[int, float] | None:
+    """NFsim on the site graph of ``rs`` (N = 23) for ``t_end``: (events, NFsim's own CPU
+    seconds), as NFsim reports them; None without BioNetGen."""
+    d = _bng_dir()
+    if d is None or shutil.which("perl") is None:
+        return None
+    model = work / f"nf{seed}.bngl"
+    text = bngl.convert(rs, modules=23, t_end=t_end, method="nf", n_steps=10)
+    model.write_text(text.replace('param=>"-bscb"}', f'param=>"-bscb",seed=>{seed}}}'))
+    out = subprocess.run(["perl", str(d / "BNG2.pl"), model.name], cwd=work, capture_output=True, text=True,
+                         check=True).stdout
+    m = re.search(r"You just simulated (\d+) reactions in ([0-9.eE+-]+)s", out)
+    assert m is not None, out
+    return int(m.group(1)), float(m.group(2))
 
 
 def gillespy2_model(net: Network, rs: RuleSet, n: int) -> Any:
@@ -149,6 +168,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="short runs (a smoke test, not a measurement)")
+    ap.add_argument("--only", choices=("thesis", "ssa", "nfsim"), help="run one section")
     args = ap.parse_args()
     reps = args.repeats
     quick = args.quick
@@ -156,7 +176,18 @@ def main() -> int:
     print(f"# ggc simulate benchmark; C kernel: {kernel.path if kernel else 'NOT AVAILABLE'}")
     print(f"# python {sys.version.split()[0]}, {os.cpu_count()} cpus, one core used")
     rs = hexapod(6.0)
+    model_rs = without_final(rs)
+    if args.only in (None, "thesis"):
+        thesis_section(rs, reps, quick)
+    if args.only in (None, "ssa"):
+        ssa_section(model_rs, reps, quick)
+    if args.only in (None, "nfsim"):
+        nfsim_section(model_rs, reps, quick)
+    return 0
 
+
+def thesis_section(rs: RuleSet, reps: int, quick: bool) -> None:
+    """(1): the thesis engine's attempts per second."""
     print("\n## thesis engine: hexapod, N = 23, FRR 6 (attempts/s; goal >= 5e6)")
     rows = []
     trials = 10 if quick else 60
@@ -172,8 +203,11 @@ def main() -> int:
     print(f"ratio C/Python: {statistics.median(r2) / statistics.median(r3):.1f}x; "
           f"goal ratio: {statistics.median(r2) / 5e6:.2f}x of 5e6")
 
+
+def ssa_section(model_rs: RuleSet, reps: int, quick: bool) -> None:
+    """(2): the ssa engine against BioNetGen's run_network and gillespy2 on the counter
+    abstraction."""
     print("\n## ssa engine vs BioNetGen run_network vs gillespy2 SSACSolver (events/s)")
-    model_rs = without_final(rs)
     net = counter_abstraction(model_rs, 23)
     print(f"model: hexapod without its final rule, N = 23: {len(net.species)} species, {len(net.reactions)} reactions")
     t_end = 2e4 if quick else 2e5
@@ -188,7 +222,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         try:
-            netfile = bng_network(bngl.convert(net), work)
+            netfile = bng_network(bngl_counters.convert(net, t_end=t_end), work)
         except subprocess.CalledProcessError as exc:
             netfile = None
             print(f"BioNetGen failed: {exc}")
@@ -228,7 +262,28 @@ def main() -> int:
             print(f"ratio ggc ssa / BNG, CPU time: {statistics.median(ggc_cpu) / statistics.median(bng_proc):.2f}x")
         if bng_prop:
             print(f"ratio ggc ssa CPU / BNG propagation only: {statistics.median(ggc_cpu) / statistics.median(bng_prop):.2f}x")
-    return 0
+
+
+def nfsim_section(model_rs: RuleSet, reps: int, quick: bool) -> None:
+    """(3): the ssa engine against NFsim on the site graph."""
+    print("\n## ssa engine vs NFsim on the site graph (events per CPU second; goal: ggc >= 10x NFsim)")
+    nf_t_end = 2e3 if quick else 2e4
+    with tempfile.TemporaryDirectory() as tmp:
+        measured = [nfsim(model_rs, nf_t_end, 100 + i, Path(tmp)) for i in range(reps)]
+    nf_runs = [r for r in measured if r is not None]
+    if len(nf_runs) < len(measured):
+        print("NFsim: not installed (pip install -e '.[tools]')")
+        return
+    nf_rate = [ev / cpu for ev, cpu in nf_runs if cpu > 0]
+    ggc_nf = [ssa_ggc(model_rs, nf_t_end, 100 + i) for i in range(reps)]
+    ggc_nf_cpu = [ev / cpu for _, ev, cpu in ggc_nf]
+    print(f"model: the same rule set as a site graph (one molecule type, 23 molecules), t_end {nf_t_end:g}")
+    print(f"{'NFsim (its own count and CPU time)':48s} median {statistics.median(nf_rate):12.4g} events/s   "
+          f"events/run {statistics.mean(ev for ev, _ in nf_runs):.4g}")
+    print(f"{'ggc ssa (C kernel), CPU time':48s} median {statistics.median(ggc_nf_cpu):12.4g} events/s   "
+          f"events/run {statistics.mean(ev for _, ev, _ in ggc_nf):.4g}")
+    print(f"ratio ggc ssa / NFsim, CPU time: {statistics.median(ggc_nf_cpu) / statistics.median(nf_rate):.2f}x "
+          "(goal >= 10x)")
 
 
 if __name__ == "__main__":

@@ -12,26 +12,44 @@ from ggc.commands.common import Subparsers, add_input_options, check_directory, 
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output, write_outputs
+from ggc.rules.ir import RuleSet
 
 __all__ = ["register", "run"]
 
 
 def register(sub: Subparsers) -> None:
     """Add ``ggc export`` to the subcommands."""
-    x = sub.add_parser("export", help="export a rule set's counter abstraction (BNGL, Kappa, PRISM, JANI)",
-                       description="Write the counter abstraction of a rule set: one species per "
-                                   "reachable structure, one reaction per rule application.")
+    x = sub.add_parser("export", help="export a rule set as a model for BioNetGen, KaSim, Storm or PRISM (BNGL, "
+                                      "Kappa, PRISM, JANI)",
+                       description="Write a rule set as a model for another tool: BNGL and Kappa as a site "
+                                   "graph (the modules as molecules, their ports as sites) or, with "
+                                   "--counters, as the counter abstraction (one species per reachable "
+                                   "structure); PRISM and JANI as the counter abstraction of the "
+                                   "reachable chain.")
     x.add_argument("file", metavar="FILE.gg|rules.json")
     add_input_options(x)
     fmt = x.add_mutually_exclusive_group(required=True)
-    fmt.add_argument("--bngl", action="store_true", help="BioNetGen language")
-    fmt.add_argument("--kappa", action="store_true", help="Kappa (KaSim), as plain agents")
+    fmt.add_argument("--bngl", action="store_true",
+                     help="BioNetGen language, run by BioNetGen's SSA or NFsim: the modules as "
+                          "molecules with their ports as components (see docs/simulate.md)")
+    fmt.add_argument("--kappa", action="store_true",
+                     help="Kappa (KaSim 4): the modules as agents with their ports as sites (see "
+                          "docs/simulate.md)")
     fmt.add_argument("--prism", action="store_true",
                      help="PRISM CTMC (counter abstraction with a completion label and a time "
                           "reward) and its properties file; see docs/analyze.md")
     fmt.add_argument("--jani", action="store_true",
                      help="the same CTMC as a JANI model (JSON), with the expected time to "
                           "completion as its property")
+    x.add_argument("--counters", action="store_true",
+                   help="with --bngl or --kappa: the counter abstraction (one species per reachable "
+                        "structure) instead of the site graph")
+    x.add_argument("--method", choices=("ssa", "nf"), default="ssa",
+                   help="with --bngl: the simulate action's method, BioNetGen's SSA (stops at the "
+                        "first complete target) or NFsim (default ssa)")
+    x.add_argument("--t-end", type=positive_number, metavar="T",
+                   help="with --bngl: where the simulate action ends (default: 10 times the exact "
+                        "expected time under mass action, as ggc analyze --semantics ctmc computes it)")
     x.add_argument("--semantics", choices=("ctmc", "thesis"), default="ctmc",
                    help="with --prism or --jani: mass action (ctmc) or the thesis scheduler at N "
                         "attempts per frame")
@@ -66,6 +84,11 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
                           ("--within", args.within is not None)):
         if given and not args.prism:
             raise UsageError(f"{option} goes with --prism")
+    for option, given in (("--method", args.method != "ssa"), ("--t-end", args.t_end is not None)):
+        if given and not args.bngl:
+            raise UsageError(f"{option} goes with --bngl")
+    if args.counters and not (args.bngl or args.kappa):
+        raise UsageError("--counters goes with --bngl or --kappa")
     props = props_path(args.output, args.props) if args.prism else None
     if props is not None:
         if os.path.abspath(props) == os.path.abspath(args.output):
@@ -106,9 +129,41 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         else:
             write_outputs({args.output: model, props: text})
         return EXIT_OK
-    from ggc.emit import bngl, kappa
+    if args.kappa and not args.counters:
+        from ggc.emit import kappa
+
+        write_output(args.output, kappa.convert(rs, modules=n, source=args.file))
+        return EXIT_OK
     from ggc.model.species import counter_abstraction
 
-    net = counter_abstraction(rs, n, args.max_species)
-    write_output(args.output, (bngl if args.bngl else kappa).convert(net, source=args.file))
+    if args.kappa:
+        from ggc.emit import kappa_counters
+
+        net = counter_abstraction(rs, n, args.max_species)
+        write_output(args.output, kappa_counters.convert(net, source=args.file))
+        return EXIT_OK
+    from ggc.emit import bngl, bngl_counters
+
+    if args.counters:
+        net = counter_abstraction(rs, n, args.max_species)  # refused past the limit before any analysis
+        t_end = args.t_end if args.t_end is not None else _t_end(rs, n)
+        text = bngl_counters.convert(net, t_end=t_end, method=args.method, source=args.file)
+    else:
+        t_end = args.t_end if args.t_end is not None else _t_end(rs, n)
+        text = bngl.convert(rs, modules=n, t_end=t_end, method=args.method, source=args.file)
+    write_output(args.output, text)
     return EXIT_OK
+
+
+def _t_end(rs: RuleSet, modules: int) -> float:
+    """Ten times the exact expected time to completion under mass action (6 significant
+    digits): the simulate action's default end, by which a run has completed but for a
+    chance of about e^-10 when the time is near exponential."""
+    from ggc.analyze import analyse
+    from ggc.model.chain import build_chain
+
+    expected = analyse(build_chain(rs, modules, "ctmc")).expected
+    if not math.isfinite(expected):
+        raise UsageError("--t-end: the expected time is infinite (completion is not certain); "
+                         "give the simulation's end")
+    return float(f"{10 * expected:.6g}")

@@ -1,57 +1,98 @@
-"""A rule set's species network (:mod:`ggc.model.species`) as a BioNetGen (BNGL) model: plain
-molecule types (one per species), one reaction per line, the N free modules as seed species,
-and a short SSA run to start from.
+"""A rule set as a BioNetGen (BNGL) model, run by BioNetGen's SSA or by the network-free NFsim.
+
+By default the site graph of :mod:`ggc.emit._sites`: one molecule type ``M`` with the label as
+the component ``l`` and the docking ports as components, one BNGL rule per ggc rule, N free
+modules as the seed species, the observable ``Complete`` counting complete targets (the target
+as a pattern of bonds, labels immaterial as docs/semantics.md §4.1 says), and one ``simulate``
+action:
+
+* ``ssa`` (default): BioNetGen's SSA on the network it generates, up to ``t_end``, stopping at
+  the first complete target (``stop_if``, with the stopping instant printed as the last line of
+  the ``.gdat`` file);
+* ``nf``: NFsim up to ``t_end`` (NFsim has no stop condition), with ``-bscb`` so that a
+  construction never joins two modules of one complex (docs/semantics.md §2).
+
+A construction's reactant patterns are joined by ``+``: BioNetGen applies it to molecules of
+different complexes only, as the ``ssa`` engine's null event within a component requires.
+
+:mod:`ggc.emit.bngl_counters` writes the counter abstraction instead.
 """
 
 from __future__ import annotations
 
 from ggc.emit._header import comment, generator
-from ggc.model.species import Network, Species
+from ggc.emit._sites import SiteGraph, site_graph
+from ggc.rules.ir import RuleKind, RuleSet
 
-__all__ = ["convert", "number"]
+__all__ = ["METHODS", "action", "convert", "number"]
+
+#: The simulation methods of the action a model ends with.
+METHODS = ("ssa", "nf")
 
 
 def number(x: float) -> str:
-    """A rate constant or multiplicity as BNGL and Kappa write it (whole numbers without a
+    """A rate constant, multiplicity or time as BNGL and Kappa write it (whole numbers without a
     fraction)."""
     return str(int(x)) if float(x).is_integer() else repr(float(x))
 
 
-def _describe(sp: Species) -> str:
-    return " ".join(sp.labels[:6]) + (" ..." if sp.size > 6 else "")
+def _molecule(g: SiteGraph, label: str | None, bonds: dict[str, str], every_site: bool = False) -> str:
+    parts = [] if label is None else [f"l~{g.names[label]}"]
+    if every_site:
+        parts += list(g.sites)
+    else:
+        parts += [site + ("" if bond == "." else f"!{bond}") for site, bond in bonds.items()]
+    return f"M({','.join(parts)})"
 
 
-def convert(net: Network, *, source: str | None = None, t_end: float = 100.0) -> str:
-    """The BNGL text of ``net``; the simulation it ends with runs to time ``t_end``."""
-    rs, n_modules = net.ruleset, net.modules
-    out = comment([f"Counter abstraction of '{rs.target.name}' written by {generator()}"
-                   + (f" from {source}" if source else ""),
-                   f"{len(net.species)} species, {len(net.reactions)} reactions, N = {n_modules}."], "#")
+def _target_pattern(g: SiteGraph) -> str:
+    nodes = g.ruleset.target.nodes
+    bonds: list[dict[str, str]] = [{} for _ in nodes]
+    for k, ((u, v), (su, sv)) in enumerate(zip(g.ruleset.target.edges, g.target_sites, strict=True), 1):
+        bonds[nodes.index(u)][su] = str(k)
+        bonds[nodes.index(v)][sv] = str(k)
+    return ".".join(_molecule(g, None, b) for b in bonds)
+
+
+def action(method: str, t_end: float, n_steps: int, stop: bool = True) -> str:
+    """The ``simulate`` action of ``method`` (one of :data:`METHODS`) to ``t_end``; with
+    ``stop``, the SSA stops at the first complete target (the observable ``Complete``)."""
+    if method == "ssa":
+        until = ',stop_if=>"Complete>0.5",print_on_stop=>1' if stop else ""
+        return f'simulate({{method=>"ssa",t_end=>{number(t_end)},n_steps=>{n_steps}{until}}})'
+    return f'simulate({{method=>"nf",t_end=>{number(t_end)},n_steps=>{n_steps},param=>"-bscb"}})'
+
+
+def convert(rs: RuleSet, *, modules: int, t_end: float, method: str = "ssa", n_steps: int = 1000,
+            source: str | None = None) -> str:
+    """The BNGL text of the site graph of ``rs`` with ``modules`` free modules, ending with a
+    ``simulate`` action of ``method`` to time ``t_end`` with ``n_steps`` output steps (GgcError
+    ``no-provenance`` if a rule does not name its target edge)."""
+    g = site_graph(rs)
+    out = comment([f"Site graph of '{rs.target.name}' written by {generator()}" + (f" from {source}" if source else ""),
+                   "one molecule M per module: its label is the state of l, its docking ports are components",
+                   f"{len(g.rules)} rules, N = {modules}."], "#")
     out += ["begin model", "begin parameters"]
-    for r in rs.rules:
-        out.append(f"  k{r.id} {number(float(r.weight))}  # {r}")
-    out.append("end parameters")
-    out.append("begin molecule types")
-    for k, sp in enumerate(net.species):
-        out.append(f"  S{k}()  # size {sp.size}: {_describe(sp)}")
-    out.append("end molecule types")
-    out.append("begin seed species")
-    out.append(f"  S{net.free}() {n_modules}")
-    out.append("end seed species")
-    out.append("begin observables")
-    out.append(f"  Molecules Free S{net.free}()")
-    if net.complete:
-        out.append("  Molecules Complete " + " ".join(f"S{k}()" for k in net.complete))
-    out.append("end observables")
-    out.append("begin reaction rules")
-    for i, rx in enumerate(net.reactions):
-        lhs = " + ".join(f"S{k}()" for k in rx.reactants)
-        rhs = " + ".join(f"S{k}()" for k in rx.products)
-        rate = f"k{rx.rule_id}" if rx.multiplicity == 1.0 else f"k{rx.rule_id}*{number(rx.multiplicity)}"
-        out.append(f"  R{i + 1}: {lhs} -> {rhs} {rate}")
-    out.append("end reaction rules")
-    out.append("end model")
-    out.append("")
-    out.append("generate_network({overwrite=>1})")
-    out.append(f'simulate({{method=>"ssa",t_end=>{number(t_end)},n_steps=>100}})')
+    for sr in g.rules:
+        out.append(f"  k{sr.rule.id} {number(float(sr.rule.weight))}  # {sr.rule}")
+    out += ["end parameters", "begin molecule types"]
+    states = "".join(f"~{g.names[lab]}" for lab in g.labels)
+    out.append(f"  M(l{states},{','.join(g.sites)})")
+    out += ["end molecule types", "begin seed species"]
+    out.append(f"  {_molecule(g, rs.free_label, {}, every_site=True)} {modules}")
+    out += ["end seed species", "begin observables"]
+    out.append(f"  Molecules Free {_molecule(g, rs.free_label, {})}")
+    out.append(f"  Species Complete {_target_pattern(g)}")
+    out += ["end observables", "begin reaction rules"]
+    for sr in g.rules:
+        r, (s0, s1) = sr.rule, sr.sites
+        before = "." if r.kind is RuleKind.CONSTRUCT else "1"
+        after = "1" if r.kind is not RuleKind.DESTROY else "."
+        join_before = " + " if before == "." else "."
+        join_after = " + " if after == "." else "."
+        lhs = join_before.join((_molecule(g, r.lhs[0], {s0: before}), _molecule(g, r.lhs[1], {s1: before})))
+        rhs = join_after.join((_molecule(g, r.rhs[0], {s0: after}), _molecule(g, r.rhs[1], {s1: after})))
+        rate = f"0.5*k{r.id}" if sr.equal_labels else f"k{r.id}"
+        out.append(f"  r{r.id}: {lhs} -> {rhs} {rate}")
+    out += ["end reaction rules", "end model", "", action(method, t_end, n_steps)]
     return "\n".join(out) + "\n"

@@ -81,7 +81,7 @@ def test_a_start_that_is_not_a_leaf_exits_2_from_every_command(
 
 def test_a_model_larger_than_its_limit_exits_2_from_export_and_analyze(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["export", "--bngl", HEXAPOD, "--max-species", "3", "-o", str(tmp_path / "x.bngl")]) == 2
+    assert main(["export", "--bngl", "--counters", HEXAPOD, "--max-species", "3", "-o", str(tmp_path / "x.bngl")]) == 2
     assert "[too-many-species]" in capsys.readouterr().err
     assert main(["analyze", HEXAPOD, "--max-states", "3"]) == 2
     assert "raise --max-states" in capsys.readouterr().err
