@@ -98,7 +98,7 @@ def test_a_malformed_rules_json_is_located(tmp_path: Path, capsys: pytest.Captur
 def test_json_report_follows_its_schema(capsys: pytest.CaptureFixture[str]) -> None:
     for argv, want in ((["verify", HEXAPOD, "--format", "json", "--all-n"], 0),
                        (["verify", STAR, "--forward-only", "--format", "json", "--modules", "9..10"], 1),
-                       (["verify", HEXAPOD, "--format", "json", "--max-states", "10"], 3)):
+                       (["verify", HEXAPOD, "--format", "json", "--max-states", "100"], 3)):
         code, out, _ = run(capsys, *argv)
         assert code == want
         doc = json.loads(out)
