@@ -63,9 +63,12 @@ class Canon:
             self.children.append(kids)
         return c
 
-    def rooted(self, labels: Sequence[int], adj: Adjacency, roots: Sequence[int]) -> list[int]:
+    def rooted(self, labels: Sequence[int], adj: Adjacency, roots: Sequence[int],
+               ports: Adjacency | None = None) -> list[int]:
         """Codes of every node of the tree hanging from ``roots`` (one root, or the two ends of
-        an edge, each then excluding the other). Unreached nodes keep code -1."""
+        an edge, each then excluding the other). Unreached nodes keep code -1. With ``ports``
+        (``ports[u][i]``: the port of u on its edge to ``adj[u][i]``) a child's code carries
+        the ports at both ends of the edge to its parent."""
         n = len(labels)
         parent = [-2] * n
         order: list[int] = []
@@ -75,12 +78,16 @@ class Canon:
         else:
             parent[roots[0]] = -1
         order.extend(roots)
+        #: Per node: (port of its parent on the edge, its own port on the edge).
+        up: list[tuple[int, int]] = [(-1, -1)] * n if ports is not None else []
         for v in order:
             pv = parent[v]
-            for w in adj[v]:
+            for i, w in enumerate(adj[v]):
                 if w != pv and parent[w] == -2:
                     parent[w] = v
                     order.append(w)
+                    if ports is not None:
+                        up[w] = (ports[v][i], ports[w][list(adj[w]).index(v)])
         code = [-1] * n
         kids: list[list[int]] = [[] for _ in range(n)]
         for v in reversed(order):
@@ -91,19 +98,30 @@ class Canon:
             code[v] = c
             p = parent[v]
             if p >= 0 and not (len(roots) == 2 and v in roots):
+                if ports is not None:
+                    c = self._intern(("p", up[v][0], up[v][1], c), ())
                 kids[p].append(c)
         return code
 
-    def key(self, labels: Sequence[int], adj: Adjacency) -> int:
-        """The canonical id of a labelled tree: equal ids exactly for isomorphic trees."""
+    def key(self, labels: Sequence[int], adj: Adjacency, ports: Adjacency | None = None) -> int:
+        """The canonical id of a labelled tree: equal ids exactly for isomorphic trees (with
+        ``ports``, laid out as in :meth:`rooted`: for isomorphisms that keep every edge's
+        ports at both ends)."""
         cs = centres(adj)
         if len(cs) == 1:
-            code = self.rooted(labels, adj, cs)
+            code = self.rooted(labels, adj, cs, ports)
             return self._intern(("v", code[cs[0]]), ())
         a, b = cs
-        code = self.rooted(labels, adj, cs)
-        lo, hi = sorted((code[a], code[b]))
-        return self._intern(("e", lo, hi), ())
+        code = self.rooted(labels, adj, cs, ports)
+        if ports is None:
+            lo, hi = sorted((code[a], code[b]))
+            return self._intern(("e", lo, hi), ())
+        # The central edge joins port pa of a to port pb of b: each half is known by its code
+        # and the port its root uses on that edge.
+        pa = ports[a][list(adj[a]).index(b)]
+        pb = ports[b][list(adj[b]).index(a)]
+        x, y = sorted(((code[a], pa), (code[b], pb)))
+        return self._intern(("E", x, y), ())
 
     def shape_root(self, adj: Adjacency) -> int:
         """The rooted code of the unlabelled tree rooted at its (first) centre."""
@@ -111,9 +129,10 @@ class Canon:
         code = self.rooted([SHAPE_LABEL] * len(adj), adj, cs[:1])
         return code[cs[0]]
 
-    def shape(self, adj: Adjacency) -> int:
-        """The canonical id of the unlabelled tree."""
-        return self.key([SHAPE_LABEL] * len(adj), adj)
+    def shape(self, adj: Adjacency, ports: Adjacency | None = None) -> int:
+        """The canonical id of the unlabelled tree (with ``ports``: of the tree whose edges are
+        labelled with their ports only)."""
+        return self.key([SHAPE_LABEL] * len(adj), adj, ports)
 
 
 class SubtreeOracle:
@@ -143,6 +162,36 @@ class SubtreeOracle:
             self._answers[root] = ans
         return ans
 
+    def embedding(self, adj: Adjacency) -> list[int] | None:
+        """One map of the tree's nodes to distinct vertices of G that keeps every edge (None:
+        the tree does not embed)."""
+        n = len(adj)
+        if n > len(self._adj):
+            return None
+        if n == 1:
+            return [0]
+        root = centres(adj)[0]
+        codes = self._canon.rooted([SHAPE_LABEL] * n, adj, [root])
+        start = next((v for v in range(len(self._adj)) if self._emb(codes[root], v, -1)), None)
+        if start is None:
+            return None
+        image = [-1] * n
+        image[root] = start
+        # Top down: the children of each placed node are matched to its image's neighbours
+        # (away from the parent's image), as the memo says they can be.
+        order = [(root, -1)]
+        for x, px in order:
+            kids = [w for w in adj[x] if w != px]
+            y = image[x]
+            parent_image = image[px] if px >= 0 else -1
+            nbrs = [w for w in self._adj[y] if w != parent_image]
+            owner = self._assign([codes[k] for k in kids], nbrs, y)
+            for j, i in enumerate(owner):
+                if i >= 0:
+                    image[kids[i]] = nbrs[j]
+            order.extend((k, x) for k in kids)
+        return image
+
     def _emb(self, code: int, v: int, parent: int) -> bool:
         """Whether the rooted tree ``code`` maps to v with its children on v's neighbours
         other than ``parent``. Bottom-up with an explicit stack: deep trees do not recurse."""
@@ -169,7 +218,12 @@ class SubtreeOracle:
         return memo[(code, v, parent)]
 
     def _match(self, kids: tuple[int, ...], nbrs: list[int], v: int) -> bool:
-        # Kuhn's augmenting paths; degrees are small (a module has a handful of ports).
+        return sum(1 for i in self._assign(list(kids), nbrs, v) if i >= 0) == len(kids)
+
+    def _assign(self, kids: list[int], nbrs: list[int], v: int) -> list[int]:
+        """A maximum matching of the child codes ``kids`` to the neighbours ``nbrs`` of v that
+        can host them: per neighbour, the index of its child (-1: none). Kuhn's augmenting
+        paths; degrees are small (a module has a handful of ports)."""
         can = [[j for j, w in enumerate(nbrs) if self._memo[(k, w, v)]] for k in kids]
         owner = [-1] * len(nbrs)
 
@@ -182,4 +236,6 @@ class SubtreeOracle:
                         return True
             return False
 
-        return all(augment(i, [False] * len(nbrs)) for i in range(len(kids)))
+        for i in range(len(kids)):
+            augment(i, [False] * len(nbrs))
+        return owner

@@ -15,12 +15,16 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from ggc.ports import PORTS
 from ggc.rules.ir import RuleKind, RuleSet
 
-__all__ = ["FREE_CODE", "Side", "RuleTables", "rule_tables"]
+__all__ = ["FREE_CODE", "NO_PORT", "Side", "RuleTables", "rule_tables"]
 
 #: The code of the free label.
 FREE_CODE = 0
+#: The port code of a rule side that names no docking port (a port's code is its index in
+#: :data:`ggc.ports.PORTS`).
+NO_PORT = -1
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +66,8 @@ class RuleTables:
     #: before side 1 (a rule ``A A => …`` is listed twice for ``A``).
     sides: tuple[tuple[Side, ...], ...]
     codes: dict[str, int] = field(compare=False, repr=False)
+    #: Per rule, the port codes of its two sides (:data:`NO_PORT` where it names none).
+    ports: tuple[tuple[int, int], ...] = ()
 
     @property
     def n_labels(self) -> int:
@@ -70,6 +76,17 @@ class RuleTables:
     @property
     def n_rules(self) -> int:
         return len(self.rule_ids)
+
+    @property
+    def ported(self) -> bool:
+        """Whether every rule names the docking ports of both its modules (as the rules of a
+        target laid out with ``ggc compile --layout`` do)."""
+        return bool(self.ports) and all(NO_PORT not in p for p in self.ports)
+
+    def side_ports(self, s: Side) -> tuple[int, int]:
+        """The port codes of a row: (the module's own port, its partner's port)."""
+        p = self.ports[s.rule] if self.ports else (NO_PORT, NO_PORT)
+        return (p[0], p[1]) if s.side == 0 else (p[1], p[0])
 
     def code(self, label: str) -> int:
         """The code of a label name (KeyError: no rule mentions it)."""
@@ -108,4 +125,10 @@ def rule_tables(rs: RuleSet) -> RuleTables:
         lhs=lhs, rhs=rhs, weights=tuple(r.weight for r in rules),
         reversal=tuple(r.reverse_of is not None for r in rules),
         irreversible=tuple(r.irreversible for r in rules),
-        sides=tuple(tuple(x) for x in rows), codes=codes)
+        sides=tuple(tuple(x) for x in rows), codes=codes,
+        ports=tuple((_port_code(r.ports[0]), _port_code(r.ports[1])) for r in rules))
+
+
+def _port_code(port: str | None) -> int:
+    # rules.json accepts any port name; one that is not a module's port is not a port here.
+    return PORTS.index(port) if port in PORTS else NO_PORT

@@ -1,40 +1,53 @@
 """Which rule application undoes which: the semantic check of the single irreversible rule
-(SEMANTICS.md §3), shared by the explicit verifier and ``--all-n``.
+(docs/semantics.md §3), shared by the explicit verifier and the proof for every N.
 
 An application is *undone* when one application of some rule on the same modules restores the
-configuration exactly: a destroy by a construct of the same two labels, a communicate that
-changes both labels by the communicate of the same pair, a communicate that changes one label
-by any edge rule at that module that changes it back.
+configuration exactly: a destroy by a construct of the same two labels (on the same ports), a
+construct by a destroy of the edge it made, a communicate that changes both labels by the
+communicate of the same pair, a communicate that changes one label by any edge rule at that
+module that changes it back. :func:`undone_by` decides it from what the application looked
+like (:class:`~ggc.model.types.Application`), so the explorer's explicit types and the proof's shared ones give
+the same answer.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 
-from ggc.model.types import ComponentTypes
+from ggc.model.types import Application, ComponentTypes, ConstructRule, EdgeRule
 
-__all__ = ["undo_sites", "undo_failures"]
+__all__ = ["undone_by", "undo_sites", "undo_failures", "irreversibility_problem"]
 
 
-def _undo_edge(types: ComponentTypes, labels: tuple[int, ...], adj: tuple[tuple[int, ...], ...], u: int,
-               v: int, nu: int, nv: int, keep: bool) -> int | None:
-    lu, lv = labels[u], labels[v]
-    if not keep:  # a destroy is undone only by a construct on the same two modules
-        for rid, a, b in types.construct_rules.get((nu, nv), ()):
-            if (a, b) == (lu, lv):
+def undone_by(app: Application, edge_rules: Mapping[tuple[int, int], Sequence[EdgeRule]],
+              construct_rules: Mapping[tuple[int, int], Sequence[ConstructRule]]) -> int | None:
+    """The rule of one application on the same modules that restores what ``app`` changed
+    (None: none does). The rule indexes are :class:`~ggc.model.types.ComponentTypes`'."""
+    (lu, lv), (nu, nv), ports = app.before, app.after, app.ports
+    if app.connected == (True, False):  # a destroy: a construct on the same ports
+        for rid, a, b, pa, pb in construct_rules.get((nu, nv), ()):
+            if (a, b) == (lu, lv) and (pa, pb) == ports:
                 return rid
         return None
-    if nu != lu and nv != lv:  # both labels must come back: the same pair
-        for rid, a, b, k in types.edge_rules.get((nu, nv), ()):
-            if k and (a, b) == (lu, lv):
+    if app.connected == (False, True):  # a construct: the destroy of the edge it made
+        for rid, a, b, keep, pa, pb in edge_rules.get((nu, nv), ()):
+            if not keep and (a, b) == (lu, lv) and (pa, pb) == ports:
                 return rid
         return None
-    # One label changed: any edge at that module may change it back.
-    x, old, new = (u, lu, nu) if nu != lu else (v, lv, nv)
-    for w in adj[x]:
-        lw = (nv if w == v else nu if w == u else labels[w])
-        for rid, a, b, k in types.edge_rules.get((new, lw), ()):
-            if k and (a, b) == (old, lw):
+    side = app.one_label
+    if side is None:  # both labels change: the same pair must change back
+        for rid, a, b, keep, pa, pb in edge_rules.get((nu, nv), ()):
+            if keep and (a, b) == (lu, lv) and (pa, pb) == ports:
+                return rid
+        return None
+    # One label changes: any edge at that module may change it back.
+    if side == 0:
+        old, new, edges = lu, nu, ((nv, ports[0], ports[1]),) + app.context
+    else:
+        old, new, edges = lv, nv, ((nu, ports[1], ports[0]),) + app.context
+    for lw, pm, pw in edges:
+        for rid, a, b, keep, pa, pb in edge_rules.get((new, lw), ()):
+            if keep and (a, b) == (old, lw) and (pa, pb) == (pm, pw):
                 return rid
     return None
 
@@ -43,31 +56,8 @@ def undo_sites(types: ComponentTypes, consumed: tuple[int, ...]) -> list[tuple[i
     """Every rule application on these consumed types (one type: its edges; two: a construct
     between them) with the rule of the one application on the same modules that restores the
     configuration exactly (None: nothing does). No-op applications are left out."""
-    out: list[tuple[int, int | None]] = []
-    if len(consumed) == 1:
-        t = consumed[0]
-        labels, adj = types.labels[t], types.adj[t]
-        for u in range(len(labels)):
-            for v in adj[u]:
-                if v < u:
-                    continue
-                for rid, nu, nv, keep in types.edge_rules.get((labels[u], labels[v]), ()):
-                    if keep and (nu, nv) == (labels[u], labels[v]):
-                        continue
-                    out.append((rid, _undo_edge(types, labels, adj, u, v, nu, nv, keep)))
-        return out
-    a, b = consumed
-    la, lb = types.labels[a], types.labels[b]
-    for x in range(len(la)):
-        for y in range(len(lb)):
-            for rid, na, nb in types.construct_rules.get((la[x], lb[y]), ()):
-                undo = None
-                for q, p, r, k in types.edge_rules.get((na, nb), ()):
-                    if not k and (p, r) == (la[x], lb[y]):
-                        undo = q
-                        break
-                out.append((rid, undo))
-    return out
+    return [(app.rule, undone_by(app, types.edge_rules, types.construct_rules))
+            for app in types.applications(consumed)]
 
 
 def undo_failures(types: ComponentTypes,
@@ -77,9 +67,17 @@ def undo_failures(types: ComponentTypes,
     out: list[tuple[tuple[int, ...], int, str]] = []
     for c in consumed_sets:
         for rid, undo in undo_sites(types, c):
-            if rid == types.final_rule:
-                if undo is not None:
-                    out.append((c, rid, f"the irreversible rule r{rid} is undone by rule r{undo}"))
-            elif undo is None:
-                out.append((c, rid, f"an application of rule r{rid} is not undone by any one rule application"))
+            why = irreversibility_problem(rid, undo, types.final_rule)
+            if why is not None:
+                out.append((c, rid, why))
     return out
+
+
+def irreversibility_problem(rule: int, undo: int | None, final_rule: int | None) -> str | None:
+    """Why an application of ``rule`` (undone by ``undo``) breaks the single irreversible rule
+    (None: it does not)."""
+    if rule == final_rule:
+        return f"the irreversible rule r{rule} is undone by rule r{undo}" if undo is not None else None
+    if undo is None:
+        return f"an application of rule r{rule} is not undone by any one rule application"
+    return None

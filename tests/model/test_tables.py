@@ -5,12 +5,14 @@ from __future__ import annotations
 import pytest
 
 from ggc.emit.firmware import build_tables
-from ggc.model.tables import FREE_CODE, rule_tables
+from ggc.model.tables import FREE_CODE, NO_PORT, rule_tables
 from ggc.model.types import ComponentTypes
+from ggc.ports import PORTS
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.model import build_model
 from tests.analyze.helpers import random_tree_rules
 from tests.sim.helpers import grammar, hand_ruleset
+from tests.model.helpers import lattice_rsgp
 
 
 def _sets() -> list[RuleSet]:
@@ -96,17 +98,28 @@ def test_the_firmware_rows_are_the_tables(rs: RuleSet) -> None:
 
 @pytest.mark.parametrize("rs", _sets())
 def test_component_types_index_each_rule_both_ways_once(rs: RuleSet) -> None:
-    types = ComponentTypes(rs)
-    t = types.tables
-    for i, r in enumerate(rs.rules):
-        (a, b), (x, y) = t.lhs[i], t.rhs[i]
-        if r.kind is RuleKind.CONSTRUCT:
-            assert (r.id, x, y) in types.construct_rules[(a, b)]
-            assert (r.id, y, x) in types.construct_rules[(b, a)]
-        else:
-            keep = r.kind is RuleKind.COMMUNICATE
-            assert (r.id, x, y, keep) in types.edge_rules[(a, b)]
-            assert (r.id, y, x, keep) in types.edge_rules[(b, a)]
-    for table in (types.construct_rules, types.edge_rules):
-        for entries in table.values():
-            assert len(set(entries)) == len(entries)
+    for exact in (False, True):
+        types = ComponentTypes(rs, exact=exact)
+        t = types.tables
+        for i, r in enumerate(rs.rules):
+            (a, b), (x, y) = t.lhs[i], t.rhs[i]
+            p, q = t.ports[i] if types.ported else (NO_PORT, NO_PORT)
+            if r.kind is RuleKind.CONSTRUCT:
+                assert (r.id, x, y, p, q) in types.construct_rules[(a, b)]
+                assert (r.id, y, x, q, p) in types.construct_rules[(b, a)]
+            else:
+                keep = r.kind is RuleKind.COMMUNICATE
+                assert (r.id, x, y, keep, p, q) in types.edge_rules[(a, b)]
+                assert (r.id, y, x, keep, q, p) in types.edge_rules[(b, a)]
+        for table in (types.construct_rules, types.edge_rules):
+            for entries in table.values():
+                assert len(set(entries)) == len(entries)
+
+
+def test_port_codes_are_the_rules_ports() -> None:
+    rs = lattice_rsgp(7, 3)
+    t = rule_tables(rs)
+    assert t.ported
+    assert t.ports == tuple((PORTS.index(r.ports[0]), PORTS.index(r.ports[1])) for r in rs.rules)
+    assert ComponentTypes(rs, exact=True).ported and not ComponentTypes(rs).ported
+    assert not rule_tables(grammar("hexapod")).ported
