@@ -1,5 +1,5 @@
-"""The command layer sits on top: no library module imports it, and it uses only the public
-names of the library."""
+"""The command layer sits on top: no library module imports it (ggc.__main__, ``python -m ggc``,
+is part of it), and it uses only the public names of the library."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 from tests.conftest import ROOT
 
 PACKAGE = ROOT / "ggc"
-COMMAND_LAYER = ("ggc.commands",)
+COMMAND_LAYER = ("ggc.commands", "ggc.__main__")
 
 
 def _module(path: Path) -> str:

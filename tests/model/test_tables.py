@@ -11,8 +11,8 @@ from ggc.ports import PORTS
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.model import build_model
 from tests.analyze.helpers import random_tree_rules
-from tests.sim.helpers import grammar, hand_ruleset
 from tests.model.helpers import lattice_rsgp
+from tests.sim.helpers import grammar, hand_ruleset
 
 
 def _sets() -> list[RuleSet]:

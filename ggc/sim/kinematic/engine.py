@@ -16,7 +16,7 @@ from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
-from ggc.sim.params import SimParams
+from ggc.sim.params import SimParams, check_memory
 
 __all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
 
@@ -83,6 +83,11 @@ def _kinds(w: World) -> dict[str, int]:
     return out
 
 
+#: About how many bytes the world takes per module (measured: 880 at 20,000 modules; the rest
+#: of a run's memory does not grow with N).
+BYTES_PER_MODULE = 1024
+
+
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
               on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
@@ -91,6 +96,7 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
         raise ValueError("the rule set has no rules")
+    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
     kp = kparams if kparams is not None else KinematicParams()
     w = World(ruleset, n_modules, kp, seed, params.asa)
     max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
