@@ -3,6 +3,7 @@
     python benchmarks/verify.py              # hexapod N = 23…26, random trees of 30, 40, 50 modules
     python benchmarks/verify.py --quick      # skip the 50-module trees
     python benchmarks/verify.py --seeds 1 2 3 --repeats 5
+    python benchmarks/verify.py --proof 100 300 1000   # the proof for every N: chains, random trees
 
 Each case runs in a fresh interpreter, so its peak resident memory (ru_maxrss) is its own. The
 time is the verification only (model, exploration and every property), not compiling or
@@ -11,6 +12,11 @@ is wall-clock time (states/s is computed from it), ``cpu s`` the process's CPU t
 stays meaningful when other jobs share the cores. Random trees
 come from a seeded generator: each new module docks at a uniformly chosen module that still
 has a free port (at most 4), and the RSGP rule set is verified at N = |V|.
+
+``--proof SIZES`` times the proof for every N instead (what ``ggc verify`` does without
+``--modules``): per size a chain and a random tree, the whole process after start-up —
+compiling the target, the closure, the proof, the text report — once each (these cases are
+not short), with the closure's types and transitions and the verdict.
 """
 
 from __future__ import annotations
@@ -68,14 +74,56 @@ def run_case(kind: str, size: int, seed: int, modules: int, repeats: int) -> dic
             "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def chain_source(n: int) -> str:
+    return f"target chain{n} {{\n" + "\n".join(f"    n{i} -- n{i + 1}" for i in range(n - 1)) + "\n}\n"
+
+
+def run_proof(kind: str, size: int, seed: int) -> dict[str, object]:
+    from ggc.emit import verify_text
+    from ggc.pipeline import compile_text
+    from ggc.verify.run import run
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    text = chain_source(size) if kind == "chain" else random_tree_source(size, seed)
+    rs = compile_text(text).ruleset
+    rep = run(rs)
+    verify_text.convert(rep)
+    assert rep.all_n is not None
+    return {"case": f"{kind}{size}" + ("" if kind == "chain" else f" seed {seed}"), "modules": size,
+            "types": rep.all_n.places, "transitions": rep.all_n.transitions,
+            "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+            "verdict": rep.verdict, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def proof_rows(sizes: list[int], seeds: list[int]) -> None:
+    print(f"{'case':<20}{'types':>8}{'transitions':>13}{'seconds':>10}{'cpu s':>9}{'peak MB':>10}  verdict")
+    for size in sizes:
+        for kind, seed in [("chain", 0)] + [("tree", s) for s in seeds]:
+            out = subprocess.run([sys.executable, __file__, "--proof-case", kind, str(size), str(seed)],
+                                 check=True, capture_output=True, text=True)
+            row = json.loads(out.stdout)
+            print(f"{row['case']:<20}{row['types']:>8,}{row['transitions']:>13,}{row['seconds']:>10.2f}"
+                  f"{row['cpu_seconds']:>9.2f}{row['peak_mb']:>10.0f}  {row['verdict']}", flush=True)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="skip the 50-module trees")
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--json", metavar="OUT", help="also write the rows as JSON")
+    p.add_argument("--proof", type=int, nargs="+", metavar="SIZE",
+                   help="time the proof for every N on a chain and random trees of these sizes")
     p.add_argument("--case", nargs=4, metavar=("KIND", "SIZE", "SEED", "N"), help=argparse.SUPPRESS)
+    p.add_argument("--proof-case", nargs=3, metavar=("KIND", "SIZE", "SEED"), help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.proof_case:
+        kind, size, seed = args.proof_case
+        print(json.dumps(run_proof(kind, int(size), int(seed))))
+        return 0
+    if args.proof:
+        proof_rows(args.proof, args.seeds[:1])
+        return 0
     if args.case:
         kind, size, seed, n = args.case
         print(json.dumps(run_case(kind, int(size), int(seed), int(n), args.repeats)))

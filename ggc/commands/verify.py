@@ -1,7 +1,9 @@
-"""``ggc verify``: the command line of the model checker.
+"""``ggc verify``: the command line of the verifier.
 
-Exit status: 0 every property holds; 1 a property fails or the input has a mistake (located);
-2 usage error; 3 the state limit stopped exploration before a verdict.
+Exit status: 0 every property holds (without ``--modules``: for every N from the fewest
+modules that form the target); 1 a property fails or the input has a mistake (located);
+2 usage error; 3 undecided (a property neither proved for every N nor refuted, or the state
+limit stopped an exploration before a verdict).
 """
 
 from __future__ import annotations
@@ -24,16 +26,20 @@ __all__ = ["register", "run"]
 def register(sub: Subparsers) -> None:
     """Add ``ggc verify`` to the subcommands."""
     p = sub.add_parser(
-        "verify", help="prove that a rule set assembles its target (exhaustive model checking)",
-        description="Explore every state reachable from N free modules (up to isomorphism) and "
-                    "decide safety, completion, stability, the single irreversible rule, "
-                    "reversibility and lint. Each FAIL shows the shortest trace.",
+        "verify", help="prove that a rule set assembles its target, for every number of modules",
+        description="Decide safety, completion, stability, the single irreversible rule, "
+                    "reversibility and lint for every number of modules N from the fewest that "
+                    "form the target (exploring explicitly where the proof needs it); with "
+                    "--modules, explore every state reachable from those N free modules (up to "
+                    "isomorphism) instead. Each FAIL shows the shortest trace.",
         epilog="Exit status: 0 every property holds; 1 a property fails or the input has a mistake; "
-               "2 usage error; 3 the state limit stopped exploration before a verdict.")
+               "2 usage error; 3 undecided (not proved for every N, or the state limit stopped "
+               "exploration before a verdict).")
     p.add_argument("file", metavar="FILE.gg|rules.json", help="a .gg target (compiled first) or a ggc-rules/1 file")
     p.add_argument("--modules", type=parse_modules, metavar="N|A..B",
-                   help="number(s) of modules in the environment (default: the file's 'modules' setting, "
-                        "else the target's size)")
+                   help="explore these number(s) of modules only (default: prove for every N; where "
+                        "that needs an explicit run, it uses the file's 'modules' setting, else the "
+                        "target's size)")
     add_input_options(p)
     p.add_argument("--forward-only", action="store_true",
                    help="drop the reversal rules first (as ggc compile --forward-only does)")
@@ -46,7 +52,8 @@ def register(sub: Subparsers) -> None:
     p.add_argument("--trace-dot", metavar="DIR", help="also write each offending state and its trace as Graphviz files")
     p.add_argument("--strict", action="store_true", help="lint findings fail (exit 1) instead of warning")
     p.add_argument("--all-n", action="store_true",
-                   help="also prove what holds for every N >= |V| (counter abstraction with z3)")
+                   help="with --modules, also prove what holds for every N (without --modules, the "
+                        "default)")
     p.add_argument("--timing", action="store_true", help="add seconds and states/s to the text report")
     p.add_argument("--progress", choices=("auto", "always", "never"), default="auto",
                    help="progress on stderr: auto (a terminal, after 1 s), always (after 1 s), never")

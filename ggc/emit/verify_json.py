@@ -1,6 +1,6 @@
 """A ``ggc verify`` report as ``ggc-verify/1`` JSON (docs/verify.md; its schema is
 :data:`ggc.verify.report.JSON_SCHEMA`): every run, every property with its numbers and trace, the
-``--all-n`` claims, the verdict and the exit code. No timings: the same run gives the same bytes.
+claims for every N, whether the verdict is the one for every N, the verdict and the exit code. No timings: the same run gives the same bytes.
 """
 
 from __future__ import annotations
@@ -48,6 +48,7 @@ def convert(report: Report) -> str:
         "max_states": report.max_states,
         "runs": [_run(report, r) for r in report.runs],
         "all_n": report.all_n.to_json() if report.all_n is not None else None,
+        "every_n": report.every_n,
         "verdict": report.verdict,
         "exit_code": report.exit_code,
     }

@@ -1,6 +1,6 @@
 """A ``ggc verify`` report as JUnit XML (docs/verify.md): one ``<testsuite>`` per N with one
 ``<testcase>`` per property (a failure with its trace, an error when undecided), and one suite for
-the ``--all-n`` claims.
+the claims for every N (a failure with its counterexample, a skip when not proved).
 """
 
 from __future__ import annotations
@@ -47,11 +47,14 @@ def convert(report: Report) -> str:
         nf = 0
         for claim in report.all_n.claims:
             body = ""
+            text = escape("\n".join(claim.details))
             if claim.verdict == "fail":
                 nf += 1
-                body = f"<failure message={quoteattr(claim.text)}/>"
+                body = f"<failure message={quoteattr(claim.text)}>{text}</failure>"
             elif claim.verdict == "unproved":
                 body = f"<skipped message={quoteattr(claim.text)}/>"
+            elif claim.verdict == "warn":
+                body = f"<system-out>{escape(claim.text)}\n{text}</system-out>"
             cases.append(f'    <testcase classname="ggc.verify.{escape(name)}.all_n" '
                          f'name="{claim.name}">{body}</testcase>')
         total += len(cases)

@@ -52,10 +52,19 @@ def convert(rep: Report, *, timing: bool = False) -> str:
         out.extend(rep.all_n.text_lines())
     verdict = rep.verdict
     ns = ", ".join(str(r.modules) for r in rep.runs)
-    if verdict == "pass":
+    if verdict == "pass" and rep.every_n and rep.all_n is not None:
+        out.append(f"result: PASS (for every N ≥ {rep.all_n.bound})")
+    elif verdict == "pass":
         out.append(f"result: PASS (every property holds for N = {ns})")
     elif verdict == "fail":
         out.append("result: FAIL")
+    elif rep.every_n and rep.all_n is not None:
+        covered = [f"not proved for every N: {', '.join(rep.all_n.unproved())}"]
+        if rep.runs and not any(r.undecided for r in rep.runs):
+            covered.append(f"every property holds for N = {ns}")
+        elif rep.runs:
+            covered.append(f"the state limit stopped N = {ns}")
+        out.append(f"result: UNDECIDED ({'; '.join(covered)})")
     else:
         out.append("result: UNDECIDED (state limit)")
     return "\n".join(out) + "\n"

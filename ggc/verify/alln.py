@@ -1,50 +1,66 @@
-"""``ggc verify --all-n``: what holds for every number of modules, not only the N explored.
+"""The proof for every N (docs/verify.md, "The proof for every N"): what holds for every number
+of modules, not only the N explored.
 
-The *counter abstraction* forgets which modules form which component and keeps how many
-components of each type there are: a Petri net whose places are the component types and whose
-transitions are the type transitions (a unary rule consumes one component, a construct two).
+1. **The closure.** The least set of component types holding the free module and closed under
+   every transition (a rule on an edge of one type, a construct joining two) is exactly the
+   set of types that *some* N forms: every reachable state's components lie in it (induction
+   on the run), and each of its types forms from ``cost(t)`` free modules, the least number a
+   shortest-derivation fixed point gives, and then for every N ≥ ``cost(t)`` (extra free
+   modules never disable a rule, docs/semantics.md §2). Safety, stability and the single
+   irreversible rule are facts about the closure's types and transitions, so they hold or fail
+   for every N at once.
+2. **Decomposition.** D is the *least* set holding the free module and every type with a unary
+   transition whose products all lie in D: each type of D falls apart into free modules by
+   rules inside itself, whatever the other components do. If every incomplete type of the
+   closure is in D, every reachable state without a complete target returns to all-free
+   (reversibility, every N), and every reachable state reaches a complete target for every
+   N ≥ N0, the fewest modules that form one (completion, hence deadlock-freedom).
+3. Where that sufficient condition fails, the incomplete type of least cost outside D is named
+   (it *blocks* the proof), and the explicit explorer searches the smallest N with a
+   counterexample, with its shortest trace. z3's state equation is asked about
+   deadlock-freedom only then: it can still prove that part of completion.
 
-1. The places are the closure of the free type under all transitions, with unlimited tokens:
-   exactly the types that *some* N can form (each needs at most ``cost(t)`` modules, found by
-   a shortest-derivation fixpoint; extra free modules never disable anything, so it is
-   reachable for every N ≥ cost(t)). Safety, stability and the semantic single-irreversible
-   rule are facts about this finite net, hence hold or fail for all N at once.
-2. Deadlock-freedom for all N ≥ |V| is an SMT question (z3): is there an N ≥ |V|, a marking M
-   and firing counts x ≥ 0 with ``M = N·[free] + C·x`` (the state equation, an
-   over-approximation of reachability) in which no transition is enabled and no place holds a
-   complete target? *unsat* proves every reachable state without a complete target has a move.
-3. Completion with probability 1 and reversibility are reachability-from-every-state
-   properties; the state equation over-approximates reachability, so it cannot establish
-   them. They are reported as not proved for all N (checked explicitly for the N explored).
+Every claim is cross-checked against the explicit explorer (``tests/verify/test_alln.py``).
 """
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field
 from typing import Any
 
 from ggc.model.types import FREE, ComponentTypes, Transition
+from ggc.verify.properties import label_collisions, verify_run
+from ggc.verify.trace import tree_text
 from ggc.verify.undo import undo_failures, undo_sites
 
-__all__ = ["Claim", "AllN", "prove_all_n"]
+__all__ = ["Claim", "AllN", "Closure", "closure", "decomposable", "costs", "prove_all_n",
+           "COUNTEREXAMPLE_STATES", "Z3_MAX_PLACES"]
 
-#: Beyond this many types the closure is given up (the claims become "unproved").
-MAX_TYPES = 4000
+#: The state limit of each explicit run that searches a counterexample.
+COUNTEREXAMPLE_STATES = 100_000
+#: z3 is asked about deadlock-freedom only for closures up to this many types (its problem
+#: grows with the closure; the direct argument needs no such limit).
+Z3_MAX_PLACES = 4000
 
 
 @dataclass(frozen=True, slots=True)
 class Claim:
     name: str
-    verdict: str  # "proved" | "fail" | "unproved"
+    verdict: str  # "proved" | "fail" | "unproved" | "warn"
     text: str
     #: For a failure (or target-reachable): the least N from which it holds.
     from_n: int | None = None
+    #: More lines: the blocking type, a counterexample's trace.
+    details: tuple[str, ...] = ()
 
 
 @dataclass(slots=True)
 class AllN:
     places: int
     transitions: int
+    #: N0: the fewest modules that form a complete target (None: no N forms one).
+    bound: int | None = None
     claims: list[Claim] = field(default_factory=list)
     #: A dead marking the state equation allows: (N, {type: count}), if any.
     witness: tuple[int, dict[int, int]] | None = None
@@ -53,19 +69,29 @@ class AllN:
     def failed(self) -> bool:
         return any(c.verdict == "fail" for c in self.claims)
 
+    @property
+    def proved(self) -> bool:
+        """Whether every claim is proved (a lint warning does not count against it)."""
+        return self.bound is not None and all(c.verdict in ("proved", "warn") for c in self.claims)
+
+    def unproved(self) -> list[str]:
+        return [c.name for c in self.claims if c.verdict == "unproved"]
+
     def claim(self, name: str) -> Claim:
         return next(c for c in self.claims if c.name == name)
 
     def text_lines(self) -> list[str]:
-        out = [f"all N (counter abstraction: {self.places} places, {self.transitions} transitions):"]
+        out = [f"all N (closure of component types: {self.places} types, {self.transitions} transitions):"]
         for c in self.claims:
             out.append(f"  {c.verdict.upper():<9} {c.name:<20} {c.text}")
+            out.extend(f"            {d}" for d in c.details)
         return out
 
     def to_json(self) -> dict[str, Any]:
-        return {"places": self.places, "transitions": self.transitions,
-                "claims": [{"name": c.name, "verdict": c.verdict, "text": c.text, "from_n": c.from_n}
-                           for c in self.claims],
+        return {"places": self.places, "transitions": self.transitions, "from_n": self.bound,
+                "proved": self.proved,
+                "claims": [{"name": c.name, "verdict": c.verdict, "text": c.text, "from_n": c.from_n,
+                            "details": list(c.details)} for c in self.claims],
                 "deadlock_witness": None if self.witness is None else
                 {"modules": self.witness[0],
                  "marking": [[t, n] for t, n in sorted(self.witness[1].items())]}}
@@ -74,19 +100,30 @@ class AllN:
 Arc = tuple[tuple[int, ...], Transition]
 
 
-def _closure(types: ComponentTypes, limit: int) -> tuple[list[int], list[Arc], bool]:
-    """The types any N can form, every transition among them, and whether the closure is
-    complete (not cut short by ``limit`` or by structures larger than the target)."""
+@dataclass(frozen=True, slots=True)
+class Closure:
+    """The types any N can form (``places``, in discovery order, the free type first), every
+    transition among them, and whether it is complete: False when it was cut short at types
+    larger than the target (unsafe, and not followed: there may be no end to them) or past
+    ``max_types``."""
+
+    places: list[int]
+    arcs: list[Arc]
+    closed: bool
+
+
+def closure(types: ComponentTypes, max_types: int | None = None) -> Closure:
+    """The closure of the free type under every transition (see the module docstring)."""
     places = [FREE]
     known = {FREE}
     arcs: list[Arc] = []
-    complete = True
+    closed = True
     i = 0
     while i < len(places):
         t = places[i]
         i += 1
         if types.size[t] > types.target_size:
-            complete = False  # unsafe anyway; do not follow it
+            closed = False
             continue
         new: list[Arc] = [((t,), tr) for tr in types.unary_of(t)]
         for u in places[:i]:
@@ -101,52 +138,107 @@ def _closure(types: ComponentTypes, limit: int) -> tuple[list[int], list[Arc], b
                 if p not in known:
                     known.add(p)
                     places.append(p)
-        if len(places) > limit:
-            return places, arcs, False
-    return places, arcs, complete
-
-
-def _costs(types: ComponentTypes, places: list[int], arcs: list[Arc]) -> dict[int, int]:
-    inf = 1 << 60
-    cost = {t: inf for t in places}
-    cost[FREE] = 1
-    changed = True
-    while changed:
-        changed = False
-        for consumed, tr in arcs:
-            c = sum(cost[x] for x in consumed)
-            if c >= inf:
-                continue
-            prods = list(tr[2]) + ([FREE] if tr[1] else [])
-            for p in prods:
-                if c < cost.get(p, inf):
-                    cost[p] = c
-                    changed = True
-    return cost
+        if max_types is not None and len(places) > max_types:
+            return Closure(places, arcs, False)
+    return Closure(places, arcs, closed)
 
 
 def _produced(tr: Transition) -> list[int]:
     return sorted(list(tr[2]) + [FREE] * tr[1])
 
 
-def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000) -> AllN:
-    """Decide, for all N, what the counter abstraction can decide (see the module docstring)."""
-    places, arcs, closed = _closure(types, MAX_TYPES)
-    cost = _costs(types, places, arcs)
+def costs(cl: Closure) -> dict[int, int]:
+    """Per type of the closure: the fewest free modules a derivation of it starts from (a
+    shortest-hyperpath fixed point: cost(free) = 1, and a transition's products cost at most
+    the sum of what it consumes). Knuth's generalisation of Dijkstra's algorithm: types are
+    settled in order of cost, a transition fires once all it consumes is settled —
+    O(A log T) for A transitions and T types. Types not derivable are absent."""
+    waiting: dict[int, list[int]] = {}
+    missing = [0] * len(cl.arcs)
+    for j, (consumed, _tr) in enumerate(cl.arcs):
+        distinct = set(consumed)
+        missing[j] = len(distinct)
+        for t in distinct:
+            waiting.setdefault(t, []).append(j)
+    best: dict[int, int] = {FREE: 1}
+    settled: dict[int, int] = {}
+    heap = [(1, FREE)]
+    while heap:
+        c, t = heapq.heappop(heap)
+        if t in settled:
+            continue
+        settled[t] = c
+        for j in waiting.get(t, ()):
+            missing[j] -= 1
+            if missing[j]:
+                continue
+            consumed, tr = cl.arcs[j]
+            total = sum(settled[x] for x in consumed)
+            for p in tr[2]:
+                if p not in settled and total < best.get(p, 1 << 62):
+                    best[p] = total
+                    heapq.heappush(heap, (total, p))
+    return settled
+
+
+def decomposable(cl: Closure) -> tuple[set[int], dict[int, Transition]]:
+    """D, the least set holding the free type and every type with a unary transition whose
+    products all lie in D, and for each of its types one such transition (a well-founded
+    decomposition: following them from any type of D reaches free modules only). A worklist
+    over the unary transitions, each counted down once per distinct product: linear."""
+    waiting: dict[int, list[int]] = {}
+    unary = [(j, consumed[0], tr) for j, (consumed, tr) in enumerate(cl.arcs) if len(consumed) == 1]
+    missing: dict[int, int] = {}
+    ready: list[int] = []
+    for j, _t, tr in unary:
+        distinct = set(tr[2])
+        missing[j] = len(distinct)
+        for p in distinct:
+            waiting.setdefault(p, []).append(j)
+        if not distinct:
+            ready.append(j)
+    source = {j: (t, tr) for j, t, tr in unary}
+    members = {FREE}
+    how: dict[int, Transition] = {}
+    queue = list(ready)
+    while queue:
+        j = queue.pop()
+        t, tr = source[j]
+        if t in members:
+            continue
+        members.add(t)
+        how[t] = tr
+        for k in waiting.get(t, ()):
+            missing[k] -= 1
+            if missing[k] == 0:
+                queue.append(k)
+    return members, how
+
+
+def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int | None = None,
+                search_states: int | None = COUNTEREXAMPLE_STATES, strict: bool = False) -> AllN:
+    """Decide, for every N, what the closure can decide (see the module docstring); where the
+    decomposition argument does not hold, explore explicitly (at most ``search_states`` states
+    per N; None: no search) for the smallest counterexample."""
+    cl = closure(types, max_types)
+    places, arcs, closed = cl.places, cl.arcs, cl.closed
+    cost = costs(cl)
     res = AllN(len(places), len(arcs))
     V = types.target_size
 
     def need(ts: tuple[int, ...]) -> int:
         return sum(cost[t] for t in ts)
 
+    limit = "the closure of component types is incomplete (types larger than the target are not followed)"
     # safety
     unsafe = [t for t in places if not types.safe[t]]
     if unsafe:
         worst = min(unsafe, key=lambda t: (cost[t], t))
         res.claims.append(Claim("safety", "fail", f"a malformed structure ({types.size[worst]} modules, not a "
-                                f"subtree of the target) forms for every N >= {cost[worst]}", cost[worst]))
+                                f"subtree of the target) forms for every N >= {cost[worst]}", cost[worst],
+                                (f"malformed: {tree_text(types, worst)}",)))
     elif not closed:
-        res.claims.append(Claim("safety", "unproved", f"the closure of component types exceeds {MAX_TYPES}"))
+        res.claims.append(Claim("safety", "unproved", f"the closure was cut short at {len(places)} types"))
     else:
         res.claims.append(Claim("safety", "proved", f"for every N, the {len(places)} component types any "
                                 f"number of modules can form are subtrees of the target"))
@@ -159,7 +251,7 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000) -> AllN:
         res.claims.append(Claim("stability", "fail", f"rule r{tr[0]} changes a complete target for every "
                                 f"N >= {need(c)}", need(c)))
     elif not closed:
-        res.claims.append(Claim("stability", "unproved", "the closure of component types is incomplete"))
+        res.claims.append(Claim("stability", "unproved", limit))
     else:
         res.claims.append(Claim("stability", "proved", "for every N, no rule applies to a complete target"))
     # single irreversible rule (semantic)
@@ -171,33 +263,108 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000) -> AllN:
         n, why = min(bad)
         res.claims.append(Claim("single-irreversible", "fail", f"{why} for every N >= {n}", n))
     elif not closed:
-        res.claims.append(Claim("single-irreversible", "unproved", "the closure of component types is incomplete"))
+        res.claims.append(Claim("single-irreversible", "unproved", limit))
     else:
         res.claims.append(Claim("single-irreversible", "proved", f"for every N, every one of the {len(proper)} "
                                 f"transitions but r{types.final_rule}'s is undone by one transition"))
     # a complete target forms
     goal = [t for t in places if types.complete[t]]
     best = min((cost[t] for t in goal), default=None)
-    if best is not None and best <= V:
-        res.claims.append(Claim("target-reachable", "proved", f"a complete target is reachable for every "
-                                f"N >= {best} (monotonicity: extra free modules never disable a rule)", best))
-    elif best is not None:
-        res.claims.append(Claim("target-reachable", "fail", f"a complete target needs N >= {best} modules", best))
+    res.bound = best
+    if best is not None:
+        exact = " (no fewer can: it has that many modules)" if best == V else ""
+        res.claims.append(Claim("target-reachable", "proved", f"a complete target forms for every N >= {best}"
+                                f"{exact}; extra free modules never disable a rule", best))
     elif closed:
         res.claims.append(Claim("target-reachable", "fail", "no number of modules forms a complete target"))
     else:
-        res.claims.append(Claim("target-reachable", "unproved", "the closure of component types is incomplete"))
-    # deadlock-freedom (z3)
-    if not closed:
-        res.claims.append(Claim("deadlock-freedom", "unproved", "the closure of component types is incomplete"))
+        res.claims.append(Claim("target-reachable", "unproved", limit))
+    # completion and reversibility: decomposition
+    members, _how = decomposable(cl)
+    blocking = sorted((t for t in places if not types.complete[t] and t not in members),
+                      key=lambda t: (cost.get(t, 1 << 62), types.size[t], t))
+    if closed and not blocking and best is not None:
+        res.claims.append(Claim("completion", "proved", f"for every N >= {best}: every incomplete type of the "
+                                f"closure decomposes on its own ({len(members) - 1} types), so every reachable "
+                                f"state returns to all-free, from which a complete target forms"))
+        res.claims.append(Claim("deadlock-freedom", "proved", f"for every N >= {best}: follows from completion"))
+        res.claims.append(Claim("reversibility", "proved", "for every N: every incomplete type of the closure "
+                                "decomposes into free modules by rules inside itself"))
     else:
-        res.claims.append(_deadlock(types, places, proper, V, timeout_ms, res))
-    res.claims.append(Claim("completion", "unproved", "probability-1 completion needs reachability from every "
-                            "state; the state equation over-approximates reachability, so it cannot prove it "
-                            "for all N (decided explicitly for the N explored)"))
-    res.claims.append(Claim("reversibility", "unproved", "a return to all-free from every state is likewise "
-                            "beyond the state equation (decided explicitly for the N explored)"))
+        _undecomposed(types, cl, cost, blocking, best, closed, search_states, timeout_ms, proper, res)
+    res.claims.append(_lint(types, cl, strict))
     return res
+
+
+def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], blocking: list[int],
+                  best: int | None, closed: bool, search_states: int | None, timeout_ms: int,
+                  proper: list[Arc], res: AllN) -> None:
+    """Completion, deadlock-freedom and reversibility where the decomposition argument fails:
+    the blocking type, and the smallest counterexample the explorer finds."""
+    why: tuple[str, ...] = ()
+    if blocking:
+        t = blocking[0]
+        why = (f"blocking type ({types.size[t]} modules, forms for every N >= {cost[t]}; no rule inside "
+               f"it starts a decomposition into free modules): {tree_text(types, t)}",)
+    elif not closed:
+        why = ("the closure of component types is incomplete (types larger than the target are not followed)",)
+    found: dict[str, tuple[int, tuple[str, ...]]] = {}
+    searched: int | None = None
+    if search_states is not None and (closed or blocking):
+        lo = max(2, min((cost[t] for t in blocking), default=best or 2))
+        hi = max(lo, best or lo) + 2
+        for n in range(lo, hi + 1):
+            run = verify_run(types, n, search_states)
+            if run.truncated:
+                break
+            searched = n
+            for f in run.findings:
+                if f.name in ("completion", "reversibility") and f.verdict == "fail" and f.name not in found:
+                    if f.name == "completion" and (best is None or n < best):
+                        continue  # no complete target can form yet: not a counterexample
+                    steps = f.trace.steps if f.trace is not None else ()
+                    lines = [f"counterexample: N = {n}: {f.figure}"]
+                    lines.append(f"shortest trace from all-free ({len(steps)} step{'s' * (len(steps) != 1)}):")
+                    lines.extend(f"  {k:>3}. {st.text()}" for k, st in enumerate(steps, 1))
+                    found[f.name] = (n, tuple(lines))
+            if len(found) == 2:
+                break
+    covered = f" (the explorer finds no counterexample for N <= {searched})" if searched is not None else ""
+    for name in ("completion", "reversibility"):
+        if name in found:
+            n, shown = found[name]
+            res.claims.append(Claim(name, "fail", f"fails for N = {n} (the smallest the explorer found)", n,
+                                    why + shown))
+        else:
+            res.claims.append(Claim(name, "unproved", f"not proved for every N{covered}", None, why))
+        if name == "completion":
+            if "completion" in found:
+                n = found["completion"][0]
+                res.claims.append(Claim("deadlock-freedom", "unproved", f"not proved for every N: completion "
+                                        f"fails for N = {n}"))
+            elif closed and best is not None and len(cl.places) <= Z3_MAX_PLACES:
+                res.claims.append(_deadlock(types, cl.places, proper, best, timeout_ms, res))
+            else:
+                res.claims.append(Claim("deadlock-freedom", "unproved", f"not proved for every N{covered}"))
+
+
+def _lint(types: ComponentTypes, cl: Closure, strict: bool) -> Claim:
+    """Lint for every N: dead rules (no transition of the closure uses them), label collisions,
+    and incomplete types of the closure with more than one growth point."""
+    rs = types.ruleset
+    used = {tr[0] for _c, tr in cl.arcs}
+    dead = [r.id for r in rs.rules if r.id not in used] if cl.closed else []
+    found: list[str] = []
+    if dead:
+        found.append("dead rules (no number of modules enables them): " + ", ".join(f"r{x}" for x in dead))
+    found.extend(label_collisions(rs))
+    growth = [t for t in cl.places if not types.complete[t] and types.size[t] >= 2 and types.growth_sites(t) > 1]
+    if growth:
+        found.append(f"{len(growth)} partial structure type(s) with more than one growth point, e.g. "
+                     f"{tree_text(types, growth[0])}")
+    if found:
+        return Claim("lint", "fail" if strict else "warn", f"{len(found)} finding(s)", None, tuple(found))
+    return Claim("lint", "proved", "for every N: no dead rules, label collisions or extra growth points")
 
 
 def _deadlock(types: ComponentTypes, places: list[int], arcs: list[Arc], V: int, timeout_ms: int, res: AllN) -> Claim:

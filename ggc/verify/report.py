@@ -32,11 +32,16 @@ class Report:
     all_n: AllN | None
     strict: bool
     max_states: int | None
+    #: Whether the verdict is the one for every N (no ``--modules``): it passes only when the
+    #: proof for every N holds, and is undecided when it neither holds nor fails.
+    every_n: bool = False
 
     @property
     def verdict(self) -> str:
         if any(r.failed for r in self.runs) or (self.all_n is not None and self.all_n.failed):
             return "fail"
+        if self.every_n:
+            return "pass" if self.all_n is not None and self.all_n.proved else "limit"
         if any(r.undecided for r in self.runs):
             return "limit"
         return "pass"
@@ -84,7 +89,7 @@ JSON_SCHEMA: dict[str, Any] = {
     "title": "ggc-verify/1",
     "type": "object",
     "required": ["format", "input", "target", "rules", "frr", "strict", "max_states", "runs", "all_n",
-                 "verdict", "exit_code"],
+                 "every_n", "verdict", "exit_code"],
     "properties": {
         "format": {"const": FORMAT},
         "input": {"type": "string"},
@@ -123,20 +128,26 @@ JSON_SCHEMA: dict[str, Any] = {
                     }}},
             }}},
         "all_n": {"oneOf": [{"type": "null"}, {
-            "type": "object", "required": ["places", "transitions", "claims", "deadlock_witness"],
+            "type": "object", "required": ["places", "transitions", "from_n", "proved", "claims",
+                                           "deadlock_witness"],
             "properties": {
                 "places": {"type": "integer"},
                 "transitions": {"type": "integer"},
+                "from_n": {"type": ["integer", "null"]},
+                "proved": {"type": "boolean"},
                 "claims": {"type": "array", "items": {
-                    "type": "object", "required": ["name", "verdict", "text"],
+                    "type": "object", "required": ["name", "verdict", "text", "from_n", "details"],
                     "properties": {"name": {"type": "string"},
-                                   "verdict": {"enum": ["proved", "fail", "unproved"]},
-                                   "text": {"type": "string"}}}},
+                                   "verdict": {"enum": ["proved", "fail", "unproved", "warn"]},
+                                   "text": {"type": "string"},
+                                   "from_n": {"type": ["integer", "null"]},
+                                   "details": {"type": "array", "items": {"type": "string"}}}}},
                 "deadlock_witness": {"oneOf": [{"type": "null"}, {
                     "type": "object", "required": ["modules", "marking"],
                     "properties": {"modules": {"type": "integer"},
                                    "marking": {"type": "array", "items": {"type": "array"}}}}]},
             }}]},
+        "every_n": {"type": "boolean"},
         "verdict": {"enum": ["pass", "fail", "limit"]},
         "exit_code": {"enum": [0, 1, 3]},
     },

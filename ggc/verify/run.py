@@ -1,7 +1,7 @@
 """Verifying as ``ggc verify`` does, for the command line (:mod:`ggc.commands.verify`), the
 pre-commit hook (:mod:`ggc.commands.hook`) and Python callers: :func:`verify_input` loads a .gg or
 rules.json and verifies it; :func:`run` verifies a rule set, every property for a range of
-module counts, as one :class:`~ggc.verify.report.Report`; :func:`check_verifiable` says which
+module counts or for every N, as one :class:`~ggc.verify.report.Report`; :func:`check_verifiable` says which
 rule sets the explorer can take.
 """
 
@@ -75,24 +75,35 @@ class _Progress:
 def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | None = DEFAULT_MAX_STATES,
         strict: bool = False, all_n: bool = False, input_name: str = "<rules>",
         progress: str = "never") -> Report:
-    """Verify a rule set for each N in ``modules`` (default: its ``modules`` setting, else the
-    target's size), and with ``all_n`` for every N; a :class:`~ggc.verify.report.Report`.
-    ``progress`` (auto: when stderr is a terminal, always, never) shows a progress line on
-    stderr once a run takes more than a second."""
+    """Verify a rule set; a :class:`~ggc.verify.report.Report`.
+
+    Without ``modules``: prove every property for every N from the fewest modules that form a
+    complete target (:func:`ggc.verify.alln.prove_all_n`); where the proof does not go through,
+    also explore explicitly at the rule set's ``modules`` setting, else the target's size. With
+    ``modules``: explore each N of that range, and with ``all_n`` also prove for every N
+    (the verdict then counts the proof's failures only). ``progress`` (auto: when stderr is a
+    terminal, always, never) shows a progress line on stderr once a run takes more than a
+    second."""
     from ggc.model import ComponentTypes
-    from ggc.verify.alln import prove_all_n
+    from ggc.verify.alln import COUNTEREXAMPLE_STATES, prove_all_n
     from ggc.verify.properties import verify_run
 
-    default = rs.modules if rs.modules is not None else rs.target.size
-    lo, hi = modules if modules is not None else (default, default)
     model = ComponentTypes(rs)
+    every_n = modules is None
+    search = COUNTEREXAMPLE_STATES if max_states is None else min(max_states, COUNTEREXAMPLE_STATES)
+    proof = prove_all_n(model, search_states=search, strict=strict) if every_n or all_n else None
+    if every_n:
+        default = rs.modules if rs.modules is not None else rs.target.size
+        lo, hi = (default, default) if proof is None or not proof.proved else (1, 0)
+    else:
+        assert modules is not None
+        lo, hi = modules
     runs = []
     for n in range(lo, hi + 1):
         bar = _Progress(progress, f"ggc verify: N = {n}")
         runs.append(verify_run(model, n, max_states, strict, bar))
         bar.done()
-    proof = prove_all_n(model) if all_n else None
-    return Report(input_name, rs, model, runs, proof, strict, max_states)
+    return Report(input_name, rs, model, runs, proof, strict, max_states, every_n)
 
 
 def verify_input(source: SourceFile, target: str | None = None, frr: float | int | None = None,

@@ -20,6 +20,7 @@ HEXAPOD = str(GRAMMARS / "hexapod.gg")
     [SNAKE, "--forward-only"],
     [STAR, "--strict", "--modules", "9..10", "--all-n"],
     [HEXAPOD, "--max-states", "100"],
+    [HEXAPOD, "--modules", "23", "--max-states", "100"],
     ["no/such/file.gg"],
 ])
 def test_each_report_is_the_one_ggc_verify_prints(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
@@ -30,7 +31,7 @@ def test_each_report_is_the_one_ggc_verify_prints(argv: list[str], capsys: pytes
 
 
 def test_the_worst_status_wins(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    limited = ["--max-states", "100"]
+    limited = ["--modules", "23", "--max-states", "100"]
     assert hook.main([SNAKE, STAR]) == 0
     assert hook.main([HEXAPOD, SNAKE, *limited]) == 3  # snake5 passes within the limit
     assert hook.main([SNAKE, "--forward-only", HEXAPOD, *limited]) == 1

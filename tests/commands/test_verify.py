@@ -26,12 +26,21 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_hexapod_passes_and_prints_the_state_count(capsys: pytest.CaptureFixture[str]) -> None:
+def test_hexapod_passes_for_every_n(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "verify", HEXAPOD)
+    assert code == 0
+    assert out.endswith("result: PASS (for every N \u2265 23)\n")
+    assert out.count("\n  PROVED ") == 8 and "states" not in out
+    assert err == ""
+    assert run(capsys, "verify", HEXAPOD, "--all-n")[1] == out  # --all-n is the default
+
+
+def test_hexapod_passes_at_one_n_and_prints_the_state_count(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "verify", HEXAPOD, "--modules", "23")
     assert code == 0
     assert "2,445 states" in out
     assert out.count("\n  PASS ") == 6
-    assert err == ""
+    assert out.endswith("result: PASS (every property holds for N = 23)\n")
 
 
 def test_forward_only_hexapod_fails_completion_with_a_trace(capsys: pytest.CaptureFixture[str]) -> None:
@@ -53,7 +62,7 @@ def test_a_forward_only_rules_json_from_compile_fails(tmp_path: Path, capsys: py
 
 
 def test_the_state_limit_exits_3_and_says_how_to_go_further(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "verify", HEXAPOD, "--max-states", "100")
+    code, out, _ = run(capsys, "verify", HEXAPOD, "--modules", "23", "--max-states", "100")
     assert code == 3
     assert "state limit 100 reached" in out and "--max-states" in out
     assert "UNKNOWN completion" in out
@@ -98,7 +107,8 @@ def test_a_malformed_rules_json_is_located(tmp_path: Path, capsys: pytest.Captur
 def test_json_report_follows_its_schema(capsys: pytest.CaptureFixture[str]) -> None:
     for argv, want in ((["verify", HEXAPOD, "--format", "json", "--all-n"], 0),
                        (["verify", STAR, "--forward-only", "--format", "json", "--modules", "9..10"], 1),
-                       (["verify", HEXAPOD, "--format", "json", "--max-states", "10"], 3)):
+                       (["verify", HEXAPOD, "--format", "json", "--modules", "23", "--max-states", "10"], 3),
+                       (["verify", HEXAPOD, "--format", "json"], 0)):
         code, out, _ = run(capsys, *argv)
         assert code == want
         doc = json.loads(out)
@@ -155,10 +165,10 @@ def test_strict_turns_lint_findings_into_failures(tmp_path: Path, capsys: pytest
     dup["rhs"] = ["zz1", "zz2"]
     doc["rules"].append(dup)  # a second seed rule: two forward rules with the same lhs
     rules.write_text(json.dumps(doc))
-    code, out, _ = run(capsys, "verify", str(rules))
+    code, out, _ = run(capsys, "verify", str(rules), "--modules", "9")
     assert "WARN    lint" in out or "FAIL" in out
     lint_only = "FAIL" not in out
-    code_strict, out_strict, _ = run(capsys, "verify", str(rules), "--strict")
+    code_strict, out_strict, _ = run(capsys, "verify", str(rules), "--modules", "9", "--strict")
     assert "FAIL    lint" in out_strict
     assert code_strict == 1
     if lint_only:
