@@ -16,7 +16,7 @@ of modules, not only the N explored.
    (reversibility, every N), and every reachable state reaches a complete target for every
    N ≥ N0, the fewest modules that form one (completion, hence deadlock-freedom).
 3. Where that sufficient condition fails, the incomplete type of least cost outside D is named
-   (it *blocks* the proof), and the explicit explorer searches the smallest N with a
+   (it *blocks* the proof), and the explicit explorer searches N upwards for a
    counterexample, with its shortest trace. z3's state equation is asked about
    deadlock-freedom only then: it can still prove that part of completion.
 
@@ -35,10 +35,15 @@ from ggc.verify.trace import tree_text
 from ggc.verify.undo import undo_failures, undo_sites
 
 __all__ = ["Claim", "AllN", "Closure", "closure", "decomposable", "costs", "prove_all_n",
-           "COUNTEREXAMPLE_STATES", "Z3_MAX_PLACES"]
+           "COUNTEREXAMPLE_STATES", "Z3_MAX_PLACES", "CLOSURE_BASE", "CLOSURE_PER_MODULE"]
 
 #: The state limit of each explicit run that searches a counterexample.
 COUNTEREXAMPLE_STATES = 100_000
+#: The closure is cut short past ``CLOSURE_BASE + CLOSURE_PER_MODULE * |V|`` types (RSGP's
+#: closures have |V| to 2|V|; a rule set whose closure grows far beyond that, e.g. one whose
+#: types combine freely, is left to the explorer rather than paired type by type for ever).
+CLOSURE_BASE = 1000
+CLOSURE_PER_MODULE = 20
 #: z3 is asked about deadlock-freedom only for closures up to this many types (its problem
 #: grows with the closure; the direct argument needs no such limit).
 Z3_MAX_PLACES = 4000
@@ -219,17 +224,21 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
                 search_states: int | None = COUNTEREXAMPLE_STATES, strict: bool = False) -> AllN:
     """Decide, for every N, what the closure can decide (see the module docstring); where the
     decomposition argument does not hold, explore explicitly (at most ``search_states`` states
-    per N; None: no search) for the smallest counterexample."""
+    per N; None: no search) for a first counterexample. The closure is cut short past
+    ``max_types`` types (None: ``CLOSURE_BASE + CLOSURE_PER_MODULE * |V|``)."""
+    V = types.target_size
+    if max_types is None:
+        max_types = CLOSURE_BASE + CLOSURE_PER_MODULE * V
     cl = closure(types, max_types)
     places, arcs, closed = cl.places, cl.arcs, cl.closed
     cost = costs(cl)
     res = AllN(len(places), len(arcs))
-    V = types.target_size
 
     def need(ts: tuple[int, ...]) -> int:
         return sum(cost[t] for t in ts)
 
-    limit = "the closure of component types is incomplete (types larger than the target are not followed)"
+    limit = (f"the closure was cut short past {max_types:,} types" if len(places) > max_types else
+             "the closure of component types is incomplete (types larger than the target are not followed)")
     # safety
     unsafe = [t for t in places if not types.safe[t]]
     if unsafe:
@@ -238,7 +247,7 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
                                 f"subtree of the target) forms for every N >= {cost[worst]}", cost[worst],
                                 (f"malformed: {tree_text(types, worst)}",)))
     elif not closed:
-        res.claims.append(Claim("safety", "unproved", f"the closure was cut short at {len(places)} types"))
+        res.claims.append(Claim("safety", "unproved", limit))
     else:
         res.claims.append(Claim("safety", "proved", f"for every N, the {len(places)} component types any "
                                 f"number of modules can form are subtrees of the target"))
@@ -291,29 +300,33 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
         res.claims.append(Claim("reversibility", "proved", "for every N: every incomplete type of the closure "
                                 "decomposes into free modules by rules inside itself"))
     else:
-        _undecomposed(types, cl, cost, blocking, best, closed, search_states, timeout_ms, proper, res)
+        _undecomposed(types, cl, cost, blocking, best, closed, search_states, timeout_ms, proper, res, limit)
     res.claims.append(_lint(types, cl, strict))
     return res
 
 
 def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], blocking: list[int],
                   best: int | None, closed: bool, search_states: int | None, timeout_ms: int,
-                  proper: list[Arc], res: AllN) -> None:
+                  proper: list[Arc], res: AllN, limit: str) -> None:
     """Completion, deadlock-freedom and reversibility where the decomposition argument fails:
-    the blocking type, and the smallest counterexample the explorer finds."""
-    why: tuple[str, ...] = ()
-    if blocking:
+    the blocking type, and the first counterexample the explorer finds, N upwards."""
+    why: tuple[str, ...] = (limit,)
+    if closed and blocking:
         t = blocking[0]
         why = (f"blocking type ({types.size[t]} modules, forms for every N >= {cost[t]}; no rule inside "
                f"it starts a decomposition into free modules): {tree_text(types, t)}",)
-    elif not closed:
-        why = ("the closure of component types is incomplete (types larger than the target are not followed)",)
+    else:
+        if closed:
+            why = ("no number of modules forms a complete target",)
+        blocking = []  # an unexpanded type is not known to block
     found: dict[str, tuple[int, tuple[str, ...]]] = {}
     searched: int | None = None
-    if search_states is not None and (closed or blocking):
+    lo = 2
+    if search_states is not None:
         lo = max(2, min((cost[t] for t in blocking), default=best or 2))
         hi = max(lo, best or lo) + 2
-        for n in range(lo, hi + 1):
+        n = lo
+        while n <= hi:
             run = verify_run(types, n, search_states)
             if run.truncated:
                 break
@@ -329,12 +342,16 @@ def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], bloc
                     found[f.name] = (n, tuple(lines))
             if len(found) == 2:
                 break
-    covered = f" (the explorer finds no counterexample for N <= {searched})" if searched is not None else ""
+            # Below N0 only reversibility can be refuted: once it is, go on at N0.
+            n = best if "reversibility" in found and best is not None and n + 1 < best else n + 1
     for name in ("completion", "reversibility"):
+        start = best if name == "completion" else lo
+        covered = (f" (the explorer finds no counterexample for N = {start} … {searched})"
+                   if searched is not None and start is not None and searched >= start else "")
         if name in found:
             n, shown = found[name]
-            res.claims.append(Claim(name, "fail", f"fails for N = {n} (the smallest the explorer found)", n,
-                                    why + shown))
+            res.claims.append(Claim(name, "fail", f"fails for N = {n} (the first counterexample the explorer "
+                                    f"finds, searching from N = {start} up)", n, why + shown))
         else:
             res.claims.append(Claim(name, "unproved", f"not proved for every N{covered}", None, why))
         if name == "completion":
