@@ -136,7 +136,9 @@ BAD_FORMAT: Final = _code("bad-format", "the file is JSON but not of the expecte
 BAD_RULES: Final = _code("bad-rules", "a rules.json breaks the ggc-rules/1 format, located at the "
                          "offending value", _S)
 
-# -- rule-set invariants (ggc.rules.check: a rules.json that parses but is not a valid rule set) -
+# -- rule-set invariants (ggc.rules.check). A rule set built in Python that is not well formed is
+# refused with these (a rules.json is refused by its reader, located, with bad-rules); the others
+# are findings: ggc verify reports them as failures of a property, or as lint.
 _S = "rule-set invariants"
 TARGET_NODES: Final = _code("target-nodes", "the target's module names are not distinct", _S)
 TARGET_SIZE: Final = _code("target-size", "the target has fewer than two modules", _S)
@@ -144,15 +146,22 @@ TARGET_TREE: Final = _code("target-tree", "the target's edges do not form a tree
 TARGET_EDGE: Final = _code("target-edge", "a target edge names a module not in the target", _S)
 TARGET_PORTS: Final = _code("target-ports", "edge_ports does not list one pair per edge", _S)
 TARGET_LABELS: Final = _code("target-labels", "final_labels does not list one label per module", _S)
-RULE_IDS: Final = _code("rule-ids", "rule ids are not 1..n in order", _S)
+RULE_IDS: Final = _code("rule-ids", "two rules share an id, or an id is not a positive whole number (ids "
+                        "need not be contiguous or in order)", _S)
 WEIGHT: Final = _code("weight", "a rule's weight is not a positive finite number", _S)
 LABELS: Final = _code("labels", "a rule's labels are not non-empty strings", _S)
-REVERSE_OF: Final = _code("reverse-of", "reverse_of names no forward rule, or a forward rule is "
-                          "reversed twice", _S)
-INEXACT_REVERSAL: Final = _code("inexact-reversal", "a reversal does not exactly undo the rule it "
-                                "names", _S)
-IRREVERSIBLE: Final = _code("irreversible", "not exactly one irreversible forward rule, or it is "
-                            "reversed, or (RSGP) it is not the last", _S)
+REVERSE_OF: Final = _code("reverse-of", "(single-irreversible) a reversal names no rule or another "
+                          "reversal, or a forward rule is reversed twice", _S)
+INEXACT_REVERSAL: Final = _code("inexact-reversal", "(single-irreversible) a reversal does not exactly "
+                                "undo the rule it names", _S)
+IRREVERSIBLE: Final = _code("irreversible", "(single-irreversible) not exactly one rule is marked "
+                            "irreversible (each one is named), or it is a reversal or is reversed; (RSGP) "
+                            "it is not the last", _S)
+LABEL_COLLISION: Final = _code("label-collision", "(lint) a label produced by two forward rules, a "
+                               "forward rule producing the free label, or two forward rules (or two "
+                               "reversals) with the same left-hand side", _S)
+UNPRODUCED_LABEL: Final = _code("unproduced-label", "(lint) a rule needs a label that no rule produces, "
+                                "so it can never apply", _S)
 CONSTRUCT_COUNT: Final = _code("construct-count", "(RSGP) not |V| - 1 construction rules", _S)
 SEED: Final = _code("seed", "(RSGP) the first forward rule is not the seed-forming A A => R - S", _S)
 MISSING_REVERSAL: Final = _code("missing-reversal", "(RSGP) a forward rule other than the last has no "

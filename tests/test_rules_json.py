@@ -106,8 +106,8 @@ def test_minimal_semantics_example_is_accepted() -> None:
     (lambda d: d["rules"][2].update(weight=-1), "rules[2].weight"),
     (lambda d: d["rules"][0].update(lhs=["A"]), "rules[0].lhs"),
     (lambda d: d["target"].update(edges=[["b1", "nobody"]]), "target.edges[0]"),
-    (lambda d: d["rules"][3].update(reverse_of=999), "rules[3].reverse_of"),
-    (lambda d: d["rules"][0].update(irreversible=True), "rules"),
+    (lambda d: d["rules"][3].update(id=1), "rules[3].id"),
+    (lambda d: d["target"].update(edges=d["target"]["edges"][1:]), "target.edges"),
 ])
 def test_read_errors_are_located(mutate, where) -> None:  # type: ignore[no-untyped-def]
     rs = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset

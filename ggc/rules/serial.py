@@ -13,6 +13,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.rules.check import DisjointSets
 from ggc.rules.ir import FREE_LABEL, Provenance, Rule, RuleKind, RuleSet, Step, Target
 from ggc.version import __version__
 
@@ -255,7 +256,14 @@ def _is_label(x: Any) -> bool:
 
 
 def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
-    """Read a ggc-rules/1 document.
+    """Read a ggc-rules/1 document: any *well-formed* one, whatever its rules do.
+
+    Well formed means the format's shape (docs/rules-json.md): the keys and their types, a
+    target that is a tree of at least two modules, rules with unique positive ids (not
+    necessarily contiguous or in order: the rules are kept in id order), a kind that agrees with
+    the connection flags, positive weights. What the rules then get wrong — a ``reverse_of``
+    that names no rule, zero or several irreversible rules, labels no rule produces — is for
+    the verifier to judge (:mod:`ggc.rules.check`), not a reason to refuse the file.
 
     Raises
     ------
@@ -319,13 +327,6 @@ def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
             if r.id in seen:
                 rd.error(["rules", i, "id"], f"rule id {r.id} is used twice")
             seen.add(r.id)
-    known = set(ids)
-    for i, r in enumerate(rules):
-        if r.reverse_of is not None and r.reverse_of not in known:
-            rd.error(["rules", i, "reverse_of"], f"reverse_of names rule {r.reverse_of}, which does not exist")
-    if sum(1 for r in rules if r.irreversible) != 1:
-        rd.error(["rules"], f"exactly one rule must be irreversible "
-                            f"(found {sum(1 for r in rules if r.irreversible)})")
     if rd.diags:
         raise GgcError(rd.diags)
     rules.sort(key=lambda r: r.id)
@@ -358,6 +359,8 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
             ok = False
         else:
             pairs.append((e[0], e[1]))
+    if ok and not _is_tree(rd, nodes, pairs):
+        ok = False
     ports_doc = t.get("edge_ports", [])
     edge_ports: list[tuple[str | None, str | None]] = []
     if ports_doc:
@@ -385,6 +388,27 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
     if all(p == (None, None) for p in edge_ports):
         edge_ports = []  # canonical: no ports given
     return Target(str(name), tuple(nodes), tuple(pairs), tuple(edge_ports), finals)
+
+
+def _is_tree(rd: _Reader, nodes: list[str], edges: list[tuple[str, str]]) -> bool:
+    """Whether the target's edges form one tree on at least two modules (each failure located)."""
+    if len(nodes) < 2:
+        rd.error(["target", "nodes"], "a target has at least two modules")
+        return False
+    index = {n: i for i, n in enumerate(nodes)}
+    joined = DisjointSets(len(nodes))
+    ok = True
+    for i, (u, v) in enumerate(edges):
+        if not joined.union(index[u], index[v]):
+            rd.error(["target", "edges", i], f"edge {u} -- {v} closes a cycle (or repeats an edge); "
+                                             "a target is a tree")
+            ok = False
+    if ok and len(edges) != len(nodes) - 1:
+        parts = len({joined.find(i) for i in range(len(nodes))})
+        rd.error(["target", "edges"], f"the edges leave the target in {parts} separate parts; a target "
+                                      "is one tree")
+        ok = False
+    return ok
 
 
 def _read_rule(rd: _Reader, i: int, d: Any) -> Rule | None:

@@ -19,15 +19,15 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ggc.errorcodes import LABEL_COLLISION
 from ggc.model.explore import Exploration, Progress, State, explore
 from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
-from ggc.rules.check import check
-from ggc.rules.ir import RuleSet
+from ggc.rules.check import lint_findings, reversal_findings
 from ggc.verify.trace import Trace, render_state, trace_to
 from ggc.verify.undo import undo_failures, undo_sites
 
-__all__ = ["CHECKS", "PROPERTIES", "Evidence", "Finding", "RunResult", "verify_run", "label_collisions"]
+__all__ = ["CHECKS", "PROPERTIES", "Evidence", "Finding", "RunResult", "verify_run"]
 
 
 @dataclass(slots=True)
@@ -63,34 +63,6 @@ class RunResult:
     @property
     def undecided(self) -> bool:
         return any(f.verdict == "unknown" for f in self.findings)
-
-
-def label_collisions(rs: RuleSet) -> list[str]:
-    """Static label findings: a label produced by two forward rules, a forward rule that
-    produces the free label, and two forward rules (or two reversals) with the same left-hand
-    side, either way round."""
-    out: list[str] = []
-    produced: dict[str, int] = {}
-    for r in rs.forward_rules:
-        for lab in dict.fromkeys(r.rhs):
-            if lab == rs.free_label:
-                out.append(f"forward rule r{r.id} produces the free label {lab}")
-            elif lab in produced:
-                out.append(f"label {lab} is produced by forward rules r{produced[lab]} and r{r.id}")
-            else:
-                produced[lab] = r.id
-    # A forward rule and a reversal may share a left-hand side (the growth point's next step and
-    # the undoing of its last one); two forward rules or two reversals may not.
-    lhs_of: dict[tuple[bool, bool, tuple[str, str]], int] = {}
-    for r in rs.rules:
-        key = (r.is_forward, r.lhs_connected, min(r.lhs, r.lhs[::-1]))
-        if key in lhs_of:
-            which = "forward rules" if r.is_forward else "reversals"
-            out.append(f"{which} r{lhs_of[key]} and r{r.id} have the same left-hand side "
-                       f"{r.lhs[0]} {'-' if r.lhs_connected else ' '} {r.lhs[1]}")
-        else:
-            lhs_of[key] = r.id
-    return out
 
 
 @dataclass(slots=True)
@@ -229,10 +201,7 @@ def single_irreversible(ev: Evidence) -> Finding:
     semantic (every other reachable application is undone by one application)."""
     types, ex = ev.types, ev.ex
     rs = types.ruleset
-    problems: list[str] = []
-    for v in check(rs):
-        if v.code in ("reverse-of", "inexact-reversal", "irreversible"):
-            problems.append(str(v))
+    problems = [str(v) for v in reversal_findings(rs)]
     reversed_ids = {r.reverse_of for r in rs.rules if r.reverse_of is not None}
     unreversed = [r.id for r in rs.forward_rules if r.id not in reversed_ids]
     if len(unreversed) != 1 or (types.final_rule is not None and unreversed != [types.final_rule]):
@@ -285,18 +254,19 @@ def reversibility(ev: Evidence) -> Finding:
 
 
 def lint(ev: Evidence) -> Finding:
-    """Dead rules, label collisions and partial structures with more than one growth point
-    (``fail`` with ``strict``, else ``warn``)."""
+    """Dead rules, the static label findings of :func:`ggc.rules.check.lint_findings` and partial
+    structures with more than one growth point (``fail`` with ``strict``, else ``warn``)."""
     types, ex, rs = ev.types, ev.ex, ev.types.ruleset
     enabled = {tr[0] for _c, tr in ev.transitions}
     dead_rules = [r.id for r in rs.rules if r.id not in enabled]
-    collisions = label_collisions(rs)
+    static = lint_findings(rs)
+    collisions = [v for v in static if v.code == LABEL_COLLISION]
     growth = sorted(t for t in ev.reached if not types.complete[t] and types.size[t] >= 2
                     and types.growth_sites(t) > 1)
     found: list[str] = []
     if dead_rules and not ex.truncated:
         found.append("dead rules (never enabled): " + ", ".join(f"r{x}" for x in dead_rules))
-    found.extend(collisions)
+    found.extend(v.message for v in static)
     if growth:
         found.append(f"{len(growth)} reachable partial structure type(s) with more than one growth point, "
                      f"e.g. {render_state(types, (0, growth[0]))[0]}")
