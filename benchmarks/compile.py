@@ -3,7 +3,7 @@
     python benchmarks/compile.py [--sizes 1000 10000 100000] [--repeat 3] [--general-parser]
 
 Each measurement runs in a fresh process (so peak memory is that run's own); the figures are
-medians over the repeats, with the stage split (parse, lower, RSGP, write). Goal (issue 2):
+medians over the repeats, with the stage split (parse, lower, RSGP, write). Goal:
 10^5 modules in under 2 s and 500 MB on a 2-core machine. Figures are recorded in
 docs/performance.md.
 """
@@ -26,7 +26,7 @@ from ggc.dsl.parser import parse_text
 from ggc.inputs import read_source
 from ggc.dsl.lower import lower, select_target
 from ggc.compile.rsgp import compile_tree
-from ggc.rules.serial import iter_json
+from ggc.emit.rules_json import chunks
 from ggc.output import write_output
 from ggc.dsl.parser import _parser
 _parser(sys.argv[3] == "fast")  # building the LALR tables: a fixed start-up cost, reported apart
@@ -38,7 +38,7 @@ tree = lower(f, select_target(f, None))
 t3 = time.perf_counter()
 rs = compile_tree(tree)
 t4 = time.perf_counter()
-write_output(sys.argv[2], iter_json(rs, sys.argv[1]))
+write_output(sys.argv[2], chunks(rs, source=sys.argv[1]))
 t5 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "parse": t2 - t1, "lower": t3 - t2, "rsgp": t4 - t3,
                   "write": t5 - t4, "total": t5 - t1, "rules": len(rs.rules),

@@ -3,8 +3,8 @@
 Well-formedness (:func:`well_formed`) is what every tool needs: a target tree and rules with
 unique ids, positive weights and labels. Everything else is a *finding* about a property the
 verifier judges, never a reason to refuse a rule set: what the declared reversals get wrong
-(:func:`reversal_findings`, the ``single-irreversible`` property) and what the labels get wrong
-(:func:`lint_findings`, the ``lint`` property). For RSGP output, :func:`check_rsgp` adds the
+(:func:`reversal_findings`, the ``single-irreversible`` property) and labels that no rule
+produces (:func:`unproduced_labels`, part of the ``lint`` property). For RSGP output, :func:`check_rsgp` adds the
 stronger stack discipline of a single growth point (docs/semantics.md §3).
 """
 
@@ -18,7 +18,6 @@ from ggc.errorcodes import (
     FRESH_LABELS,
     INEXACT_REVERSAL,
     IRREVERSIBLE,
-    LABEL_COLLISION,
     LABELS,
     MISSING_REVERSAL,
     REVERSE_OF,
@@ -33,9 +32,9 @@ from ggc.errorcodes import (
     UNPRODUCED_LABEL,
     WEIGHT,
 )
-from ggc.rules.ir import Rule, RuleKind, RuleSet
+from ggc.rules.ir import Rule, RuleKind, RuleSet, Target
 
-__all__ = ["DisjointSets", "Violation", "well_formed", "reversal_findings", "check", "lint_findings",
+__all__ = ["DisjointSets", "Violation", "target_violations", "well_formed", "reversal_findings", "check", "unproduced_labels",
            "check_rsgp", "is_exact_reversal"]
 
 
@@ -104,18 +103,10 @@ def is_exact_reversal(forward_kind: RuleKind, forward_lhs: tuple[str, str],
     return lhs == forward_rhs[::-1] and rhs == forward_lhs[::-1]
 
 
-def well_formed(rs: RuleSet) -> list[Violation]:
-    """What every tool needs of a rule set (empty: it is well formed).
-
-    The target is a tree of at least two modules whose per-node and per-edge records line up;
-    rule ids are positive and unique (they need not be contiguous or in order); weights are
-    positive and finite; labels are non-empty strings. The rules.json reader guarantees all of
-    this for a file, with located errors; this is the same contract for a rule set built in
-    Python. Everything else about the rules is a property the verifier judges
-    (:func:`reversal_findings`, :func:`lint_findings`).
-    """
+def target_violations(t: Target) -> list[Violation]:
+    """The violated invariants of a target: distinct nodes, at least two, a tree (n - 1 edges
+    between its nodes, no cycle), and per-edge and per-node records that line up."""
     out: list[Violation] = []
-    t = rs.target
     names = set(t.nodes)
     if len(names) != len(t.nodes):
         out.append(Violation(TARGET_NODES, "target nodes are not distinct"))
@@ -123,7 +114,7 @@ def well_formed(rs: RuleSet) -> list[Violation]:
         out.append(Violation(TARGET_SIZE, "a target has at least two modules"))
     if len(t.edges) != len(t.nodes) - 1:
         out.append(Violation(TARGET_TREE, f"a tree on {len(t.nodes)} modules has "
-                                          f"{len(t.nodes) - 1} edges, not {len(t.edges)}"))
+                                            f"{len(t.nodes) - 1} edges, not {len(t.edges)}"))
     index = {n: i for i, n in enumerate(t.nodes)}
     joined = DisjointSets(len(t.nodes))
     for u, v in t.edges:
@@ -136,6 +127,20 @@ def well_formed(rs: RuleSet) -> list[Violation]:
         out.append(Violation(TARGET_PORTS, "edge_ports does not list one pair per edge"))
     if t.final_labels is not None and len(t.final_labels) != len(t.nodes):
         out.append(Violation(TARGET_LABELS, "final_labels does not list one label per node"))
+    return out
+
+
+def well_formed(rs: RuleSet) -> list[Violation]:
+    """What every tool needs of a rule set (empty: it is well formed).
+
+    The target is a tree of at least two modules whose per-node and per-edge records line up;
+    rule ids are positive and unique (they need not be contiguous or in order); weights are
+    positive and finite; labels are non-empty strings. The rules.json reader guarantees all of
+    this for a file, with located errors; this is the same contract for a rule set built in
+    Python. Everything else about the rules is a property the verifier judges
+    (:func:`reversal_findings`, :func:`unproduced_labels`).
+    """
+    out = target_violations(rs.target)
     seen: set[int] = set()
     for r in rs.rules:
         if r.id < 1 or r.id in seen:
@@ -217,37 +222,11 @@ def check(rs: RuleSet) -> list[Violation]:
     return well_formed(rs) + reversal_findings(rs)
 
 
-def lint_findings(rs: RuleSet) -> list[Violation]:
-    """Static findings about labels (the verifier's ``lint`` property; empty: none).
-
-    A label produced by two forward rules, a forward rule that produces the free label, two
-    forward rules (or two reversals) with the same left-hand side either way round, and a label
-    that some rule needs on its left-hand side but no rule produces (so that rule can never
-    apply, whatever the number of modules).
-    """
+def unproduced_labels(rs: RuleSet) -> list[Violation]:
+    """Labels some rule needs on its left-hand side but no rule produces (a lint finding of
+    the verifier, one per label, naming the first rule that needs it; empty: none). Those rules
+    can never apply, whatever the number of modules."""
     out: list[Violation] = []
-    produced: dict[str, int] = {}
-    for r in rs.forward_rules:
-        for lab in dict.fromkeys(r.rhs):
-            if lab == rs.free_label:
-                out.append(Violation(LABEL_COLLISION, f"forward rule r{r.id} produces the free label {lab}", r.id))
-            elif lab in produced:
-                out.append(Violation(LABEL_COLLISION, f"label {lab} is produced by forward rules "
-                                                      f"r{produced[lab]} and r{r.id}", r.id))
-            else:
-                produced[lab] = r.id
-    # A forward rule and a reversal may share a left-hand side (the growth point's next step and
-    # the undoing of its last one); two forward rules or two reversals may not.
-    lhs_of: dict[tuple[bool, bool, tuple[str, str]], int] = {}
-    for r in rs.rules:
-        key = (r.is_forward, r.lhs_connected, min(r.lhs, r.lhs[::-1]))
-        if key in lhs_of:
-            which = "forward rules" if r.is_forward else "reversals"
-            out.append(Violation(LABEL_COLLISION, f"{which} r{lhs_of[key]} and r{r.id} have the same "
-                                                  f"left-hand side {r.lhs[0]} {'-' if r.lhs_connected else ' '} "
-                                                  f"{r.lhs[1]}", r.id))
-        else:
-            lhs_of[key] = r.id
     made = {rs.free_label}
     for r in rs.rules:
         made.update(r.rhs)

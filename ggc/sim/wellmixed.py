@@ -12,12 +12,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import RUN_TOO_LARGE
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.asa import ASAParams, broadcast
 from ggc.sim.kernel import RC_BUFFER, RC_CHECK, Kernel, KernelState, load, pykernel
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.model import SimModel, build_model, is_target_shape
-from ggc.sim.params import DEFAULT_MAX_TIME, SimParams
+from ggc.sim.params import DEFAULT_MAX_TIME, SimParams, check_memory
 
 __all__ = ["ThesisEngine", "SSAEngine"]
 
@@ -27,11 +29,29 @@ def _model(rs: RuleSet) -> SimModel:
     return build_model(rs)
 
 
+#: The most attempts (thesis) a run can count: the kernels keep them in 64-bit integers.
+MAX_ATTEMPTS = 2**62
+
+
 def _check_inputs(rs: RuleSet, n: int) -> None:
     if n < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n}")
     if not rs.rules:
         raise ValueError("the rule set has no rules")
+    # A module's adjacency row holds every other module: the arrays grow with n².
+    check_memory(KernelState.bytes_needed(n), f"a trial of {n:,} modules")
+
+
+#: The most ASA broadcasts a run may make (--max-time / --msi).
+MAX_BROADCASTS = 10**8
+
+
+def _check_broadcasts(asa: ASAParams | None, max_time: float, unit: str) -> None:
+    if asa is not None and max_time / asa.msi > MAX_BROADCASTS:
+        raise GgcError(Diagnostic(
+            f"--msi {asa.msi:g} over --max-time {max_time:g} {unit} is {max_time / asa.msi:.3g} "
+            f"broadcasts; a run makes at most {MAX_BROADCASTS:.0e}", RUN_TOO_LARGE,
+            hint=f"give an --msi of at least {max_time / MAX_BROADCASTS:.3g}, or a shorter --max-time"))
 
 
 def _complete(st: KernelState, model: SimModel) -> bool:
@@ -103,6 +123,8 @@ class ThesisEngine:
 
     name = "thesis"
     time_unit = "frames"
+    #: It runs on the C kernel of :mod:`ggc.sim.kernel` (loaded before --jobs workers start).
+    uses_kernel = True
 
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
         _check_inputs(ruleset, n_modules)
@@ -113,6 +135,12 @@ class ThesisEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_att = int(round(max_time * n))
+        _check_broadcasts(params.asa, max_time, "frames")
+        if max_att > MAX_ATTEMPTS:
+            raise GgcError(Diagnostic(
+                f"--max-time {max_time:g} frames at {n:,} modules is {max_att:.3g} attempts; a run "
+                f"counts at most 2^62 ({MAX_ATTEMPTS:.3g})", RUN_TOO_LARGE,
+                hint=f"give a --max-time of at most {MAX_ATTEMPTS // n:,} frames"))
 
         def advance(stop: float) -> int:
             stop_att = int(stop)
@@ -134,6 +162,7 @@ class SSAEngine:
 
     name = "ssa"
     time_unit = "time units"
+    uses_kernel = True
     #: Initial sampling interval (it doubles whenever the sample buffer fills).
     sample_dt = 2.0 ** -10
     max_events = 2**62
@@ -146,6 +175,7 @@ class SSAEngine:
         kernel: Kernel | None = None if params.python_kernel else load()
         max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_TIME[self.name]
         max_events = self.max_events
+        _check_broadcasts(params.asa, max_time, "time units")
 
         def advance(stop: float) -> int:
             if kernel is not None:

@@ -14,9 +14,11 @@ import pytest
 
 from ggc.commands.main import main
 from ggc.diagnostics import GgcError
+from ggc.emit.rules_json import convert as to_json
+from ggc.errorcodes import IRREVERSIBLE, REVERSE_OF
 from ggc.pipeline import compile_source
-from ggc.rules.check import check, lint_findings, reversal_findings, well_formed
-from ggc.rules.serial import from_json, to_json
+from ggc.rules.check import check, reversal_findings, unproduced_labels, well_formed
+from ggc.rules.serial import from_json
 from tests.conftest import GRAMMARS
 
 Doc = dict[str, Any]
@@ -108,7 +110,7 @@ def test_a_label_no_rule_produces_is_a_lint_finding_naming_the_rule(tmp_path: Pa
     doc = star_doc()
     doc["rules"][3]["lhs"][0] = "nobody"
     rs = from_json(json.dumps(doc), "x.json")
-    found = [v for v in lint_findings(rs) if v.code == "unproduced-label"]
+    found = unproduced_labels(rs)
     assert [(v.rule, v.message) for v in found] == [
         (4, "label nobody is on the left-hand side of r4 but no rule produces it, so that rule can never apply")]
     path = tmp_path / "x.json"
@@ -156,9 +158,9 @@ def test_every_other_tool_runs_on_a_judged_rule_set(mutate: Callable[[Doc], None
 @pytest.mark.parametrize("mutate, where", [
     (set_rule(1, id=1), "rules[1].id: rule id 1 is used twice"),
     (set_rule(1, id=0), "rules[1].id: id must be a positive whole number"),
-    (lambda d: d["target"]["edges"].append(["hub", "north_a2"]), "target.edges[8]: edge hub -- north_a2 closes a cycle"),
+    (lambda d: d["target"]["edges"].append(["hub", "north_a2"]), "target.edges: the target must be a tree: a tree on 9 modules has 8 edges, not 9"),
     (lambda d: d["target"].update(edges=d["target"]["edges"][:-1]),
-     "target.edges: the edges leave the target in 2 separate parts"),
+     "target.edges: the target must be a tree: a tree on 9 modules has 8 edges, not 7"),
     (set_rule(2, kind="destroy"), "rules[2].kind: kind 'destroy' disagrees with the connection flags"),
     (set_rule(2, weight=0), "rules[2].weight: weight must be a positive number"),
 ])
@@ -175,10 +177,10 @@ def test_only_a_file_that_breaks_the_format_is_refused_located(mutate: Callable[
 
 def test_findings_name_the_rule_they_concern() -> None:
     rs = compile_source(str(GRAMMARS / "star.gg")).ruleset
-    assert reversal_findings(rs) == [] and lint_findings(rs) == []
+    assert reversal_findings(rs) == [] and unproduced_labels(rs) == []
     doc = star_doc()
     set_rule(0, irreversible=True)(doc)
     set_rule(14, reverse_of=99)(doc)
     found = reversal_findings(from_json(json.dumps(doc)))
-    assert [(v.code, v.rule) for v in found] == [("reverse-of", 15), ("irreversible", None),
-                                                  ("irreversible", 1)]
+    assert [(v.code, v.rule) for v in found] == [(REVERSE_OF, 15), (IRREVERSIBLE, None),
+                                                  (IRREVERSIBLE, 1)]
