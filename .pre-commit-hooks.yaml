@@ -8,8 +8,9 @@
 #         - id: ggc-verify
 #
 # Each changed .gg or rules.json file is verified on its own (python -m ggc.commands.hook, which
-# prints ggc verify's text report); a failing property, an input error or an undecided run
-# (state limit) blocks the commit.
+# prints ggc verify's text report; a file with several targets: every one, as ggc verify
+# --all-targets does); a failing property, an input error or an undecided run (state limit)
+# blocks the commit.
 - id: ggc-verify
   name: ggc verify
   description: prove that each grammar's rule set assembles its target (exhaustive model checking)
@@ -19,5 +20,5 @@
   require_serial: false
   pass_filenames: true
   # Options for every file (--modules, --max-states, --forward-only, --strict, --all-n,
-  # --target, --start; e.g. [--strict, --all-n]); the files come from pre-commit.
+  # --target, --frr, --start; e.g. [--strict, --all-n]); the files come from pre-commit.
   args: []

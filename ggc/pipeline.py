@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from ggc.compile.rsgp import compile_tree, target_of
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
-from ggc.dsl.lower import TargetTree, lower, select_target, start_error
+from ggc.dsl.lower import TargetTree, lower, select_target, start_error, target_names
 from ggc.dsl.parser import parse_text
 from ggc.errorcodes import USAGE
 from ggc.inputs import read_source
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from ggc.layout.model import Layout, LayoutProblem
 
 __all__ = ["Compiled", "Loaded", "LayoutSettings", "compile_source", "compile_text", "is_rules_file",
-           "load", "load_ruleset", "read_input", "layout_problem", "lay_out"]
+           "load", "load_ruleset", "read_input", "rule_set_names", "layout_problem", "lay_out"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +89,15 @@ def read_input(source: SourceFile, target: str | None = None) -> Target | RuleSe
 
         return from_json(source.text, source.path)
     return target_of(_lowered(source, target))
+
+
+def rule_set_names(source: SourceFile) -> list[str | None]:
+    """The names of the rule sets a file holds, in its order, for ``--all-targets``: every
+    target of a .gg file; ``[None]`` for a rules.json (its one rule set). GgcError (located)
+    for a .gg that does not parse."""
+    if is_rules_file(source.path):
+        return [None]
+    return list(target_names(parse_text(source.text, source.path)))
 
 
 def load(source: SourceFile, target: str | None = None, frr: float | int | None = None,

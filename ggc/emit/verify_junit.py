@@ -1,20 +1,33 @@
 """A ``ggc verify`` report as JUnit XML (docs/verify.md): one ``<testsuite>`` per N with one
 ``<testcase>`` per property (a failure with its trace, an error when undecided), and one suite for
-the ``--all-n`` claims.
+the ``--all-n`` claims. An input that could not be verified is one suite whose one case is an
+``<error>`` carrying the diagnostics; ``--all-targets`` puts every target's suites in one document.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from xml.sax.saxutils import escape, quoteattr
 
 from ggc.verify.report import Report
 from ggc.verify.trace import render_state
 
-__all__ = ["convert"]
+__all__ = ["InputError", "convert", "convert_all"]
 
 
-def convert(report: Report) -> str:
-    """The JUnit XML document of ``report``."""
+@dataclass(frozen=True, slots=True)
+class InputError:
+    """An input (a file, or one target of it) that could not be verified: its name, the first
+    diagnostic's message and every diagnostic as rendered for a terminal."""
+
+    name: str
+    message: str
+    text: str
+
+
+def _suites(report: Report) -> tuple[list[str], int, int, int]:
+    """The suites of one report, and its numbers of tests, failures and errors."""
     name = report.ruleset.target.name
     suites = []
     total = fails = errors = 0
@@ -58,5 +71,35 @@ def convert(report: Report) -> str:
         fails += nf
         suites.append(f'  <testsuite name="{escape(name)} all N" tests="{len(cases)}" failures="{nf}" '
                       f'errors="0">\n' + "\n".join(cases) + "\n  </testsuite>")
+    return suites, total, fails, errors
+
+
+def _error_suite(err: InputError) -> str:
+    return (f'  <testsuite name={quoteattr(err.name)} tests="1" failures="0" errors="1">\n'
+            f'    <testcase classname={quoteattr("ggc.verify." + err.name)} name="input">'
+            f'<error message={quoteattr(err.message)} type="input-error">{escape(err.text)}</error>'
+            f'</testcase>\n  </testsuite>')
+
+
+def convert_all(results: Sequence[Report | InputError]) -> str:
+    """One JUnit XML document for several reports and input errors, in the order given."""
+    suites: list[str] = []
+    total = fails = errors = 0
+    for res in results:
+        if isinstance(res, InputError):
+            suites.append(_error_suite(res))
+            total += 1
+            errors += 1
+            continue
+        s, t, f, e = _suites(res)
+        suites.extend(s)
+        total += t
+        fails += f
+        errors += e
     return (f'<?xml version="1.0" encoding="UTF-8"?>\n<testsuites name="ggc verify" tests="{total}" '
             f'failures="{fails}" errors="{errors}">\n' + "\n".join(suites) + "\n</testsuites>\n")
+
+
+def convert(report: Report | InputError) -> str:
+    """The JUnit XML document of ``report`` (or of an input that could not be verified)."""
+    return convert_all([report])
