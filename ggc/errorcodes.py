@@ -112,7 +112,8 @@ PORT_ON_RANGE: Final = _code("port-on-range", "a docking port is written on a ra
 TOO_LARGE: Final = _code("too-large", "the target has more than two million modules", _S)
 NUMBER_TOO_LARGE: Final = _code("number-too-large", "a whole number has more digits than any count or "
                                 "setting can use", _S)
-UNKNOWN_SETTING: Final = _code("unknown-setting", "a setting other than frr, modules and start", _S)
+UNKNOWN_SETTING: Final = _code("unknown-setting", "a setting other than frr, modules and start (in a "
+                               "grammar block: modules and free)", _S)
 DUPLICATE_SETTING: Final = _code("duplicate-setting", "a setting is given twice", _S)
 BAD_SETTING: Final = _code("bad-setting", "frr is not a positive number, modules not a whole number of at "
                            "least the target's size, or start not a leaf", _S)
@@ -129,6 +130,23 @@ UNKNOWN_PORT: Final = _code("unknown-port", "a docking port other than N E S W",
 PORT_REUSED: Final = _code("port-reused", "a port docks two edges, or sits on a middle module of a chain", _S)
 TOO_MANY_NEIGHBOURS: Final = _code("too-many-neighbours", "a module has more neighbours than its four "
                                    "ports", _S)
+GRAMMAR_TARGET: Final = _code("grammar-target", "a grammar block builds a target the file does not define",
+                              _S)
+EMPTY_GRAMMAR: Final = _code("empty-grammar", "a grammar block holds no rule", _S)
+DUPLICATE_RULE: Final = _code("duplicate-rule", "two rules of a grammar block share a name (both places "
+                              "shown)", _S)
+RULE_KIND: Final = _code("rule-kind", "a rule whose two sides are both unconnected (a b => c d): no rule "
+                         "kind makes or keeps no edge", _S)
+RULE_PORT: Final = _code("rule-port", "a rule's port is not N E S W, sits on an unconnected side, or "
+                         "differs between the sides of a communication rule", _S)
+UNKNOWN_LABEL: Final = _code("unknown-label", "a rule needs a label that is neither the free label nor "
+                             "produced by any rule of the grammar", _S)
+RULE_OPTION: Final = _code("rule-option", "a rule option is given twice, a weight is not a positive "
+                           "number, or options contradict each other ('<=>' or 'reverses' with "
+                           "'irreversible')", _S)
+UNKNOWN_RULE: Final = _code("unknown-rule", "'reverses' names no rule of the grammar", _S)
+BAD_REVERSAL: Final = _code("bad-reversal", "a rule marked 'reverses R' does not exactly undo R, R is "
+                            "itself a reversal, or R is reversed twice", _S)
 
 # -- a rules.json -----------------------------------------------------------------------------
 _S = "a rules.json"

@@ -1,7 +1,8 @@
 """The front door: a .gg file (or a rules.json) in, a checked RuleSet out.
 
-:func:`load` is the one loader every command uses: a .gg is parsed, lowered and compiled with
-RSGP, a rules.json is read as it is; ``target``, ``frr`` and ``start`` override the file's
+:func:`load` is the one loader every command uses: a .gg target is parsed, lowered and compiled
+with RSGP, a .gg grammar block (hand-written rules) is compiled as written, a rules.json is read
+as it is; ``target`` picks a target or grammar block, ``frr`` and ``start`` override the file's
 settings, and a :class:`LayoutSettings` also lays the target out on the grid.
 """
 
@@ -10,9 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ggc.compile.handwritten import compile_grammar
 from ggc.compile.rsgp import compile_tree, target_of
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
-from ggc.dsl.lower import TargetTree, lower, select_target, start_error, target_names
+from ggc.dsl import ast
+from ggc.dsl.lower import TargetTree, lower, select_rule_set, select_target, start_error
+from ggc.dsl.lower import rule_set_names as file_rule_set_names
 from ggc.dsl.parser import parse_text
 from ggc.errorcodes import USAGE
 from ggc.inputs import read_source
@@ -88,16 +92,20 @@ def read_input(source: SourceFile, target: str | None = None) -> Target | RuleSe
         from ggc.rules.serial import from_json
 
         return from_json(source.text, source.path)
-    return target_of(_lowered(source, target))
+    file = parse_text(source.text, source.path)
+    chosen = select_rule_set(file, target)
+    if isinstance(chosen, ast.Grammar):
+        return compile_grammar(file, chosen).target
+    return target_of(lower(file, chosen))
 
 
 def rule_set_names(source: SourceFile) -> list[str | None]:
     """The names of the rule sets a file holds, in its order, for ``--all-targets``: every
-    target of a .gg file; ``[None]`` for a rules.json (its one rule set). GgcError (located)
-    for a .gg that does not parse."""
+    grammar block of a .gg file and every target no grammar block builds; ``[None]`` for a
+    rules.json (its one rule set). GgcError (located) for a .gg that does not parse."""
     if is_rules_file(source.path):
         return [None]
-    return list(target_names(parse_text(source.text, source.path)))
+    return list(file_rule_set_names(parse_text(source.text, source.path)))
 
 
 def load(source: SourceFile, target: str | None = None, frr: float | int | None = None,
@@ -115,7 +123,16 @@ def load(source: SourceFile, target: str | None = None, frr: float | int | None 
         read = from_json(source.text, source.path)
         rs = read.reweighed(frr) if frr is not None else read
     else:
-        rs = _compile(source, _lowered(source, target), frr, start).ruleset
+        file = parse_text(source.text, source.path)
+        chosen = select_rule_set(file, target)
+        if isinstance(chosen, ast.Grammar):
+            if start is not None:
+                raise GgcError(Diagnostic(f"--start {start}: picks where RSGP starts growing a target; "
+                                          f"grammar '{chosen.name.text}' is written by hand", USAGE))
+            written = compile_grammar(file, chosen)
+            rs = written.reweighed(frr) if frr is not None else written
+        else:
+            rs = _compile(source, lower(file, chosen), frr, start).ruleset
     if layout is None:
         return Loaded(source, rs)
     return Loaded(source, rs, lay_out(layout_problem(source.path, rs, layout), layout))

@@ -198,7 +198,8 @@ def gg_texts(grammar: Lark | None = None) -> st.SearchStrategy[str]:
     """
     parser = grammar if grammar is not None else Lark(grammar_text(), parser="lalr", lexer="contextual")
     names = st.sampled_from(["a", "b", "c", "d", "hip", "leg", "n", "target", "part", "frr", "modules",
-                             "start", "N", "E", "S", "W", "Q", "x1", "_"])
+                             "start", "N", "E", "S", "W", "Q", "x1", "_", "A", "grammar", "builds", "free",
+                             "weight", "irreversible", "reverses"])
     ends = st.tuples(names, st.sampled_from(["", ".N", ".E", ".S", ".W", ".Q"])).map("".join)
     simple_chain = st.lists(ends, min_size=2, max_size=5).flatmap(
         lambda chain: st.sampled_from([" -- ", "--", " --\t"]).map(lambda sep: sep.join(chain)))

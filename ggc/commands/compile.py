@@ -1,4 +1,5 @@
-"""``ggc compile``: a .gg target in, its RSGP rule set out as ggc-rules/1."""
+"""``ggc compile``: a .gg target in, its RSGP rule set out as ggc-rules/1 (a grammar block: its
+hand-written rules, as written)."""
 
 from __future__ import annotations
 
@@ -52,5 +53,6 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
             counts[r.kind.value] = counts.get(r.kind.value, 0) + 1
         parts = ", ".join(f"{v} {k}" for k, v in counts.items())
         sys.stderr.write(f"ggc: wrote {args.output}: target {rs.target.name}, {rs.target.size} modules, "
-                         f"{len(rs.rules)} rules ({parts}); start {rs.start}, frr {rs.frr}\n")
+                         f"{len(rs.rules)} rules ({parts}); "
+                         + (f"start {rs.start}, " if rs.start is not None else "") + f"frr {rs.frr}\n")
     return EXIT_OK

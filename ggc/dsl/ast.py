@@ -19,6 +19,11 @@ __all__ = [
     "Param",
     "Target",
     "Part",
+    "LabelEnd",
+    "Side",
+    "RuleDecl",
+    "GrammarStatement",
+    "Grammar",
     "Definition",
     "File",
 ]
@@ -121,7 +126,54 @@ class Part:
     span: Span
 
 
-Definition = Target | Part
+@dataclass(frozen=True, slots=True)
+class LabelEnd:
+    """One module of a rule's side: its label and, on a connected side, the port it docks at."""
+
+    label: Name
+    port: Port | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Side:
+    """``a - b`` (``connected``) or ``a b``: the two modules a rule matches or leaves."""
+
+    left: LabelEnd
+    right: LabelEnd
+    connected: bool
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class RuleDecl:
+    """``[name:] LHS => RHS [weight W] [irreversible] [reverses NAME]``; ``both_ways`` for
+    ``<=>`` (the rule and its exact reversal). ``options`` keeps every option as written, with
+    its span: ``("weight", 2)``, ``("irreversible", None)``, ``("reverses", Name)``."""
+
+    name: Name | None
+    lhs: Side
+    rhs: Side
+    both_ways: bool
+    arrow: Span
+    options: tuple[tuple[str, float | int | Name | None, Span], ...]
+    span: Span
+
+
+GrammarStatement = RuleDecl | Setting
+
+
+@dataclass(frozen=True, slots=True)
+class Grammar:
+    """``grammar NAME builds TARGET { … }``: hand-written rules that assemble ``TARGET``."""
+
+    name: Name
+    builds: Name
+    body: tuple[GrammarStatement, ...]
+    span: Span
+
+
+Definition = Target | Part | Grammar
 
 
 @dataclass(frozen=True, slots=True)

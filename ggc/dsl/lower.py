@@ -46,6 +46,8 @@ __all__ = [
     "TargetTree",
     "lower",
     "select_target",
+    "select_rule_set",
+    "rule_set_names",
     "target_names",
 ]
 
@@ -110,18 +112,44 @@ def select_target(file: ast.File, name: str | None) -> ast.Target:
     Raises ``GgcError`` (exit code 2, a usage error) when the choice is missing or unknown,
     and a located ``duplicate-target`` error when two targets share a name.
     """
+    seen = _checked_targets(file)
+    targets = list(seen.values())
+    if name is None:
+        if len(targets) > 1:
+            names = ", ".join(t.name.text for t in targets)
+            raise GgcError(Diagnostic(
+                f"the file defines {len(targets)} targets ({names}); choose one with --target NAME",
+                TARGET_AMBIGUOUS, path=file.path))
+        return targets[0]
+    if name not in seen:
+        names = ", ".join(t.name.text for t in targets)
+        raise GgcError(Diagnostic(f"no target named '{name}' (the file defines: {names})",
+                                  UNKNOWN_TARGET, path=file.path))
+    return seen[name]
+
+
+def _checked_targets(file: ast.File) -> dict[str, ast.Target]:
+    """The file's targets by name; GgcError for two definitions with one name, or no target."""
     targets = [d for d in file.definitions if isinstance(d, ast.Target)]
     seen: dict[str, ast.Target] = {}
     dups: list[Diagnostic] = []
-    for t in targets:
-        first = seen.get(t.name.text)
+    named: dict[str, ast.Target | ast.Grammar] = {}
+    for t in file.definitions:
+        if not isinstance(t, (ast.Target, ast.Grammar)):
+            continue
+        first = named.get(t.name.text)
         if first is not None:
+            both = isinstance(first, ast.Target) and isinstance(t, ast.Target)
+            what = "target" if isinstance(first, ast.Target) else "grammar"
             dups.append(Diagnostic(
-                f"a target named '{t.name.text}' is already defined", DUPLICATE_TARGET,
+                f"a {what} named '{t.name.text}' is already defined", DUPLICATE_TARGET,
                 span=t.name.span, notes=(("the first definition is here", first.name.span),),
-                hint="give each target of a file its own name"))
+                hint="give each target of a file its own name" if both
+                else "targets and grammars share one namespace: give each its own name"))
         else:
-            seen[t.name.text] = t
+            named[t.name.text] = t
+            if isinstance(t, ast.Target):
+                seen[t.name.text] = t
     parts: dict[str, ast.Part] = {}
     for d in file.definitions:
         if isinstance(d, ast.Part):
@@ -137,18 +165,41 @@ def select_target(file: ast.File, name: str | None) -> ast.Target:
         raise GgcError(Diagnostic("the file defines parts but no target", EMPTY_FILE,
                                   span=file.definitions[0].span,
                                   hint="add 'target NAME { … }' that uses the parts"))
-    if name is None:
-        if len(targets) > 1:
-            names = ", ".join(t.name.text for t in targets)
-            raise GgcError(Diagnostic(
-                f"the file defines {len(targets)} targets ({names}); choose one with --target NAME",
-                TARGET_AMBIGUOUS, path=file.path))
-        return targets[0]
-    if name not in seen:
-        names = ", ".join(t.name.text for t in targets)
-        raise GgcError(Diagnostic(f"no target named '{name}' (the file defines: {names})",
-                                  UNKNOWN_TARGET, path=file.path))
-    return seen[name]
+    return seen
+
+
+def _rule_sets(file: ast.File) -> list[ast.Target | ast.Grammar]:
+    """What a file offers to verify, simulate, …: its grammar blocks and the targets no
+    grammar block builds (those are compiled with RSGP), in the file's order."""
+    built = {d.builds.text for d in file.definitions if isinstance(d, ast.Grammar)}
+    return [d for d in file.definitions if isinstance(d, ast.Grammar)
+            or (isinstance(d, ast.Target) and d.name.text not in built)]
+
+
+def rule_set_names(file: ast.File) -> list[str]:
+    """The names of the rule sets of a file (see :func:`select_rule_set`), in its order."""
+    return [d.name.text for d in _rule_sets(file)]
+
+
+def select_rule_set(file: ast.File, name: str | None) -> ast.Target | ast.Grammar:
+    """The target or grammar block called ``name`` (any target of the file, a target a grammar
+    builds included, or any grammar), or without a name the file's only rule set: its only
+    grammar block or target that no grammar builds. Errors as :func:`select_target`."""
+    grammars = [d for d in file.definitions if isinstance(d, ast.Grammar)]
+    if not grammars:
+        return select_target(file, name)
+    _checked_targets(file)
+    if name is not None:
+        for g in grammars:
+            if g.name.text == name:
+                return g
+        return select_target(file, name)
+    offered = _rule_sets(file)
+    if len(offered) == 1:
+        return offered[0]
+    raise GgcError(Diagnostic(
+        f"the file defines {len(offered)} targets and grammars ({', '.join(d.name.text for d in offered)}); "
+        "choose one with --target NAME", TARGET_AMBIGUOUS, path=file.path))
 
 
 def _fmt_names(names: list[str], limit: int = 6) -> str:

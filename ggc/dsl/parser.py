@@ -90,6 +90,9 @@ def _found(token: Token) -> str:
     return f"'{token}'"
 
 
+_CHARACTER_HINT = "names are [A-Za-z_][A-Za-z0-9_]*; edges are written 'a -- b'"
+
+
 def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) -> GgcError:
     line = getattr(exc, "line", None)
     column = getattr(exc, "column", None)
@@ -106,11 +109,15 @@ def _syntax_error(exc: lark.exceptions.UnexpectedInput, text: str, path: str) ->
         if allowed:
             message += f"; expected {_expected(allowed)}"
         span = Span(path, line, column, line, column + 1)
-        hint = "names are [A-Za-z_][A-Za-z0-9_]*; edges are written 'a -- b'"
-        return GgcError(Diagnostic(message, SYNTAX, span=span, hint=hint))
+        return GgcError(Diagnostic(message, SYNTAX, span=span, hint=_CHARACTER_HINT))
     if isinstance(exc, lark.exceptions.UnexpectedToken):
         token = exc.token
         expected = exc.expected or set()
+        if token.type == "MINUS" and "MINUS" not in expected:
+            # A single '-' is a token only for a grammar block's rules; elsewhere it is the
+            # stray character it always was (most often a target edge written 'a - b').
+            return GgcError(Diagnostic(f"unexpected character '-'; expected {_expected(expected)}", SYNTAX,
+                                       span=Span(path, line, column, line, column + 1), hint=_CHARACTER_HINT))
         message = f"unexpected {_found(token)}; expected {_expected(expected)}"
         opened = _unclosed_brace(text)
         if token.type == "$END" and opened is not None:
@@ -206,6 +213,8 @@ class _Builder:
             assert isinstance(child, Tree)
             if child.data == "target":
                 defs.append(self.target(child))
+            elif child.data == "grammar":
+                defs.append(self.grammar(child))
             else:
                 defs.append(self.part(child))
         return ast.File(self.path, tuple(defs), self.span(tree))
@@ -214,6 +223,57 @@ class _Builder:
         name_tok, body = tree.children
         assert isinstance(name_tok, Token) and isinstance(body, Tree)
         return ast.Target(self.name(name_tok), self.body(body), self.span(tree))
+
+    def grammar(self, tree: Tree[Token]) -> ast.Grammar:
+        name_tok, builds_tok, body = tree.children
+        assert isinstance(name_tok, Token) and isinstance(builds_tok, Token) and isinstance(body, Tree)
+        statements: list[ast.GrammarStatement] = []
+        for child in body.children:
+            assert isinstance(child, Tree)
+            statements.append(self.rule(child) if child.data == "rule" else self.setting(child))
+        return ast.Grammar(self.name(name_tok), self.name(builds_tok), tuple(statements), self.span(tree))
+
+    def rule(self, tree: Tree[Token]) -> ast.RuleDecl:
+        children = list(tree.children)
+        name = None
+        first = children[0]
+        if isinstance(first, Token) and first.type == "NAME":
+            name = self.name(first)
+            children = children[1:]
+        lhs, arrow, rhs, *options = children
+        assert isinstance(lhs, Tree) and isinstance(arrow, Token) and isinstance(rhs, Tree)
+        opts: list[tuple[str, float | int | ast.Name | None, Span]] = []
+        for opt in options:
+            assert isinstance(opt, Tree)
+            value: float | int | ast.Name | None = None
+            if opt.children:
+                tok = opt.children[0]
+                assert isinstance(tok, Token)
+                if opt.data == "weight":
+                    text = str(tok)
+                    value = self.integer(tok) if text.lstrip("+-").isdigit() else float(text)
+                else:
+                    value = self.name(tok)
+            opts.append((str(opt.data), value, self.span(opt)))
+        return ast.RuleDecl(name, self.side(lhs), self.side(rhs), str(arrow) == "<=>", self.span(arrow),
+                            tuple(opts), self.span(tree))
+
+    def side(self, tree: Tree[Token]) -> ast.Side:
+        left, right = tree.children
+        assert isinstance(left, Tree) and isinstance(right, Tree)
+        return ast.Side(self.end(left), self.end(right), tree.data == "joined", self.span(tree))
+
+    def end(self, tree: Tree[Token]) -> ast.LabelEnd:
+        label = tree.children[0]
+        assert isinstance(label, Token)
+        port = None
+        if len(tree.children) > 1:
+            tok = tree.children[1]
+            assert isinstance(tok, Token)
+            name = self.name(tok)
+            port = ast.Port(name, Span(self.path, label.end_line or 1, label.end_column or 1,
+                                       name.span.end_line, name.span.end_column))
+        return ast.LabelEnd(self.name(label), port, self.span(tree))
 
     def part(self, tree: Tree[Token]) -> ast.Part:
         name_tok = tree.children[0]

@@ -69,6 +69,7 @@ class Step(str, enum.Enum):
     WALK_BACK = "walk-back"  # moving the growth point back towards a branch node
     REVERSAL = "reversal"  # the exact reversal of a forward rule
     GIVEN = "given"  # read from a rules.json that records no provenance
+    HAND_WRITTEN = "hand-written"  # a rule of a .gg grammar block
 
     __hash__ = str.__hash__
 

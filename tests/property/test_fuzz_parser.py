@@ -4,20 +4,31 @@ from grammatical texts with random damage, and from arbitrary characters."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ggc.diagnostics import GgcError
+from ggc.diagnostics import GgcError, SourceFile
 from ggc.dsl.parser import _parser, parse_text
-from ggc.pipeline import compile_text
+from ggc.pipeline import compile_text, load
 from ggc.testing import gg_texts
 
 GRAMMATICAL = gg_texts()
 
 
 def outcome(text: str) -> str:
+    """Compile the text's only target with RSGP, then load it as every command does (its only
+    target or grammar block; hand-written rules are compiled as written): "ok" when both
+    succeed, else "error" — and every error is located."""
+    results = [_outcome(lambda: compile_text(text, "fuzz.gg")),
+               _outcome(lambda: load(SourceFile("fuzz.gg", text)))]
+    return "ok" if results == ["ok", "ok"] else "error"
+
+
+def _outcome(run: Callable[[], object]) -> str:
     try:
-        compile_text(text, "fuzz.gg")
+        run()
     except GgcError as exc:
         for d in exc.diagnostics:
             assert d.code and d.message
@@ -70,3 +81,13 @@ def test_one_token_chains_build_the_same_ast(text: str) -> None:
         assert [c for c, _ in fast] == [c for c, _ in general]
     else:
         assert fast == general
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.sampled_from(["A A => a - b", "a - b => A A", "a b => c d", "x: A A <=> a.E - b.W",
+                                 "b A => c - d irreversible", "a - b => c - d reverses x", "free = A",
+                                 "modules = 3", "y: a - b => A A weight 0", "z: c d => e - f reverses q",
+                                 "a.N b => c - d", "a.Q - b => c - d"]), max_size=6))
+def test_grammar_blocks(rules: list[str]) -> None:
+    """Any grammar block of rules good and bad: a rule set or located errors."""
+    outcome("target t { p -- q -- r }\ngrammar g builds t {\n" + "\n".join(rules) + "\n}\n")
