@@ -114,7 +114,8 @@ PORT_ON_RANGE: Final = _code("port-on-range", "a docking port is written on a ra
 TOO_LARGE: Final = _code("too-large", "the target has more than two million modules", _S)
 NUMBER_TOO_LARGE: Final = _code("number-too-large", "a whole number has more digits than any count or "
                                 "setting can use", _S)
-UNKNOWN_SETTING: Final = _code("unknown-setting", "a setting other than frr, modules and start", _S)
+UNKNOWN_SETTING: Final = _code("unknown-setting", "a setting other than frr, modules and start (in a "
+                               "grammar block: modules and free)", _S)
 DUPLICATE_SETTING: Final = _code("duplicate-setting", "a setting is given twice", _S)
 BAD_SETTING: Final = _code("bad-setting", "frr is not a positive number, modules not a whole number of at "
                            "least the target's size, or start not a leaf", _S)
@@ -131,6 +132,23 @@ UNKNOWN_PORT: Final = _code("unknown-port", "a docking port other than N E S W",
 PORT_REUSED: Final = _code("port-reused", "a port docks two edges, or sits on a middle module of a chain", _S)
 TOO_MANY_NEIGHBOURS: Final = _code("too-many-neighbours", "a module has more neighbours than its four "
                                    "ports", _S)
+GRAMMAR_TARGET: Final = _code("grammar-target", "a grammar block builds a target the file does not define",
+                              _S)
+EMPTY_GRAMMAR: Final = _code("empty-grammar", "a grammar block holds no rule", _S)
+DUPLICATE_RULE: Final = _code("duplicate-rule", "two rules of a grammar block share a name (both places "
+                              "shown)", _S)
+RULE_KIND: Final = _code("rule-kind", "a rule whose two sides are both unconnected (a b => c d): no rule "
+                         "kind makes or keeps no edge", _S)
+RULE_PORT: Final = _code("rule-port", "a rule's port is not N E S W, sits on an unconnected side, or "
+                         "differs between the sides of a communication rule", _S)
+UNKNOWN_LABEL: Final = _code("unknown-label", "a rule needs a label that is neither the free label nor "
+                             "produced by any rule of the grammar", _S)
+RULE_OPTION: Final = _code("rule-option", "a rule option is given twice, a weight is not a positive "
+                           "number, or options contradict each other ('<=>' or 'reverses' with "
+                           "'irreversible')", _S)
+UNKNOWN_RULE: Final = _code("unknown-rule", "'reverses' names no rule of the grammar", _S)
+BAD_REVERSAL: Final = _code("bad-reversal", "a rule marked 'reverses R' does not exactly undo R, R is "
+                            "itself a reversal, or R is reversed twice", _S)
 
 # -- a rules.json -----------------------------------------------------------------------------
 _S = "a rules.json"
@@ -140,7 +158,9 @@ BAD_FORMAT: Final = _code("bad-format", "the file is JSON but not of the expecte
 BAD_RULES: Final = _code("bad-rules", "a rules.json breaks the ggc-rules/1 format, located at the "
                          "offending value", _S)
 
-# -- rule-set invariants (ggc.rules.check: a rules.json that parses but is not a valid rule set) -
+# -- rule-set invariants (ggc.rules.check). A rule set built in Python that is not well formed is
+# refused with these (a rules.json is refused by its reader, located, with bad-rules); the others
+# are findings: ggc verify reports them as failures of a property, or as lint.
 _S = "rule-set invariants"
 TARGET_NODES: Final = _code("target-nodes", "the target's module names are not distinct", _S)
 TARGET_SIZE: Final = _code("target-size", "the target has fewer than two modules", _S)
@@ -148,15 +168,19 @@ TARGET_TREE: Final = _code("target-tree", "the target's edges do not form a tree
 TARGET_EDGE: Final = _code("target-edge", "a target edge names a module not in the target", _S)
 TARGET_PORTS: Final = _code("target-ports", "edge_ports does not list one pair per edge", _S)
 TARGET_LABELS: Final = _code("target-labels", "final_labels does not list one label per module", _S)
-RULE_IDS: Final = _code("rule-ids", "rule ids are not 1..n in order", _S)
+RULE_IDS: Final = _code("rule-ids", "two rules share an id, or an id is not a positive whole number (ids "
+                        "need not be contiguous or in order)", _S)
 WEIGHT: Final = _code("weight", "a rule's weight is not a positive finite number", _S)
 LABELS: Final = _code("labels", "a rule's labels are not non-empty strings", _S)
-REVERSE_OF: Final = _code("reverse-of", "reverse_of names no forward rule, or a forward rule is "
-                          "reversed twice", _S)
-INEXACT_REVERSAL: Final = _code("inexact-reversal", "a reversal does not exactly undo the rule it "
-                                "names", _S)
-IRREVERSIBLE: Final = _code("irreversible", "not exactly one irreversible forward rule, or it is "
-                            "reversed, or (RSGP) it is not the last", _S)
+REVERSE_OF: Final = _code("reverse-of", "(single-irreversible) a reversal names no rule or another "
+                          "reversal, or a forward rule is reversed twice", _S)
+INEXACT_REVERSAL: Final = _code("inexact-reversal", "(single-irreversible) a reversal does not exactly "
+                                "undo the rule it names", _S)
+IRREVERSIBLE: Final = _code("irreversible", "(single-irreversible) not exactly one rule is marked "
+                            "irreversible (each one is named), or it is a reversal or is reversed; (RSGP) "
+                            "it is not the last", _S)
+UNPRODUCED_LABEL: Final = _code("unproduced-label", "(lint) a rule needs a label that no rule produces, "
+                                "so it can never apply", _S)
 CONSTRUCT_COUNT: Final = _code("construct-count", "(RSGP) not |V| - 1 construction rules", _S)
 SEED: Final = _code("seed", "(RSGP) the first forward rule is not the seed-forming A A => R - S", _S)
 MISSING_REVERSAL: Final = _code("missing-reversal", "(RSGP) a forward rule other than the last has no "

@@ -1,5 +1,12 @@
-"""Invariants of the rule IR, checked on any rule set (``check``) and, for RSGP output, the
-stronger stack discipline of a single growth point (``check_rsgp``)."""
+"""What is checked of a rule set without exploring it.
+
+Well-formedness (:func:`well_formed`) is what every tool needs: a target tree and rules with
+unique ids, positive weights and labels. Everything else is a *finding* about a property the
+verifier judges, never a reason to refuse a rule set: what the declared reversals get wrong
+(:func:`reversal_findings`, the ``single-irreversible`` property) and labels that no rule
+produces (:func:`unproduced_labels`, part of the ``lint`` property). For RSGP output, :func:`check_rsgp` adds the
+stronger stack discipline of a single growth point (docs/semantics.md §3).
+"""
 
 from __future__ import annotations
 
@@ -22,11 +29,13 @@ from ggc.errorcodes import (
     TARGET_PORTS,
     TARGET_SIZE,
     TARGET_TREE,
+    UNPRODUCED_LABEL,
     WEIGHT,
 )
-from ggc.rules.ir import RuleKind, RuleSet, Target
+from ggc.rules.ir import Rule, RuleKind, RuleSet, Target
 
-__all__ = ["DisjointSets", "Violation", "check", "check_rsgp", "is_exact_reversal"]
+__all__ = ["DisjointSets", "Violation", "target_violations", "well_formed", "reversal_findings", "check", "unproduced_labels",
+           "check_rsgp", "is_exact_reversal"]
 
 
 class DisjointSets:
@@ -121,25 +130,46 @@ def target_violations(t: Target) -> list[Violation]:
     return out
 
 
-def check(rs: RuleSet) -> list[Violation]:
-    """The violated invariants of any ggc-rules/1 rule set (empty: all hold).
+def well_formed(rs: RuleSet) -> list[Violation]:
+    """What every tool needs of a rule set (empty: it is well formed).
 
-    Checked: the target is a tree whose per-node and per-edge records line up; rule ids are
-    1…n in order; weights are positive and finite; every ``reverse_of`` names a forward rule
-    that it undoes exactly and no forward rule is reversed twice; exactly one rule is
-    irreversible, it is a forward rule, and nothing reverses it.
+    The target is a tree of at least two modules whose per-node and per-edge records line up;
+    rule ids are positive and unique (they need not be contiguous or in order); weights are
+    positive and finite; labels are non-empty strings. The rules.json reader guarantees all of
+    this for a file, with located errors; this is the same contract for a rule set built in
+    Python. Everything else about the rules is a property the verifier judges
+    (:func:`reversal_findings`, :func:`unproduced_labels`).
     """
     out = target_violations(rs.target)
-    by_id = {}
-    for i, r in enumerate(rs.rules, start=1):
-        if r.id != i:
-            out.append(Violation(RULE_IDS, f"rule ids must be 1…n in order; position {i} has id {r.id}",
-                                 r.id))
-        by_id[r.id] = r
+    seen: set[int] = set()
+    for r in rs.rules:
+        if r.id < 1 or r.id in seen:
+            out.append(Violation(RULE_IDS, f"rule id {r.id} is used twice" if r.id in seen
+                                 else f"rule id {r.id} is not a positive whole number", r.id))
+        seen.add(r.id)
         if not (r.weight > 0 and math.isfinite(r.weight)):
             out.append(Violation(WEIGHT, f"weight {r.weight} is not a positive number", r.id))
         if not all(isinstance(x, str) and x for x in r.lhs + r.rhs):
             out.append(Violation(LABELS, "labels must be non-empty strings", r.id))
+    return out
+
+
+def _rule_list(ids: list[int], limit: int = 8) -> str:
+    shown = ", ".join(f"r{x}" for x in ids[:limit])
+    return shown + (f" and {len(ids) - limit} more" if len(ids) > limit else "")
+
+
+def reversal_findings(rs: RuleSet) -> list[Violation]:
+    """What the declared reversals get wrong — the declared half of the single irreversible
+    rule (the verifier's ``single-irreversible`` property; empty: nothing).
+
+    Found: a ``reverse_of`` that names no rule, or a reversal; a reversal that does not undo
+    its rule exactly; a forward rule reversed twice; not exactly one rule marked irreversible
+    (each one named), an irreversible rule that is a reversal or is reversed. That forward
+    rules other than the irreversible one have no reversal is the verifier's own count.
+    """
+    out: list[Violation] = []
+    by_id = {r.id: r for r in rs.rules}
     reversed_by: dict[int, int] = {}
     for r in rs.rules:
         if r.reverse_of is None:
@@ -156,9 +186,27 @@ def check(rs: RuleSet) -> list[Violation]:
         if f.id in reversed_by:
             out.append(Violation(REVERSE_OF, f"rule {f.id} is already reversed by rule {reversed_by[f.id]}", r.id))
         reversed_by.setdefault(f.id, r.id)
+    # A forward rule that undoes another exactly is most likely a reversal whose reverse_of was
+    # left out: say so, beside the verifier's count of forward rules without a reversal.
+    forward = [r for r in rs.rules if r.reverse_of is None]
+    undone: dict[tuple[RuleKind, tuple[str, str], tuple[str, str]], Rule] = {}
+    for f in forward:
+        if f.id not in reversed_by:
+            undone.setdefault((_INVERSE[f.kind], f.rhs, f.lhs), f)
+            undone.setdefault((_INVERSE[f.kind], f.rhs[::-1], f.lhs[::-1]), f)
+    for r in forward:
+        f = undone.get((r.kind, r.lhs, r.rhs))
+        if f is not None and f.id < r.id and not r.irreversible:
+            out.append(Violation(REVERSE_OF, f"undoes rule {f.id} exactly but does not say so "
+                                             f"(reverse_of is null)", r.id))
     finals = [r for r in rs.rules if r.irreversible]
-    if len(finals) != 1:
-        out.append(Violation(IRREVERSIBLE, f"exactly one rule must be irreversible, found {len(finals)}"))
+    if not finals:
+        out.append(Violation(IRREVERSIBLE, "no rule is marked irreversible; exactly one, the rule that "
+                                           "completes the target, must be"))
+    elif len(finals) > 1:
+        out.append(Violation(IRREVERSIBLE, f"{len(finals)} rules are marked irreversible "
+                                           f"({_rule_list([r.id for r in finals])}); exactly one, the rule "
+                                           f"that completes the target, may be"))
     for r in finals:
         if r.reverse_of is not None:
             out.append(Violation(IRREVERSIBLE, "the irreversible rule is a reversal", r.id))
@@ -167,8 +215,35 @@ def check(rs: RuleSet) -> list[Violation]:
     return out
 
 
+def check(rs: RuleSet) -> list[Violation]:
+    """Every violated invariant of a rule set: :func:`well_formed` and
+    :func:`reversal_findings` (empty: a well-formed set whose declared reversals are right).
+    A forward-only set passes: missing reversals are RSGP's concern (:func:`check_rsgp`)."""
+    return well_formed(rs) + reversal_findings(rs)
+
+
+def unproduced_labels(rs: RuleSet) -> list[Violation]:
+    """Labels some rule needs on its left-hand side but no rule produces (a lint finding of
+    the verifier, one per label, naming the first rule that needs it; empty: none). Those rules
+    can never apply, whatever the number of modules."""
+    out: list[Violation] = []
+    made = {rs.free_label}
+    for r in rs.rules:
+        made.update(r.rhs)
+    needed: dict[str, list[int]] = {}
+    for r in rs.rules:
+        for lab in dict.fromkeys(r.lhs):
+            if lab not in made:
+                needed.setdefault(lab, []).append(r.id)
+    for lab, ids in needed.items():
+        out.append(Violation(UNPRODUCED_LABEL, f"label {lab} is on the left-hand side of {_rule_list(ids)} but "
+                                               f"no rule produces it, so {'that rule' if len(ids) == 1 else 'those rules'} "
+                                               f"can never apply", ids[0]))
+    return out
+
+
 def check_rsgp(rs: RuleSet) -> list[Violation]:
-    """``check`` plus what RSGP output promises (docs/semantics.md §3).
+    """``check`` plus what RSGP output promises (SEMANTICS.md §3).
 
     |V| − 1 constructions, the first ``A A => R - S``; every forward rule but the last
     (irreversible) one has its exact reversal; every label is produced by exactly one forward

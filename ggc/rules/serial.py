@@ -127,7 +127,14 @@ def _json_limit(exc: ValueError | RecursionError) -> str:
 
 
 def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
-    """Read a ggc-rules/1 document.
+    """Read a ggc-rules/1 document: any *well-formed* one, whatever its rules do.
+
+    Well formed means the format's shape (docs/rules-json.md): the keys and their types, a
+    target that is a tree of at least two modules, rules with unique positive ids (not
+    necessarily contiguous or in order: the rules are kept in id order), a kind that agrees with
+    the connection flags, positive weights. What the rules then get wrong — a ``reverse_of``
+    that names no rule, zero or several irreversible rules, labels no rule produces — is for
+    the verifier to judge (:mod:`ggc.rules.check`), not a reason to refuse the file.
 
     Raises
     ------
@@ -193,13 +200,6 @@ def from_json(text: str, file: str = "<rules.json>") -> RuleSet:
             if r.id in seen:
                 rd.error(["rules", i, "id"], f"rule id {r.id} is used twice")
             seen.add(r.id)
-    known = set(ids)
-    for i, r in enumerate(rules):
-        if r.reverse_of is not None and r.reverse_of not in known:
-            rd.error(["rules", i, "reverse_of"], f"reverse_of names rule {r.reverse_of}, which does not exist")
-    if sum(1 for r in rules if r.irreversible) != 1:
-        rd.error(["rules"], f"exactly one rule must be irreversible "
-                            f"(found {sum(1 for r in rules if r.irreversible)})")
     if rd.diags:
         raise GgcError(rd.diags)
     rules.sort(key=lambda r: r.id)

@@ -23,7 +23,7 @@ from ggc.errorcodes import INEXACT_REVERSAL, IRREVERSIBLE, REVERSE_OF
 from ggc.model.explore import Exploration, Progress, State, explore
 from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
-from ggc.rules.check import check
+from ggc.rules.check import check, unproduced_labels
 from ggc.rules.ir import RuleSet
 from ggc.verify.trace import Trace, render_state, trace_to
 from ggc.verify.undo import undo_failures, undo_sites
@@ -298,6 +298,7 @@ def lint(ev: Evidence) -> Finding:
     if dead_rules and not ex.truncated:
         found.append("dead rules (never enabled): " + ", ".join(f"r{x}" for x in dead_rules))
     found.extend(collisions)
+    found.extend(v.message for v in unproduced_labels(rs))
     if growth:
         found.append(f"{len(growth)} reachable partial structure type(s) with more than one growth point, "
                      f"e.g. {render_state(types, (0, growth[0]))[0]}")
