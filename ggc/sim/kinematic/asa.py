@@ -1,16 +1,18 @@
-"""ASA in the kinematic world: at MSI, 2 MSI, ... every live seed broadcasts its size, with
-ggc.sim.engine's decisions (SEMANTICS.md §5, the same code the well-mixed engines run); a
-structure told to decompose pops reversals only (:meth:`Assembly.refresh`) and accepts no
-dockings.
+"""ASA in the reference controller: at MSI, 2 MSI, ... every live seed broadcasts its size, with
+ggc.sim.asa's decisions (docs/semantics.md §5, the same code the well-mixed engines run); a
+message reaches each other seed with probability MPP x (1 - the world's loss). A structure
+told to decompose pops reversals only (:meth:`Assembly.refresh`) and accepts no dockings.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from ggc.sim.asa import ASAParams
+from ggc.sim.asa import broadcast as decide_broadcast
 from ggc.sim.kinematic.assembly import Assembly, Structure
 
 __all__ = ["SeedBroadcasts"]
@@ -19,8 +21,8 @@ __all__ = ["SeedBroadcasts"]
 class SeedBroadcasts:
     """The broadcasts of one world; counts the messages ``sent`` and ``received``."""
 
-    def __init__(self, asa: ASAParams, rng: np.random.Generator, assembly: Assembly) -> None:
-        self.asa = asa
+    def __init__(self, asa: ASAParams, rng: np.random.Generator, assembly: Assembly, loss: float = 0.0) -> None:
+        self.asa = asa if loss == 0.0 else dataclasses.replace(asa, mpp=asa.mpp * (1.0 - loss))
         self.rng = rng
         self.assembly = assembly
         self.sent = 0
@@ -34,25 +36,23 @@ class SeedBroadcasts:
             self.broadcast()
 
     def broadcast(self) -> None:
-        """Every live seed broadcasts its size (ggc.sim.engine's ASA decisions, §5); receivers
-        told to decompose that are neither complete nor decomposing start to."""
-        from ggc.sim.asa import broadcast as _broadcast
-
+        """Every live seed broadcasts its size (ggc.sim.asa's decisions, §5); receivers told to
+        decompose that are neither complete nor decomposing start to."""
         structures = self.assembly.structures
         sids = sorted(structures)
         view = _SeedView([structures[s] for s in sids], self.rng)
-        sent, received = _broadcast(view, self.asa)  # type: ignore[arg-type]
+        sent, received = decide_broadcast(view, self.asa)  # type: ignore[arg-type]
         self.sent += sent
         self.received += received
         for c in np.nonzero(view.cdecomp)[0]:
             s = structures[sids[int(c)]]
             if not s.complete and not s.decomposing:
                 s.decomposing = True
-                s.dirty = True
+                self.assembly.touch(s)
 
 
 class _SeedView:
-    """The structures as the arrays ggc.sim.engine's broadcast decisions read."""
+    """The structures as the arrays ggc.sim.asa's broadcast decisions read."""
 
     def __init__(self, structures: list[Structure], rng: np.random.Generator) -> None:
         self.n = len(structures)

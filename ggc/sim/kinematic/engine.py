@@ -14,7 +14,7 @@ from typing import Any
 
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
-from ggc.sim.kinematic.world import World
+from ggc.sim.kinematic.world import Controller, World
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import SimParams
 
@@ -85,14 +85,16 @@ def _kinds(w: World) -> dict[str, int]:
 
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
-              on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
-    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step."""
+              on_step: Callable[[World], None] | None = None,
+              controller: Callable[[World], Controller] | None = None) -> tuple[KinematicTrialResult, World]:
+    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step;
+    ``controller`` makes the controller (default: the reference controller)."""
     if n_modules < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
         raise ValueError("the rule set has no rules")
     kp = kparams if kparams is not None else KinematicParams()
-    w = World(ruleset, n_modules, kp, seed, params.asa)
+    w = World(ruleset, n_modules, kp, seed, params.asa, controller=controller)
     max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
     max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
     sampler = _Sampler(params.sample_cap)

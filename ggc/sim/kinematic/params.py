@@ -12,8 +12,8 @@ from dataclasses import dataclass
 __all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE"]
 
 #: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
-#: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and
-#: a turning module there is a disc of radius sqrt(2)/2 (units; plus 0.01).
+#: approach point lies 1.25 beyond the docking cell's centre (docking.APPROACH_OFFSET) and a
+#: turning module there is a disc of radius sqrt(2)/2 (units; plus 0.01).
 DOCK_ROOM = 1.25 + math.sqrt(2.0) / 2 - 0.5 + 0.01
 
 #: Default time limit of a trial (seconds of simulated time).
@@ -67,9 +67,21 @@ class KinematicParams:
     relay: bool = True
     #: A docking attempt that has not reached its pose after this long is abandoned (s).
     approach_timeout: float = 60.0
-    #: Which grid embedding to build: "auto" (ggc.layout's z3 layout when it imports and
-    #: solves the target, else backtracking) or "backtracking".
+    #: Which grid embedding to build: "auto" (ggc.layout's layout when it solves the target
+    #: within its budget, else backtracking) or "backtracking".
     embedding: str = "auto"
+    #: Camera occlusion: a module whose centre is hidden behind another module's footprint is
+    #: not seen.
+    occlusion: bool = True
+    #: Probability that a message (on a port or by radio) is lost, each delivery independently.
+    loss: float = 0.0
+    #: Time a message takes beyond the next step (s, rounded to whole steps): a message sent in
+    #: one step arrives 1 + latency / dt steps later.
+    latency: float = 0.0
+    #: Radio range (units); None: the whole arena.
+    radio_range: float | None = None
+    #: Check the world's invariants after every step (an InvariantViolation if one fails).
+    check_invariants: bool = True
 
     def __post_init__(self) -> None:
         for name in ("dt", "speed", "turn_rate", "sensor_range", "fov", "density", "min_arena",
@@ -77,7 +89,7 @@ class KinematicParams:
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a positive number, not {v}")
-        for name in ("turn_noise", "rule_rate", "detach_rate", "decompose_rate", "seed_gap"):
+        for name in ("turn_noise", "rule_rate", "detach_rate", "decompose_rate", "seed_gap", "latency"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a number >= 0, not {v}")
@@ -87,8 +99,17 @@ class KinematicParams:
                 raise ValueError(f"{name} must be a range 0 < low <= high, not {(lo, hi)}")
         if self.arena is not None and not self.arena > 2:
             raise ValueError(f"arena must be larger than 2, not {self.arena}")
+        if not 0.0 <= self.loss <= 1.0:
+            raise ValueError(f"loss is a probability in [0, 1], not {self.loss}")
+        if self.radio_range is not None and not (self.radio_range > 0 and math.isfinite(self.radio_range)):
+            raise ValueError(f"radio_range must be a positive number or None, not {self.radio_range}")
         if self.embedding not in ("auto", "backtracking"):
             raise ValueError(f"embedding is 'auto' or 'backtracking', not {self.embedding!r}")
+
+    @property
+    def latency_steps(self) -> int:
+        """The latency in whole steps."""
+        return int(round(self.latency / self.dt))
 
     def arena_side(self, n_modules: int) -> float:
         if self.arena is not None:
