@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from ggc.errorcodes import USAGE, exit_status
 
@@ -74,13 +75,11 @@ class SourceFile:
 
 
 class GgcError(Exception):
-    """Raised for input the user can fix. Carries every diagnostic found, in source order.
-
-    ``exit_code`` is accepted from callers written before the registry, and ignored: the exit
-    status is decided from the codes (:attr:`exit_code`, :func:`ggc.errorcodes.exit_status`).
+    """Raised for input the user can fix. Carries every diagnostic found, in source order; the
+    exit status is decided from their codes (:attr:`exit_code`, :func:`ggc.errorcodes.exit_status`).
     """
 
-    def __init__(self, diagnostics: Diagnostic | list[Diagnostic], exit_code: int | None = None,
+    def __init__(self, diagnostics: Diagnostic | list[Diagnostic],
                  source: SourceFile | None = None) -> None:
         diags = [diagnostics] if isinstance(diagnostics, Diagnostic) else list(diagnostics)
         if not diags:
@@ -94,6 +93,18 @@ class GgcError(Exception):
     def exit_code(self) -> int:
         """The exit status a command ends with on this error (decided by the codes' registry)."""
         return exit_status(d.code for d in self.diagnostics)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickled whole (it crosses from --jobs worker processes to the command): the default
+        # would call the class again with the message alone.
+        return (_rebuild_error, (type(self), self.args, self.__dict__))
+
+
+def _rebuild_error(cls: type[GgcError], args: tuple[Any, ...], state: dict[str, Any]) -> GgcError:
+    err = cls.__new__(cls)
+    Exception.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
 
 
 class UsageError(GgcError):

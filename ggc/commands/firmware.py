@@ -15,7 +15,7 @@ from ggc.commands.common import (
 )
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
-from ggc.output import write_output
+from ggc.output import write_outputs
 
 __all__ = ["register", "run"]
 
@@ -38,8 +38,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Write the firmware files of ``args.file`` into the directory ``args.output``."""
-    from ggc.emit.firmware import build_tables, firmware_files
-    from ggc.layout.model import layout_to_json
+    from ggc.emit import firmware, layout_json
 
     settings = layout_settings(args)
     out = args.output
@@ -51,13 +50,12 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
                                   OUTPUT_UNWRITABLE, path=out))
     loaded = load_input(args, sources, None if args.no_layout else settings)
-    tables = build_tables(loaded.ruleset, loaded.layout, args.file)
+    tables = firmware.build_tables(loaded.ruleset, loaded.layout, args.file)
     os.makedirs(out, exist_ok=True)
-    files = firmware_files(tables)
+    files = firmware.convert(tables)
     if loaded.layout is not None:
-        files["layout.json"] = layout_to_json(loaded.layout)
-    for name, text in files.items():
-        write_output(os.path.join(out, name), text)
+        files["layout.json"] = layout_json.convert(loaded.layout)
+    write_outputs({os.path.join(out, name): text for name, text in files.items()})
     if not args.quiet:
         sys.stderr.write(files["size.txt"])
         sys.stderr.write(f"ggc: wrote {', '.join(sorted(files))} into {out}\n")

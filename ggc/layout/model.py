@@ -14,24 +14,21 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError, Span
+from ggc.errorcodes import BAD_LAYOUT_FILE, BAD_ORIENTATION, UNKNOWN_MODULE, UNKNOWN_PORT
 from ggc.ports import PORTS
 from ggc.rules.ir import Target
-from ggc.version import __version__
 
 __all__ = [
     "FORMAT",
     "DEFAULT_TIMEOUT",
     "DEFAULT_OPTIMISE_TIME",
-    "PORTS",
     "Annotation",
     "LayoutProblem",
     "Placement",
     "Layout",
     "problem_from_target",
-    "layout_to_json",
     "layout_from_json",
 ]
 
@@ -106,10 +103,10 @@ def _orientations(names: Sequence[str], orient: dict[str, str] | None) -> list[A
     for mod, value in sorted((orient or {}).items()):
         if mod not in index:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: the target has no module '{mod}'",
-                                      "unknown-module"), exit_code=2)
+                                      UNKNOWN_MODULE))
         if value not in PORTS:
             raise GgcError(Diagnostic(f"--orient {mod}={value}: an orientation is one of "
-                                      + " ".join(PORTS), "bad-orientation"), exit_code=2)
+                                      + " ".join(PORTS), BAD_ORIENTATION))
         out.append(Annotation(index[mod], value))
     return out
 
@@ -133,11 +130,11 @@ def problem_from_target(target: Target, rotations: bool = False,
             if port is not None:
                 if port not in PORTS:
                     raise GgcError(Diagnostic(f"unknown port '{port}' in the target's edge_ports",
-                                              "unknown-port", path=source))
+                                              UNKNOWN_PORT, path=source))
                 notes.append(Annotation(edges[k][end], port, k, end, span))
     if orient and not rotations:
         raise GgcError(Diagnostic("--orient needs --rotate: without it every module faces N",
-                                  "bad-orientation"), exit_code=2)
+                                  BAD_ORIENTATION))
     notes.extend(_orientations(target.nodes, orient))
     if source is None and target.span is not None:
         source = target.span.file
@@ -157,7 +154,9 @@ class Placement:
 class Layout:
     """A solution: ``modules[i]`` places ``problem.names[i]``; ``ports[k]`` are the ports of
     edge k's two ends (own-frame names). ``optimal`` says the bounding box is proved the
-    smallest semi-perimeter (False: the search stopped at its time budget)."""
+    smallest semi-perimeter (False: the search stopped at its time budget). ``chosen_by`` names
+    the solver whose choice among equally good layouts this one is (``"z3 4.12.0"``), None when
+    ggc alone chose it: the canonical tie-break or the depth-first search."""
 
     target: str
     modules: tuple[Placement, ...]
@@ -166,6 +165,7 @@ class Layout:
     rotations: bool
     optimal: bool
     source: str | None = None
+    chosen_by: str | None = None
 
     @property
     def width(self) -> int:
@@ -184,34 +184,6 @@ class Layout:
         return out
 
 
-def layout_to_json(layout: Layout) -> str:
-    """The layout as ``ggc-layout/1`` JSON (deterministic: fixed key order, one item a line)."""
-    def dump(x: Any) -> str:
-        return json.dumps(x, ensure_ascii=False, separators=(", ", ": "))
-
-    lines = ["{",
-             f'  "format": {dump(FORMAT)},',
-             f'  "generator": {dump("ggc " + __version__)},',
-             f'  "source": {dump(layout.source)},',
-             f'  "target": {dump(layout.target)},',
-             f'  "orientations": {dump("free" if layout.rotations else "fixed")},',
-             f'  "width": {layout.width},',
-             f'  "height": {layout.height},',
-             f'  "optimal": {dump(layout.optimal)},',
-             '  "modules": [']
-    mods = [f'    {dump({"name": p.name, "x": p.x, "y": p.y, "orientation": p.orientation})}'
-            for p in layout.modules]
-    lines.append(",\n".join(mods))
-    lines.append("  ],")
-    lines.append('  "edges": [')
-    eds = [f'    {dump({"u": u, "v": v, "port_u": pu, "port_v": pv})}'
-           for (u, v), (pu, pv) in zip(layout.edges, layout.ports)]
-    lines.append(",\n".join(eds))
-    lines.append("  ]")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
-
-
 def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
     """Read a ``ggc-layout/1`` file (structure only; check it with :func:`ggc.layout.validate`)."""
     try:
@@ -222,7 +194,9 @@ def layout_from_json(text: str, path: str = "<layout.json>") -> Layout:
                      for m in d["modules"])
         edges = tuple((str(e["u"]), str(e["v"])) for e in d["edges"])
         ports = tuple((str(e["port_u"]), str(e["port_v"])) for e in d["edges"])
+        chosen_by = d.get("chosen_by")
         return Layout(str(d["target"]), mods, edges, ports, d["orientations"] == "free",
-                      bool(d["optimal"]), d.get("source"))
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise GgcError(Diagnostic(f"cannot read layout: {exc}", "bad-layout-file", path=path)) from None
+                      bool(d["optimal"]), d.get("source"),
+                      None if chosen_by is None else str(chosen_by))
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+        raise GgcError(Diagnostic(f"cannot read layout: {exc}", BAD_LAYOUT_FILE, path=path)) from None

@@ -14,9 +14,9 @@ from typing import Any
 
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
-from ggc.sim.kinematic.world import Controller, World
+from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
-from ggc.sim.params import SimParams
+from ggc.sim.params import SimParams, check_memory
 
 __all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
 
@@ -83,18 +83,22 @@ def _kinds(w: World) -> dict[str, int]:
     return out
 
 
+#: About how many bytes the world takes per module (measured: 880 at 20,000 modules; the rest
+#: of a run's memory does not grow with N).
+BYTES_PER_MODULE = 1024
+
+
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
-              on_step: Callable[[World], None] | None = None,
-              controller: Callable[[World], Controller] | None = None) -> tuple[KinematicTrialResult, World]:
-    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step;
-    ``controller`` makes the controller (default: the reference controller)."""
+              on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
+    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step."""
     if n_modules < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
         raise ValueError("the rule set has no rules")
+    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
     kp = kparams if kparams is not None else KinematicParams()
-    w = World(ruleset, n_modules, kp, seed, params.asa, controller=controller)
+    w = World(ruleset, n_modules, kp, seed, params.asa)
     max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
     max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
     sampler = _Sampler(params.sample_cap)
