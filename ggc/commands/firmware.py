@@ -24,8 +24,9 @@ def register(sub: Subparsers) -> None:
     """Add ``ggc firmware`` to the subcommands."""
     p = sub.add_parser("firmware", help="write per-module firmware tables (C99 + JSON)",
                        description="Write ggc_rules.h / ggc_rules.c (C99 tables and a reference "
-                                   "runtime), firmware.json, layout.json and size.txt into DIR. The "
-                                   "docking ports come from a grid layout of the target (z3).")
+                                   "runtime), the module controller (ggc_hal.h, ggc_controller.h, "
+                                   "ggc_controller.c), firmware.json, layout.json and size.txt into "
+                                   "DIR. The docking ports come from a grid layout of the target (z3).")
     p.add_argument("file", metavar="FILE.gg|rules.json")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the directory to write into")
     add_input_options(p)

@@ -201,7 +201,8 @@ def test_golden_hexapod(tmp_path, update_golden, monkeypatch):
 def test_header_names_source_and_version(hexapod):
     _, _, t = hexapod
     files = firmware.convert(t)
-    assert sorted(files) == ["firmware.json", "ggc_rules.c", "ggc_rules.h", "size.txt"]
+    assert sorted(files) == ["firmware.json", "ggc_controller.c", "ggc_controller.h", "ggc_hal.h",
+                             "ggc_rules.c", "ggc_rules.h", "size.txt"]
     assert files["size.txt"].startswith(f"ggc {__version__} firmware tables for target 'hexapod' "
                                         "(from grammars/hexapod.gg)\n")
     for name in ("ggc_rules.h", "ggc_rules.c"):
@@ -219,7 +220,8 @@ def test_cli_firmware_deterministic_and_complete(tmp_path, monkeypatch, capsys):
     assert "bytes per module" in err
     assert main(["firmware", "grammars/hexapod.gg", "-o", str(b), "-q"]) == 0
     names = sorted(os.listdir(a))
-    assert names == ["firmware.json", "ggc_rules.c", "ggc_rules.h", "layout.json", "size.txt"]
+    assert names == ["firmware.json", "ggc_controller.c", "ggc_controller.h", "ggc_hal.h", "ggc_rules.c",
+                     "ggc_rules.h", "layout.json", "size.txt"]
     for n in names:
         assert (a / n).read_bytes() == (b / n).read_bytes(), n
     compile_c(tmp_path / "obj.o", [a / "ggc_rules.c"], ["-c"])

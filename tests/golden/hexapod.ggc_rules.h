@@ -15,6 +15,18 @@
 #define GGC_TABLE_BYTES 1215u
 #define GGC_FREE_STATE 0u
 
+/* The room a seed claims: how far the target's cells reach west, east, south and north of the
+ * centre of a seed module playing side 0 (SEED0) or side 1 (SEED1) of the seed rule, in 1/1000
+ * of a module's side (0: no layout). */
+#define GGC_SEED0_WEST 1500u
+#define GGC_SEED0_EAST 4500u
+#define GGC_SEED0_SOUTH 4500u
+#define GGC_SEED0_NORTH 500u
+#define GGC_SEED1_WEST 500u
+#define GGC_SEED1_EAST 5500u
+#define GGC_SEED1_SOUTH 4500u
+#define GGC_SEED1_NORTH 500u
+
 /* Ports, clockwise: N E S W (a module's own frame); GGC_PORT_NONE: not fixed by the target. */
 #define GGC_PORT_N 0u
 #define GGC_PORT_E 1u
