@@ -1,0 +1,652 @@
+"""The kinematic world that runs the compiled module controller (docs/kinematic.md, "The
+firmware world"): every decision of every module comes from ``ggc_step_all`` (one call per
+step for all modules, :mod:`ggc.sim.kinematic.controller`); the world is the HAL's other side.
+
+One :meth:`SwarmWorld.step`:
+
+1. the HAL's inputs: the clock, each module's pose, the progress of its drive command, which
+   of its ports touch another module's face and which are latched, what its camera sees (LED
+   colours, tags, bearings, ranges) and the messages due;
+2. the controller steps every module;
+3. the checks on what the modules did (no rule applied on one side only);
+4. the connectors: a latch closes only where both halves consent (one asks, the other asks or
+   has armed its port) and the faces touch; unlatching opens both halves;
+5. the messages: on a latched port they arrive at the next step exactly when the latch still
+   holds then; by radio they arrive ``latency`` later, each lost with probability ``loss``;
+6. motion: the drive commands (wander, stop, hold, go to a docking pose round the structures,
+   leave), moves that would overlap or leave the arena rejected;
+7. the checks on the world (no overlap; every latch two-sided between touching faces; the
+   states of every latched pair an edge the rule set can make).
+
+``rng`` (a numpy generator seeded with the trial's seed) is the world's only source of
+randomness; each module's controller has its own, seeded from it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
+from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
+from scipy.spatial import cKDTree  # type: ignore[import-untyped]
+
+from ggc.layout.grid import STEP
+from ggc.sim.kinematic.collision import (
+    R_DISC,
+    footprint_clear,
+    overlapping_pairs,
+    place_modules,
+    reject_overlapping_moves,
+)
+from ggc.sim.kinematic.controller import (
+    BROADCAST,
+    DRIVE_GOTO,
+    DRIVE_HOLD,
+    DRIVE_LEAVE,
+    DRIVE_STOP,
+    DRIVE_WANDER,
+    HAL_IN,
+    HAL_OUT,
+    INBOX_MAX,
+    RADIO,
+    SEEN_MAX,
+    STATUS_BUSY,
+    STATUS_DONE,
+    STATUS_FAILED,
+    Config,
+    Controller,
+)
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.planning import PathField, plan_path
+
+__all__ = ["SwarmWorld", "InvariantError", "Breach", "APPROACH_OFFSET"]
+
+F64 = npt.NDArray[np.float64]
+I64 = npt.NDArray[np.int64]
+
+#: The approach point lies this far beyond the docking cell, on the port's axis (units).
+APPROACH_OFFSET = 1.25
+#: How close to the approach point counts as there (units).
+APPROACH_TOL = 0.2
+#: Faces this close count as touching (units).
+TOUCH_TOL = 0.02
+#: Steps a GOTO may be blocked before it plans again; seconds it may be blocked in all.
+REPLAN_BLOCKED = 15
+GOTO_STUCK = 20.0
+#: A LEAVE slides this far (units) and gives up after this long blocked (s).
+LEAVE_DIST = 1.0
+LEAVE_STUCK = 3.0
+
+_STEP = np.array(STEP, dtype=np.float64)
+
+
+class InvariantError(AssertionError):
+    """A world invariant failed (the first violation of a step)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Breach:
+    """What failed at which step, between which modules."""
+
+    step: int
+    what: str
+    modules: tuple[int, ...]
+
+
+def _heading_of(o: npt.NDArray[Any]) -> F64:
+    """The heading (rad) of a module whose N port faces world direction ``o`` (0-3 = N E S W)."""
+    return np.asarray(math.pi / 2 - (o % 4) * (math.pi / 2), dtype=np.float64)
+
+
+def _orientation(th: F64) -> I64:
+    return np.asarray(np.round((math.pi / 2 - th) / (math.pi / 2)).astype(np.int64) % 4)
+
+
+def _wrap(a: F64) -> F64:
+    return np.asarray((a + math.pi) % (2 * math.pi) - math.pi)
+
+
+class SwarmWorld:
+    """``n`` modules running ``controller`` in a ``side`` x ``side`` arena.
+
+    ``loss`` (probability) and ``latency`` (s) apply to radio messages; ``radio_range`` (units,
+    None: the whole arena) bounds broadcasts. ``check`` runs the invariant checks every step:
+    ``"raise"`` stops at the first violation (:class:`InvariantError`), ``"record"`` collects
+    them in ``violations``, ``"off"`` skips them.
+    """
+
+    def __init__(self, controller: Controller, n: int, params: KinematicParams, seed: int,
+                 config: Config | None = None, loss: float = 0.0, latency: float = 0.0,
+                 radio_range: float | None = None, check: str = "raise") -> None:
+        if not 0.0 <= loss <= 1.0:
+            raise ValueError(f"loss is a probability in [0, 1], not {loss}")
+        if check not in ("raise", "record", "off"):
+            raise ValueError(f"check is 'raise', 'record' or 'off', not {check!r}")
+        self.ctl = controller
+        self.n = n
+        self.p = params
+        self.loss = loss
+        self.latency_steps = max(0, int(round(latency / params.dt)))
+        self.radio_range = radio_range
+        self.check = check
+        self.violations: list[Breach] = []
+        self.rng = np.random.Generator(np.random.PCG64(seed))
+        self.side = params.arena_side(n)
+        self.time = 0.0
+        self.steps = 0
+        t = controller.tables
+        self.n_nodes = 0
+        #: (rule, role, state) -> the state afterwards, from the tables.
+        self._after = {(e["rule"], e["role"], e["own"]): e["new_own"] for e in t["entries"]}
+        self._connects = {e["rule"] for e in t["entries"] if e["action"] == "connect"}
+        self._final_rules = {e["rule"] for e in t["entries"] if e["final"]}
+        self.pos: F64 = place_modules(self.rng, n, self.side)
+        self.th: F64 = self.rng.uniform(-math.pi, math.pi, n)
+        self.box = np.zeros(n, dtype=bool)
+        self.alive = np.ones(n, dtype=bool)
+        #: link[i, p]: the module latched at own port p of i (-1: none).
+        self.link = np.full((n, 4), -1, dtype=np.int64)
+        self.distance = np.zeros(n)
+        # The running drive command of each module and its progress.
+        self.d_mode = np.full(n, DRIVE_STOP, dtype=np.int64)
+        self.d_status = np.full(n, STATUS_BUSY, dtype=np.int64)
+        self.d_goal = np.zeros((n, 2))
+        self.d_o = np.zeros(n, dtype=np.int64)
+        self.d_phase = np.zeros(n, dtype=np.int64)
+        self.d_blocked = np.zeros(n, dtype=np.int64)
+        self.d_stuck = np.zeros(n)
+        self.d_slid = np.zeros(n)
+        self.d_dir = np.zeros(n, dtype=np.int64)
+        self.d_port = np.zeros(n, dtype=np.int64)
+        self.bounced = np.zeros(n, dtype=bool)
+        self.plans: dict[int, PathField] = {}
+        self.modules = np.zeros(n * controller.module_size, dtype=np.uint8)
+        seeds = self.rng.integers(1, 2 ** 32, n, dtype=np.uint64).astype(np.uint32)
+        self.config = config if config is not None else Config()
+        if self.config.arena is None:
+            self.config = replace(self.config, arena=self.side)
+        controller.init(self.modules, seeds, self.config)
+        self.hal_in = np.zeros(n, dtype=HAL_IN)
+        self.hal_out = np.zeros(n, dtype=HAL_OUT)
+        self.hal_out["led"] = 0xFFFFFF
+        self._queue: dict[int, list[npt.NDArray[Any]]] = defaultdict(list)
+        self.state = np.full(n, int(t["free_state"]), dtype=np.int64)
+        #: Each module's state as the rules applied on both sides of a pair make it.
+        self.ledger = self.state.copy()
+        #: made[i, p]: the latch at i's port p was closed by a construction rule.
+        self.made = np.zeros((n, 4), dtype=bool)
+        self.mode = np.zeros(n, dtype=np.int64)
+        #: Applications per rule number, counted once per pair.
+        self.applied: dict[int, int] = defaultdict(int)
+        self.sent = self.lost = self.delivered = self.dropped = 0
+        self.completed = False
+        self.completed_size = 0
+
+    # -- the step ---------------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance the world by one time step ``params.dt``."""
+        self.steps += 1
+        self.time = self.steps * self.p.dt
+        self._fill_inputs()
+        before = self.link.copy()
+        self.ctl.step_all(self.modules, self.hal_in, self.hal_out)
+        out = self.hal_out
+        self.state = out["state"].astype(np.int64)
+        self.mode = out["mode"].astype(np.int64)
+        self._check_applications()
+        self._connectors()
+        self._post_messages()
+        self._drive_commands()
+        self._move()
+        self._check_world(before)
+
+    def kill(self, i: int) -> None:
+        """Module ``i`` stops for good (its battery died): its latches open, it leaves the
+        arena, messages to it are lost."""
+        self.alive[i] = False
+        for p in range(4):
+            j = int(self.link[i, p])
+            if j >= 0:
+                self.made[j, self.link[j] == i] = False
+                self.link[j, self.link[j] == i] = -1
+        self.link[i] = -1
+        self.made[i] = False
+        self.plans.pop(i, None)
+
+    # -- 1. inputs --------------------------------------------------------------------------
+    def _facing_port(self, j: I64, d: I64) -> I64:
+        """Own port of module j whose world direction is d."""
+        return np.asarray((d - _orientation(self.th[j])) % 4)
+
+    def _contacts(self) -> npt.NDArray[np.uint8]:
+        """Bit p of module i: i's own port p touches a square module's face."""
+        n = self.n
+        contact = np.zeros(n, dtype=np.uint8)
+        sq = np.nonzero(self.box & self.alive)[0]
+        if len(sq) < 2:
+            return contact
+        o = _orientation(self.th[sq])
+        pts = (self.pos[sq][None, :, :] + _STEP[(np.arange(4)[:, None] + o[None, :]) % 4]).reshape(-1, 2)
+        dist, _ = cKDTree(self.pos[sq]).query(pts, k=1, distance_upper_bound=TOUCH_TOL)
+        hit = np.isfinite(dist).reshape(4, len(sq))
+        for p in range(4):
+            contact[sq[hit[p]]] |= np.uint8(1 << p)
+        return contact
+
+    def _latched_bits(self) -> npt.NDArray[np.uint8]:
+        bits = np.zeros(self.n, dtype=np.uint8)
+        for p in range(4):
+            bits |= np.where(self.link[:, p] >= 0, np.uint8(1 << p), np.uint8(0)).astype(np.uint8)
+        return bits
+
+    def _fill_inputs(self) -> None:
+        hin = self.hal_in
+        hin["now"] = np.uint32(int(round(self.time * 1000.0)) & 0xFFFFFFFF)
+        hin["x"] = np.round(self.pos[:, 0] * 1000.0).astype(np.int32)
+        hin["y"] = np.round(self.pos[:, 1] * 1000.0).astype(np.int32)
+        hin["heading"] = np.round(_wrap(self.th) * 1000.0).astype(np.int16)
+        hin["drive_status"] = self.d_status.astype(np.uint8)
+        hin["contact"] = self._contacts()
+        hin["latched"] = self._latched_bits()
+        self._camera()
+        self._deliver()
+
+    def _camera(self) -> None:
+        hin = self.hal_in
+        hin["n_seen"] = 0
+        looking = np.nonzero((self.hal_out["camera"] == 1) & self.alive)[0]
+        others = np.nonzero(self.alive)[0]
+        if not len(looking) or len(others) < 2:
+            return
+        fwd = np.stack([np.cos(self.th[looking]), np.sin(self.th[looking])], axis=1)
+        cam = self.pos[looking] + 0.5 * fwd
+        k = min(SEEN_MAX + 2, len(others))
+        dist, idx = cKDTree(self.pos[others]).query(cam, k=k, distance_upper_bound=self.p.sensor_range)
+        dist = dist.reshape(len(looking), k)
+        idx = np.minimum(idx.reshape(len(looking), k), len(others) - 1)
+        j = others[idx]
+        v = self.pos[j] - self.pos[looking][:, None, :]
+        bearing = _wrap(np.arctan2(v[..., 1], v[..., 0]) - self.th[looking][:, None])
+        ok = np.isfinite(dist) & (j != looking[:, None]) & (np.abs(bearing) <= self.p.fov / 2)
+        rank = np.cumsum(ok, axis=1) - 1
+        ok &= rank < SEEN_MAX
+        rows, cols = np.nonzero(ok)
+        who, slot, seen = looking[rows], rank[rows, cols], j[rows, cols]
+        sight = hin["seen"]
+        sight["rgb"][who, slot] = self.hal_out["led"][seen]
+        sight["id"][who, slot] = seen
+        sight["bearing"][who, slot] = np.round(bearing[rows, cols] * 1000.0).astype(np.int16)
+        rng = np.hypot(v[rows, cols, 0], v[rows, cols, 1])
+        sight["range"][who, slot] = np.minimum(np.round(rng * 1000.0), 0xFFFF).astype(np.uint16)
+        hin["n_seen"][looking] = ok.sum(axis=1).astype(np.uint8)
+
+    def _deliver(self) -> None:
+        """This step's messages into the inboxes (at most INBOX_MAX each; the rest dropped)."""
+        hin = self.hal_in
+        hin["n_in"] = 0
+        due = self._queue.pop(self.steps, [])
+        if not due:
+            return
+        msgs = np.concatenate(due)
+        dst = msgs["dst"].astype(np.int64)
+        ok = self.alive[dst]
+        wired = msgs["port"] < 4
+        # A wired message arrives only over the latch it was sent through, still closed.
+        src = msgs["src"].astype(np.int64)
+        port = np.minimum(msgs["port"].astype(np.int64), 3)
+        ok &= ~wired | (self.link[dst, port] == src)
+        msgs = msgs[ok]
+        dst = dst[ok]
+        if not len(msgs):
+            return
+        order = np.argsort(dst, kind="stable")
+        msgs, dst = msgs[order], dst[order]
+        start = np.searchsorted(dst, dst, side="left")
+        rank = np.arange(len(dst)) - start
+        keep = rank < INBOX_MAX
+        self.dropped += int((~keep).sum())
+        self.delivered += int(keep.sum())
+        msgs, dst, rank = msgs[keep], dst[keep], rank[keep]
+        hin["inbox"][dst, rank] = msgs
+        counts = np.bincount(dst, minlength=self.n)
+        hin["n_in"] = np.minimum(counts, INBOX_MAX).astype(np.uint8)
+
+    # -- 3. what the modules did -------------------------------------------------------------
+    def _violation(self, what: str, modules: tuple[int, ...]) -> None:
+        v = Breach(self.steps, what, modules)
+        if self.check == "raise":
+            raise InvariantError(f"step {v.step}: {v.what} (modules {v.modules})")
+        self.violations.append(v)
+
+    def _check_applications(self) -> None:
+        """Every rule applied this step was applied by both modules of a latched pair, as the two
+        sides of the same rule, through the ports facing each other."""
+        out = self.hal_out
+        did = np.nonzero((out["applied_rule"] > 0) & self.alive)[0]
+        final = False
+        after: dict[int, int] = {}
+        for i in did.tolist():
+            rule, role, p = int(out["applied_rule"][i]), int(out["applied_role"][i]), int(out["applied_port"][i])
+            j = int(self.link[i, p]) if p < 4 else -1
+            if j < 0:
+                if self.check != "off":
+                    self._violation("rule applied without a latched partner", (i,))
+                continue
+            q = int(np.nonzero(self.link[j] == i)[0][0])
+            if self.check != "off" and not (int(out["applied_rule"][j]) == rule
+                                            and int(out["applied_role"][j]) == 1 - role
+                                            and int(out["applied_port"][j]) == q):
+                self._violation(f"rule {rule} applied on one side only", (i, j))
+            if role == 0:
+                self.applied[rule] += 1
+            final |= rule in self._final_rules
+            after[i] = self._after.get((rule, role, int(self.ledger[i])), -1)
+            if rule in self._connects:
+                self.made[i, p] = True
+        for i, st in after.items():
+            self.ledger[i] = st
+        if final:
+            self._check_complete()
+
+    def _check_complete(self) -> None:
+        """Completion: a connected structure of exactly the target's size that applied the
+        final rule."""
+        i, p = np.nonzero(self.link >= 0)
+        j = self.link[i, p]
+        g = coo_matrix((np.ones(len(i)), (i, j)), shape=(self.n, self.n))
+        _, comp = connected_components(g, directed=False)
+        size = np.bincount(comp)
+        out = self.hal_out
+        for k in np.nonzero((out["applied_rule"] > 0) & self.alive)[0].tolist():
+            if int(out["applied_rule"][k]) in self._final_rules:
+                self.completed = True
+                self.completed_size = int(size[comp[k]])
+
+    # -- 4. connectors ----------------------------------------------------------------------
+    def _connectors(self) -> None:
+        out = self.hal_out
+        for i in np.nonzero((out["unlatch"] != 0) & self.alive)[0].tolist():
+            for p in range(4):
+                if out["unlatch"][i] & (1 << p) and self.link[i, p] >= 0:
+                    j = int(self.link[i, p])
+                    self.made[j, self.link[j] == i] = False
+                    self.link[j, self.link[j] == i] = -1
+                    self.link[i, p] = -1
+                    self.made[i, p] = False
+        asking = np.nonzero((out["latch"] != 0) & self.alive)[0]
+        if not len(asking):
+            return
+        sq = np.nonzero(self.box & self.alive)[0]
+        tree = cKDTree(self.pos[sq])
+        for i in asking.tolist():
+            for p in range(4):
+                if not out["latch"][i] & (1 << p) or self.link[i, p] >= 0 or not self.box[i]:
+                    continue
+                d = int((p + _orientation(self.th[i:i + 1])[0]) % 4)
+                dist, k = tree.query(self.pos[i] + _STEP[d], k=1, distance_upper_bound=TOUCH_TOL)
+                if not math.isfinite(dist):
+                    continue
+                j = int(sq[k])
+                q = int(self._facing_port(np.array([j]), np.array([(d + 2) % 4]))[0])
+                consent = (int(out["arm"][j]) | int(out["latch"][j])) & (1 << q)
+                if consent and self.link[j, q] < 0:
+                    self.link[i, p] = j
+                    self.link[j, q] = i
+
+    # -- 5. messages ------------------------------------------------------------------------
+    def _post_messages(self) -> None:
+        out = self.hal_out
+        senders = np.nonzero((out["n_out"] > 0) & self.alive)[0]
+        if not len(senders):
+            return
+        counts = out["n_out"][senders].astype(np.int64)
+        rows = np.repeat(senders, counts)
+        cols = np.concatenate([np.arange(c) for c in counts.tolist()])
+        msgs = out["outbox"][rows, cols].copy()
+        self.sent += len(msgs)
+        wired = msgs["port"] < 4
+        if wired.any():
+            w = msgs[wired]
+            src = rows[wired]
+            j = self.link[src, w["port"].astype(np.int64)]
+            ok = j >= 0
+            w, src, j = w[ok], src[ok], j[ok]
+            q = np.array([int(np.nonzero(self.link[jj] == ss)[0][0]) for jj, ss in zip(j.tolist(), src.tolist())],
+                         dtype=np.int64)
+            w["dst"] = j.astype(np.uint16)
+            w["port"] = q.astype(np.uint8) if len(q) else w["port"]
+            if len(w):
+                self._queue[self.steps + 1].append(w)
+        radio = msgs[~wired]
+        if len(radio):
+            radio = self._expand_broadcasts(radio)
+            if self.loss > 0 and len(radio):
+                kept = self.rng.random(len(radio)) >= self.loss
+                self.lost += int((~kept).sum())
+                radio = radio[kept]
+            if len(radio):
+                radio["port"] = RADIO
+                self._queue[self.steps + 1 + self.latency_steps].append(radio)
+
+    def _expand_broadcasts(self, radio: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        uni = radio[radio["dst"] != BROADCAST]
+        parts = [uni]
+        for m in radio[radio["dst"] == BROADCAST]:
+            src = int(m["src"])
+            to = np.nonzero(self.alive)[0]
+            if self.radio_range is not None:
+                to = to[np.hypot(*(self.pos[to] - self.pos[src]).T) <= self.radio_range]
+            to = to[to != src]
+            copies = np.repeat(m[None], len(to))
+            copies["dst"] = to.astype(np.uint16)
+            parts.append(copies)
+        return np.concatenate(parts) if len(parts) > 1 else uni
+
+    # -- 6. motion --------------------------------------------------------------------------
+    def _drive_commands(self) -> None:
+        out = self.hal_out
+        new = np.nonzero((out["drive_new"] == 1) & self.alive)[0]
+        for i in new.tolist():
+            mode = int(out["drive"][i])
+            self.d_mode[i] = mode
+            self.d_status[i] = STATUS_BUSY
+            self.d_phase[i] = 0
+            self.d_blocked[i] = 0
+            self.d_stuck[i] = 0.0
+            self.d_slid[i] = 0.0
+            self.plans.pop(i, None)
+            if mode in (DRIVE_HOLD, DRIVE_GOTO):
+                self.d_o[i] = int(out["goal_o"][i]) % 4
+            self.d_port[i] = int(out["port"][i]) % 4
+            if mode == DRIVE_GOTO:
+                goal = np.array([out["goal_x"][i], out["goal_y"][i]], dtype=np.float64) / 1000.0
+                self.d_goal[i] = goal
+                if not self._inside(goal, 0.5) or not self._inside(self._approach_point(i), R_DISC):
+                    self.d_status[i] = STATUS_FAILED
+            elif mode == DRIVE_LEAVE:
+                self.d_dir[i] = (int((self.d_port[i] + _orientation(self.th[i:i + 1])[0]) % 4) + 2) % 4
+
+    def _inside(self, pt: F64, half: float) -> bool:
+        return bool(np.all(pt >= half) and np.all(pt <= self.side - half))
+
+    def _approach_point(self, i: int) -> F64:
+        """Where module i lines up for its docking cell: APPROACH_OFFSET beyond it, on the axis
+        of its docking port, away from the module it docks with."""
+        axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
+        return np.asarray(self.d_goal[i] - APPROACH_OFFSET * _STEP[axis], dtype=np.float64)
+
+    def _align(self, i: int) -> None:
+        """The connectors' guides: the goal, given to the HAL's resolution, becomes exactly the
+        cell beside the square module it docks with (when that one is square already)."""
+        axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
+        c = self.d_goal[i] + _STEP[axis]
+        near = np.nonzero(self.box & self.alive & (np.abs(self.pos - c).max(axis=1) < 0.01))[0]
+        near = near[near != i]
+        if len(near):
+            self.d_goal[i] = self.pos[near[0]] - _STEP[axis]
+
+    def _move(self) -> None:
+        p = self.p
+        dt = p.dt
+        old_pos, old_th, old_box = self.pos.copy(), self.th.copy(), self.box.copy()
+        pos, th, box = self.pos.copy(), self.th.copy(), self.box.copy()
+        docked = (self.link >= 0).any(axis=1) | ~self.alive
+        busy = (self.d_status == STATUS_BUSY) & ~docked
+        wand = busy & (self.d_mode == DRIVE_WANDER)
+        if wand.any():
+            k = int(wand.sum())
+            turn = self.rng.normal(0.0, p.turn_noise * math.sqrt(dt), k)
+            turn = np.where(self.bounced[wand], self.rng.uniform(-math.pi, math.pi, k), turn)
+            th[wand] = self.th[wand] + turn
+            box[wand] = False
+            pos[wand, 0] += p.speed * dt * np.cos(th[wand])
+            pos[wand, 1] += p.speed * dt * np.sin(th[wand])
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_HOLD))[0].tolist():
+            target = float(_heading_of(np.array(self.d_o[i])))
+            err = float(_wrap(np.array(target - self.th[i])))
+            if abs(err) <= p.turn_rate * dt:
+                th[i] = target
+                box[i] = True
+            else:
+                th[i] = self.th[i] + math.copysign(p.turn_rate * dt, err)
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_GOTO))[0].tolist():
+            self._goto(i, pos, th, box)
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_LEAVE))[0].tolist():
+            if self.d_slid[i] >= LEAVE_DIST:
+                box[i] = False  # a disc again, where that fits
+            else:
+                pos[i] = self.pos[i] + p.speed * dt * _STEP[self.d_dir[i]]
+        live = np.nonzero(self.alive)[0]
+        lp, lt, lb = pos[live], th[live], box[live]
+        rejected = reject_overlapping_moves(old_pos[live], old_th[live], old_box[live], lp, lt, lb, self.side)
+        pos[live], th[live], box[live] = lp, lt, lb
+        self.bounced[:] = False
+        self.bounced[live] = rejected
+        moved = np.hypot(*(pos - old_pos).T)
+        self.distance += moved
+        self.pos, self.th, self.box = pos, th, box
+        self._progress(moved, busy)
+
+    def _goto(self, i: int, pos: F64, th: F64, box: npt.NDArray[np.bool_]) -> None:
+        p = self.p
+        dt = p.dt
+        here = self.pos[i]
+        target_th = float(_heading_of(np.array(self.d_o[i])))
+        if self.d_phase[i] == 0:
+            ap = self._approach_point(i)
+            if float(np.hypot(*(here - ap))) <= APPROACH_TOL:
+                self.d_phase[i] = 1
+                self.plans.pop(i, None)
+                return
+            if i not in self.plans or self.d_blocked[i] >= REPLAN_BLOCKED:
+                still = self.box | (self.d_mode == DRIVE_STOP) | (self.d_status != STATUS_BUSY)
+                obstacles = self.pos[still & self.alive & (np.arange(self.n) != i)]
+                self.plans[i] = plan_path(ap, here[None, :], obstacles.reshape(-1, 2), self.side)
+                self.d_blocked[i] = 0
+            wp = self.plans[i].waypoint(here)
+            if wp is None:
+                # Too close to a structure for the plan's lattice: head for the point itself
+                # (rejected moves count towards giving up).
+                wp = ap
+            v = wp - here
+            if self.box[i] and not footprint_clear(self.pos, self.box, self.side, i, here, False):
+                # A square too close to others to turn: it slides towards its way first.
+                step = min(p.speed * dt, float(np.hypot(*v)))
+                pos[i] = here + step * v / max(float(np.hypot(*v)), 1e-12)
+                return
+            want = math.atan2(v[1], v[0])
+            err = float(_wrap(np.array(want - self.th[i])))
+            turn = max(-p.turn_rate * dt, min(p.turn_rate * dt, err))
+            th[i] = self.th[i] + turn
+            box[i] = False
+            if abs(err) < math.pi / 4:
+                step = min(p.speed * dt, float(np.hypot(*v)))
+                pos[i] = here + step * np.array([math.cos(th[i]), math.sin(th[i])])
+        elif self.d_phase[i] == 1:
+            self._align(i)
+            err = float(_wrap(np.array(target_th - self.th[i])))
+            if abs(err) <= p.turn_rate * dt:
+                th[i] = target_th
+                box[i] = True
+                self.d_phase[i] = 2
+            else:
+                th[i] = self.th[i] + math.copysign(p.turn_rate * dt, err)
+        else:
+            self._align(i)
+            v = self.d_goal[i] - here
+            dist = float(np.hypot(*v))
+            th[i] = target_th
+            box[i] = True
+            pos[i] = self.d_goal[i] if dist <= p.speed * dt else here + p.speed * dt * v / dist
+
+    def _progress(self, moved: F64, busy: npt.NDArray[np.bool_]) -> None:
+        dt = self.p.dt
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_HOLD))[0].tolist():
+            if self.box[i] and abs(float(_wrap(np.array(_heading_of(np.array(self.d_o[i])) - self.th[i])))) < 1e-9:
+                self.d_status[i] = STATUS_DONE
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_GOTO))[0].tolist():
+            if self.bounced[i]:
+                self.d_blocked[i] += 1
+                self.d_stuck[i] += dt
+                if self.d_stuck[i] >= GOTO_STUCK:
+                    self.d_status[i] = STATUS_FAILED
+            if self.d_phase[i] == 2 and float(np.abs(self.pos[i] - self.d_goal[i]).max()) < 1e-9 and self.box[i]:
+                self.d_status[i] = STATUS_DONE
+        for i in np.nonzero(busy & (self.d_mode == DRIVE_LEAVE))[0].tolist():
+            self.d_slid[i] += float(moved[i])
+            if self.bounced[i]:
+                self.d_stuck[i] += dt
+            if self.d_slid[i] >= LEAVE_DIST and not self.box[i]:
+                self.d_status[i] = STATUS_DONE
+            elif self.d_stuck[i] >= LEAVE_STUCK:
+                self.d_status[i] = STATUS_FAILED
+
+    # -- 7. the world's invariants ----------------------------------------------------------
+    def _check_world(self, before: I64) -> None:
+        """``before``: the latches the modules saw this step (a latch closed this step shows its
+        pair's new states only at the next)."""
+        if self.check == "off":
+            return
+        live = np.nonzero(self.alive)[0]
+        for a, b in overlapping_pairs(self.pos[live], self.box[live]):
+            self._violation("overlap", (int(live[a]), int(live[b])))
+        i, p = np.nonzero(self.link >= 0)
+        j = self.link[i, p]
+        back = (self.link[j] == i[:, None]).sum(axis=1)
+        for a, b in zip(i[back != 1].tolist(), j[back != 1].tolist()):
+            self._violation("one-sided latch", (a, b))
+        d = (p + _orientation(self.th[i])) % 4
+        apart = np.abs(self.pos[i] + _STEP[d] - self.pos[j]).max(axis=1) if len(i) else np.zeros(0)
+        bad = ~(self.box[i] & self.box[j]) | (apart >= TOUCH_TOL)
+        for a, b in zip(i[bad].tolist(), j[bad].tolist()):
+            self._violation("latched pair not at facing faces", (a, b))
+        unmade = (before[i, p] == j) & ~self.made[i, p]
+        for a, b in zip(i[unmade].tolist(), j[unmade].tolist()):
+            self._violation("latched pair that no construction rule made", (a, b))
+        for a in np.nonzero(self.alive & (self.state != self.ledger))[0].tolist():
+            self._violation(f"state {int(self.state[a])} where the rules applied on both sides give "
+                            f"{int(self.ledger[a])}", (a,))
+
+    # -- what runs and tests read -------------------------------------------------------------
+    def structures(self) -> list[list[int]]:
+        """The latched structures of two or more modules, each a sorted list of modules."""
+        i, p = np.nonzero(self.link >= 0)
+        if not len(i):
+            return []
+        j = self.link[i, p]
+        g = coo_matrix((np.ones(len(i)), (i, j)), shape=(self.n, self.n))
+        _, comp = connected_components(g, directed=False)
+        groups: dict[int, list[int]] = defaultdict(list)
+        for k in np.unique(np.concatenate([i, j])).tolist():
+            groups[int(comp[k])].append(k)
+        return sorted((sorted(v) for v in groups.values()), key=lambda s: (-len(s), s))
+
+    def largest(self) -> int:
+        """Modules in the largest structure (1 when there is none)."""
+        s = self.structures()
+        return len(s[0]) if s else 1
