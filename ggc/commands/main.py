@@ -24,7 +24,6 @@ from ggc.commands.common import ArgParser, Handler
 from ggc.diagnostics import BUG_REPORT_URL, GgcError, SourceFile, render_error
 from ggc.errorcodes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from ggc.inputs import guarding_inputs
-from ggc.sim.params import MEMORY_LIMIT_ENV, parse_size
 from ggc.version import __version__
 
 __all__ = ["SUBCOMMANDS", "main", "entry"]
@@ -66,6 +65,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     sources: dict[str, SourceFile] = {}
     if args.memory_limit is not None:
+        from ggc.sim.params import MEMORY_LIMIT_ENV  # (loads numpy: not while building the parser)
+
         # Through the environment, so that worker processes are held to it too.
         saved = os.environ.get(MEMORY_LIMIT_ENV)
         os.environ[MEMORY_LIMIT_ENV] = str(args.memory_limit)
@@ -80,6 +81,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _size(text: str) -> int:
+    from ggc.sim.params import parse_size
+
     try:
         return parse_size(text)
     except ValueError as exc:

@@ -58,7 +58,43 @@ def _bases(gg: str) -> dict[str, list[str]]:
         "layout": ["layout", gg, "-q"],
         "firmware": ["firmware", gg, "-o", "fw", "-q"],
         "analyze": ["analyze", gg, "--curve-points", "11"],
+        "plot": ["plot", f"{HERE}/res.json", "--out", "p.png"],
+        "run": ["run", f"{HERE}/exp.toml", "--out-dir", "."],
     }
+
+
+#: An experiment file for ``ggc run``'s base command line (it reads the case's in.gg).
+EXPERIMENT = b"""[experiment]
+name = "hostile"
+kind = "run"
+
+[input]
+file = "in.gg"
+
+[simulation]
+engine = "thesis"
+modules = 5
+trials = 2
+seed = 1
+
+[output]
+results = "r.json"
+"""
+
+
+def _results_json() -> bytes:
+    """A ggc-sim/1 results file of the base grammar, for ``ggc plot``'s base command line."""
+    import io
+    import tempfile
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from ggc.commands.main import main
+
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "res.json"
+        with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+            assert main(["simulate", str(BASE_GG), "--trials", "2", "-o", str(out), "-q"]) == 0
+        return out.read_bytes()
 
 
 #: Values every option that takes one is given. Each is either a valid value or a mistake the
@@ -330,8 +366,16 @@ def all_cases() -> list[Case]:
              *large_inputs()]
     # An input named in.gg carries the base grammar unless the case writes its own; rules.json
     # cases read in.json.
+    support = {"res.json": _results_json(), "exp.toml": EXPERIMENT, "in.gg": BASE_GG.read_bytes()}
     fixed = []
     for case in cases:
+        # What a base command line reads besides the input: written unless the case brings its own.
+        extra = tuple((name, data) for name, data in support.items()
+                      if name != "in.gg" and any(name in a for a in case.argv)
+                      and name not in dict(case.files))
+        if extra and "in.gg" not in dict(case.files) and "exp.toml" in dict(extra):
+            extra += (("in.gg", support["in.gg"]),)
+        case = Case(case.klass, case.name, case.argv, case.files + extra, case.hook)
         names = dict(case.files)
         inp = "in.json" if "in.json" in names else "in.gg"
         argv = tuple(a.replace(INPUT, f"{HERE}/{inp}") for a in case.argv)
