@@ -205,6 +205,8 @@ LAYOUT_IMPOSSIBLE: Final = _code("layout-impossible", "no placement on the squar
                                  "counting witness when one is found)", _S)
 LAYOUT_TIMEOUT: Final = _code("layout-timeout", "no layout was found within --timeout; nothing is "
                               "known either way", _S)
+FIRMWARE_TOO_LARGE: Final = _code("firmware-too-large", "a rule id or a state number exceeds the 16 "
+                                  "bits the module controller's messages carry", _S)
 LAYOUT_TOO_LARGE: Final = _code("layout-too-large", "the target has more modules than the layout "
                                 "solver takes", _S)
 BAD_LAYOUT_FILE: Final = _code("bad-layout-file", "a layout file is not ggc-layout/1", _S)

@@ -23,8 +23,10 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ggc.diagnostics import Diagnostic, GgcError
 from ggc.emit._controller import SOURCES as CONTROLLER_SOURCES
 from ggc.emit._header import comment, generator, header, header_lines
+from ggc.errorcodes import FIRMWARE_TOO_LARGE
 from ggc.layout.model import Layout
 from ggc.model.tables import FREE_CODE, rule_tables
 from ggc.ports import PORTS
@@ -178,6 +180,7 @@ def build_tables(rs: RuleSet, layout: Layout | None = None, source: str | None =
     each with the ports of its two modules. With a ``layout``, every rule that concerns a target
     edge gets the ports the layout gives that edge; without, only the annotated ports are known."""
     tables = rule_tables(rs)
+    _check_widths(rs, tables.n_labels, source)
     edge_ports = layout.edge_ports() if layout is not None else {}
 
     def ports_of(r: Rule) -> tuple[str | None, str | None]:
@@ -203,6 +206,25 @@ def build_tables(rs: RuleSet, layout: Layout | None = None, source: str | None =
     return FirmwareTables(rs.target.name, tables.labels, free, _palette(tables.n_labels, free), tuple(first),
                           tuple(entries), len(rs.rules), max((r.id for r in rs.rules), default=0),
                           source, layout is not None, _seed_box(rs, layout))
+
+
+#: The largest rule id and state number the controller's messages carry (16-bit fields).
+MESSAGE_LIMIT = 0xFFFF
+
+
+def _check_widths(rs: RuleSet, n_labels: int, source: str | None) -> None:
+    """GgcError ``firmware-too-large`` when a rule id or a state number does not fit in the
+    controller's 16-bit message fields (a hand-edited rules.json may number its rules so)."""
+    big = next((r for r in rs.rules if r.id > MESSAGE_LIMIT), None)
+    if big is not None:
+        raise GgcError(Diagnostic(
+            f"rule id {big.id:,} is above {MESSAGE_LIMIT:,}, the largest the module controller's "
+            "messages carry", FIRMWARE_TOO_LARGE, path=source,
+            hint="renumber the rules 1, 2, …"))
+    if n_labels - 1 > MESSAGE_LIMIT:
+        raise GgcError(Diagnostic(
+            f"the rule set has {n_labels:,} states, more than the {MESSAGE_LIMIT + 1:,} the module "
+            "controller's messages carry", FIRMWARE_TOO_LARGE, path=source))
 
 
 def _seed_box(rs: RuleSet, layout: Layout | None

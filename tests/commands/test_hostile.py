@@ -167,3 +167,19 @@ def test_output_folders_that_cannot_be_made_are_named(argv: list[str], tmp_path:
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert "[output-unwritable]" in err and "cannot create" in err and "internal error" not in err
+
+
+def test_firmware_refuses_rule_ids_its_messages_cannot_carry(rules: dict[str, object], tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    # Rule ids need not be 1…n (a hand-edited rules.json), but the controller's messages carry
+    # rule numbers in 16 bits: 2^40 used to be truncated silently in the C tables.
+    doc = json.loads(json.dumps(rules))
+    old, new = doc["rules"][0]["id"], 2**40
+    doc["rules"][0]["id"] = new
+    for r in doc["rules"]:
+        if r.get("reverse_of") == old:
+            r["reverse_of"] = new
+    path = _write(tmp_path, "r.json", json.dumps(doc))
+    assert main(["firmware", path, "-o", str(tmp_path / "fw"), "--no-layout", "-q"]) == 1
+    assert "[firmware-too-large]" in capsys.readouterr().err
+    assert not (tmp_path / "fw").exists()
