@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ggc.model.types import FREE, ComponentTypes, Transition
+from ggc.rules.check import reversal_findings
 from ggc.verify.properties import label_collisions, verify_run
 from ggc.verify.trace import tree_text
 from ggc.verify.undo import undo_failures, undo_sites
@@ -266,7 +267,13 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
     # single irreversible rule (semantic)
     consumed_sets = sorted({c for c, _tr in arcs})
     bad = [(need(c), why) for c, _rid, why in undo_failures(types, consumed_sets)]
-    if types.final_rule is None:
+    # What the declared reversals get wrong (a dangling or missing reverse_of, zero or several
+    # irreversible rules) fails the property for every N, as the explicit check says.
+    declared = reversal_findings(types.ruleset)
+    if declared:
+        more = f" (and {len(declared) - 1} more)" if len(declared) > 1 else ""
+        res.claims.append(Claim("single-irreversible", "fail", declared[0].message + more))
+    elif types.final_rule is None:
         res.claims.append(Claim("single-irreversible", "fail", "no rule is declared irreversible"))
     elif bad:
         n, why = min(bad)

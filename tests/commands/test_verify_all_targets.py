@@ -53,7 +53,7 @@ def test_the_worst_status_wins(tmp_path: Path, capsys: pytest.CaptureFixture[str
     path = tmp_path / "two.gg"
     path.write_text(TWO)
     assert run(capsys, "verify", str(path), "--all-targets", "--forward-only")[0] == 1
-    assert run(capsys, "verify", str(path), "--all-targets", "--max-states", "2")[0] == 3
+    assert run(capsys, "verify", str(path), "--all-targets", "--modules", "3", "--max-states", "2")[0] == 3
 
 
 def test_junit_has_every_targets_suites_and_an_error_for_the_broken_one(
@@ -64,10 +64,10 @@ def test_junit_has_every_targets_suites_and_an_error_for_the_broken_one(
     code, _, _ = run(capsys, "verify", str(path), "--all-targets", "--format", "junit", "-o", str(report))
     root = ET.fromstring(report.read_text())
     assert code == 1
-    assert [s.get("name") for s in root] == ["good N=3", "also N=2", "bad"]
+    assert [s.get("name") for s in root] == ["good all N", "also all N", "bad"]
     error = root[2][0].find("error")
     assert error is not None and error.get("message") == "edge y -- x is given twice"
-    assert root.get("errors") == "1" and root.get("failures") == "0" and root.get("tests") == "13"
+    assert root.get("errors") == "1" and root.get("failures") == "0" and root.get("tests") == "17"
 
 
 @pytest.mark.parametrize("text, name", [

@@ -56,7 +56,8 @@ def test_hexapod_controller_compiles_strictly(tmp_path, monkeypatch):
 
 
 #: Every target of every grammar in grammars/.
-TARGETS = [("comb", None), ("deeptree", None), ("hexapod", None), ("snake5", None), ("snakes", "snake10"),
+TARGETS = [("comb", None), ("deeptree", None), ("hexapod", None), ("klavins", None), ("snake5", None),
+           ("snakes", "snake10"),
            ("snakes", "snake20"), ("snakes", "snake100"), ("star", None)]
 
 

@@ -103,7 +103,7 @@ def test_every_command_runs_on_a_grammar(path: str, tmp_path: Path, capsys: pyte
                  ["simulate", path, "--trials", "2", "--seed", "1", "--max-time", "500",
                   "--out", str(tmp_path / "s.json")],
                  ["analyze", path, "--format", "json"],
-                 ["export", "--bngl", path, "-o", str(tmp_path / "x.bngl")],
+                 ["export", "--bngl", "--counters", "--t-end", "100", path, "-o", str(tmp_path / "x.bngl")],
                  ["firmware", path, "-o", str(tmp_path / "fw"), "--no-layout"],
                  ["layout", path, "-o", str(tmp_path / "l.json")]):
         assert main(argv) == 0, (argv, capsys.readouterr())

@@ -149,7 +149,7 @@ def test_every_other_tool_runs_on_a_judged_rule_set(mutate: Callable[[Doc], None
                  ["simulate", path, "--trials", "2", "--seed", "1", "--max-time", "2000",
                   "--out", str(tmp_path / "s.json")],
                  ["analyze", path, "--format", "json"],
-                 ["export", "--bngl", path, "-o", str(tmp_path / "x.bngl")],
+                 ["export", "--bngl", path, "--t-end", "100", "-o", str(tmp_path / "x.bngl")],
                  ["firmware", path, "-o", str(tmp_path / "fw"), "--no-layout"]):
         assert main(argv) == 0, (argv, capsys.readouterr())
     capsys.readouterr()

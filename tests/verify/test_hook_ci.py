@@ -60,7 +60,7 @@ def test_the_verify_step_reports_each_file_and_fails_when_one_fails(tmp_path: Pa
     done = bash(step, tmp_path, env)
     assert done.returncode == 0, done.stdout + done.stderr
     assert sorted(p.name for p in (tmp_path / "reports").iterdir()) == ["snake5.xml", "two.xml"]
-    assert 'name="a N=3"' in (tmp_path / "reports" / "two.xml").read_text()
+    assert 'name="a all N"' in (tmp_path / "reports" / "two.xml").read_text()
     (grammars / "bad.gg").write_text("target bad { x -- y -- x }\n")
     done = bash(step, tmp_path, env)
     assert done.returncode == 1
