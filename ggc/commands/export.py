@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+from typing import TYPE_CHECKING
 
 from ggc.commands.argtypes import positive_int, positive_number
 from ggc.commands.common import Subparsers, add_input_options, check_directory, load_input, simulation_modules
@@ -13,6 +14,9 @@ from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output, write_outputs
 from ggc.rules.ir import RuleSet
+
+if TYPE_CHECKING:  # (the chain loads numpy: not while building the parser)
+    from ggc.model.chain import Chain
 
 __all__ = ["register", "run"]
 
@@ -98,16 +102,14 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     n = simulation_modules(args, rs)
     if args.jani:
         from ggc.emit import jani
-        from ggc.model.chain import build_chain
 
-        chain = build_chain(rs, n, args.semantics)  # the rule set's own weights; no state limit
+        chain = _chain(rs, n, args.semantics, "use fewer --modules")  # the rule set's own weights
         write_output(args.output, jani.convert(chain, source=args.file))
         return EXIT_OK
     if args.prism:
         from ggc.emit import prism, prism_props
-        from ggc.model.chain import build_chain
 
-        chain = build_chain(rs, n, args.semantics)
+        chain = _chain(rs, n, args.semantics, "use fewer --modules")
         model = prism.convert(chain, source=args.file, dialect=args.dialect)
         if props is None:
             write_output(args.output, model)
@@ -160,10 +162,23 @@ def _t_end(rs: RuleSet, modules: int) -> float:
     digits): the simulate action's default end, by which a run has completed but for a
     chance of about e^-10 when the time is near exponential."""
     from ggc.analyze import analyse
-    from ggc.model.chain import build_chain
 
-    expected = analyse(build_chain(rs, modules, "ctmc")).expected
+    expected = analyse(_chain(rs, modules, "ctmc", "give the simulation's end with --t-end")).expected
     if not math.isfinite(expected):
         raise UsageError("--t-end: the expected time is infinite (completion is not certain); "
                          "give the simulation's end")
     return float(f"{10 * expected:.6g}")
+
+
+#: The most states of a chain that an export builds explicitly (as ggc analyze's default).
+MAX_CHAIN_STATES = 2_000_000
+
+
+def _chain(rs: RuleSet, modules: int, semantics: str, hint: str) -> Chain:
+    """The reachable chain, bounded: a usage error past :data:`MAX_CHAIN_STATES` states."""
+    from ggc.model.chain import ChainTooLarge, build_chain
+
+    try:
+        return build_chain(rs, modules, semantics, MAX_CHAIN_STATES)
+    except ChainTooLarge as exc:
+        raise UsageError(f"N = {modules:,}: {exc}; {hint}") from None

@@ -91,6 +91,9 @@ def test_bad_input_files(case: str, command: str, rules: dict[str, object], tmp_
     (["--memory-limit", "lots", "simulate", HEX], "[usage]"),
     (["analyze", HEX, "--modules", "1000000000"], "[usage]"),
     (["verify", HEX, "--modules", "1000000000"], "[usage]"),
+    (["export", HEX, "--bngl", "--modules", "1000000000"], "[usage]"),
+    (["export", HEX, "--prism", "--modules", "1000000000"], "[usage]"),
+    (["export", HEX, "--jani", "--modules", "1000000000"], "[usage]"),
     (["verify", HEX, "--modules", "23..1000000000"], "[usage]"),
 ])
 def test_extreme_options_are_refused_before_anything_runs(argv: list[str], code: str, tmp_path: Path,
