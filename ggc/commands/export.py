@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 
 from ggc.commands.argtypes import positive_int, positive_number
 from ggc.commands.common import Subparsers, add_input_options, check_directory, load_input, simulation_modules
-from ggc.diagnostics import SourceFile, UsageError
-from ggc.errorcodes import EXIT_OK
+from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
+from ggc.errorcodes import EXIT_OK, SOLVER_FAILED
 from ggc.output import write_output, write_outputs
 from ggc.rules.ir import RuleSet
 
@@ -116,9 +116,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
             return EXIT_OK
         within = args.within
         if within is None:
-            from ggc.analyze import analyse
-
-            within = analyse(chain).expected
+            within = _expected(chain, "give the time bound with --within")
             if not math.isfinite(within):
                 raise UsageError("--within: the expected time is infinite (completion is not certain); "
                                  "give the time bound")
@@ -161,9 +159,8 @@ def _t_end(rs: RuleSet, modules: int) -> float:
     """Ten times the exact expected time to completion under mass action (6 significant
     digits): the simulate action's default end, by which a run has completed but for a
     chance of about e^-10 when the time is near exponential."""
-    from ggc.analyze import analyse
-
-    expected = analyse(_chain(rs, modules, "ctmc", "give the simulation's end with --t-end")).expected
+    hint = "give the simulation's end with --t-end"
+    expected = _expected(_chain(rs, modules, "ctmc", hint), hint)
     if not math.isfinite(expected):
         raise UsageError("--t-end: the expected time is infinite (completion is not certain); "
                          "give the simulation's end")
@@ -182,3 +179,15 @@ def _chain(rs: RuleSet, modules: int, semantics: str, hint: str) -> Chain:
         return build_chain(rs, modules, semantics, MAX_CHAIN_STATES)
     except ChainTooLarge as exc:
         raise UsageError(f"N = {modules:,}: {exc}; {hint}") from None
+
+
+def _expected(chain: Chain, hint: str) -> float:
+    """The exact expected time of ``chain`` (the defaults of --t-end and --within); a failure
+    of the solver (rates beyond double precision, a singular system) is a located error."""
+    from ggc.analyze import analyse
+
+    try:
+        return float(analyse(chain).expected)
+    except ArithmeticError as exc:
+        raise GgcError(Diagnostic(f"N = {chain.modules:,}: the exact expected time failed ({exc})",
+                                  SOLVER_FAILED, hint=hint)) from None

@@ -267,6 +267,10 @@ def _read_target(rd: _Reader, t: Any) -> Target | None:
     return Target(str(name), tuple(nodes), tuple(pairs), tuple(edge_ports), finals)
 
 
+#: The largest rule id: ids are kept in 32-bit signed integers by the explorers' tables.
+MAX_RULE_ID = 2**31 - 1
+
+
 def _read_rule(rd: _Reader, i: int, d: Any) -> Rule | None:
     where: list[str | int] = ["rules", i]
     if not isinstance(d, dict):
@@ -276,6 +280,9 @@ def _read_rule(rd: _Reader, i: int, d: Any) -> Rule | None:
     rid = d.get("id")
     if isinstance(rid, bool) or not isinstance(rid, int) or rid < 1:
         rd.error(where + ["id"], "id must be a positive whole number")
+        ok = False
+    elif rid > MAX_RULE_ID:
+        rd.error(where + ["id"], f"id {rid} is above {MAX_RULE_ID:,}, the largest rule id")
         ok = False
     lhs, rhs = d.get("lhs"), d.get("rhs")
     for key, side in (("lhs", lhs), ("rhs", rhs)):

@@ -175,9 +175,9 @@ def test_output_folders_that_cannot_be_made_are_named(argv: list[str], tmp_path:
 def test_firmware_refuses_rule_ids_its_messages_cannot_carry(rules: dict[str, object], tmp_path: Path,
                                                             capsys: pytest.CaptureFixture[str]) -> None:
     # Rule ids need not be 1…n (a hand-edited rules.json), but the controller's messages carry
-    # rule numbers in 16 bits: 2^40 used to be truncated silently in the C tables.
+    # rule numbers in 16 bits: larger ids used to be truncated silently in the C tables.
     doc = json.loads(json.dumps(rules))
-    old, new = doc["rules"][0]["id"], 2**40
+    old, new = doc["rules"][0]["id"], 70_000
     doc["rules"][0]["id"] = new
     for r in doc["rules"]:
         if r.get("reverse_of") == old:
@@ -186,3 +186,22 @@ def test_firmware_refuses_rule_ids_its_messages_cannot_carry(rules: dict[str, ob
     assert main(["firmware", path, "-o", str(tmp_path / "fw"), "--no-layout", "-q"]) == 1
     assert "[firmware-too-large]" in capsys.readouterr().err
     assert not (tmp_path / "fw").exists()
+
+
+def test_rule_ids_beyond_32_bits_are_located_errors(rules: dict[str, object], tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    doc = json.loads(json.dumps(rules))
+    doc["rules"][0]["id"] = 2**40
+    path = _write(tmp_path, "r.json", json.dumps(doc))
+    assert main(["verify", path]) == 1
+    assert "is above 2,147,483,647, the largest rule id [bad-rules]" in capsys.readouterr().err
+
+
+def test_export_defaults_that_need_the_exact_time_report_its_failure(rules: dict[str, object], tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    doc = json.loads(json.dumps(rules))
+    doc["rules"][0]["weight"] = 1e308
+    path = _write(tmp_path, "r.json", json.dumps(doc))
+    assert main(["export", path, "--bngl"]) == 1
+    err = capsys.readouterr().err
+    assert "[solver-failed]" in err and "--t-end" in err

@@ -57,7 +57,8 @@ class Outcome:
     @property
     def kind(self) -> str:
         """What the case ended in: one of :data:`ACCEPTABLE` or :data:`BAD`."""
-        err = self.stderr
+        # The hook reports each file's diagnostics in its report (stdout) too.
+        err = self.stderr + ("\n" + self.stdout if self.case.hook else "")
         if self.status is None:
             return "time bound"
         if "Traceback (most recent call last)" in err:
