@@ -94,7 +94,10 @@ def estimate(obs: Sequence[Observation]) -> PointEstimate:
         stats[r] = _rmst(t[r], d[r])
     stats = stats[np.isfinite(stats)]
     low, high = np.percentile(stats, [2.5, 97.5])
-    return PointEstimate(value, float(low), float(high), n, k)
+    # Each resample's estimate lies between the shortest and the longest time observed; the
+    # percentiles' rounding may step outside by an ulp (1.8999999999999997 for 1.9).
+    low, high = max(float(low), float(times.min())), min(float(high), float(times.max()))
+    return PointEstimate(value, low, high, n, k)
 
 
 def _arrays(obs: Sequence[Observation]) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ggc.sim.estimates import estimate, kaplan_meier, restricted_mean
@@ -41,6 +41,7 @@ def test_no_completion_gives_no_value() -> None:
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.5, 1e6), st.booleans()), min_size=2, max_size=30))
+@example([(2.0, False), (2.0, False), (1.9, True)])  # the percentiles' rounding once gave 1.8999…
 def test_the_interval_lies_within_the_observed_times_and_never_below_zero(
         obs: list[tuple[float, bool]]) -> None:
     e = estimate(obs)
