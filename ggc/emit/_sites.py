@@ -35,7 +35,7 @@ from ggc.errorcodes import NO_PROVENANCE
 from ggc.ports import PORTS
 from ggc.rules.ir import Rule, RuleKind, RuleSet
 
-__all__ = ["SiteGraph", "SiteRule", "site_graph"]
+__all__ = ["SiteGraph", "SiteRule", "site_graph", "target_bonds"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,3 +115,14 @@ def site_graph(rs: RuleSet) -> SiteGraph:
     labels = list(dict.fromkeys([rs.free_label] + [lab for r in rs.rules for lab in (*r.lhs, *r.rhs)]))
     return SiteGraph(rs, tuple(PORTS) + tuple(f"b{k}" for k in range(1, extra + 1)), tuple(labels),
                      _names(labels), tuple(rules), tuple(target_sites))
+
+
+def target_bonds(g: SiteGraph) -> list[dict[str, str]]:
+    """The complete target's bonds, per module in target order: site → bond number (the k-th
+    target edge is bond k), for the writers' patterns of a complete target."""
+    nodes = g.ruleset.target.nodes
+    bonds: list[dict[str, str]] = [{} for _ in nodes]
+    for k, ((u, v), (su, sv)) in enumerate(zip(g.ruleset.target.edges, g.target_sites, strict=True), 1):
+        bonds[nodes.index(u)][su] = str(k)
+        bonds[nodes.index(v)][sv] = str(k)
+    return bonds

@@ -21,7 +21,7 @@ different complexes only, as the ``ssa`` engine's null event within a component 
 from __future__ import annotations
 
 from ggc.emit._header import comment, generator
-from ggc.emit._sites import SiteGraph, site_graph
+from ggc.emit._sites import SiteGraph, site_graph, target_bonds
 from ggc.rules.ir import RuleKind, RuleSet
 
 __all__ = ["METHODS", "action", "convert", "number"]
@@ -46,12 +46,7 @@ def _molecule(g: SiteGraph, label: str | None, bonds: dict[str, str], every_site
 
 
 def _target_pattern(g: SiteGraph) -> str:
-    nodes = g.ruleset.target.nodes
-    bonds: list[dict[str, str]] = [{} for _ in nodes]
-    for k, ((u, v), (su, sv)) in enumerate(zip(g.ruleset.target.edges, g.target_sites, strict=True), 1):
-        bonds[nodes.index(u)][su] = str(k)
-        bonds[nodes.index(v)][sv] = str(k)
-    return ".".join(_molecule(g, None, b) for b in bonds)
+    return ".".join(_molecule(g, None, b) for b in target_bonds(g))
 
 
 def action(method: str, t_end: float, n_steps: int, stop: bool = True) -> str:

@@ -12,7 +12,7 @@ components only (``@ k {0}``: the ``ssa`` engine's null event within a component
 from __future__ import annotations
 
 from ggc.emit._header import comment, generator
-from ggc.emit._sites import SiteGraph, site_graph
+from ggc.emit._sites import SiteGraph, site_graph, target_bonds
 from ggc.emit.bngl import number
 from ggc.rules.ir import RuleKind, RuleSet
 
@@ -27,12 +27,7 @@ def _agent(g: SiteGraph, label: str | None, bonds: dict[str, str]) -> str:
 
 def _target_pattern(g: SiteGraph) -> str:
     """The complete target as a Kappa pattern: one agent per module, one bond per edge."""
-    nodes = g.ruleset.target.nodes
-    bonds: list[dict[str, str]] = [{} for _ in nodes]
-    for k, ((u, v), (su, sv)) in enumerate(zip(g.ruleset.target.edges, g.target_sites, strict=True), 1):
-        bonds[nodes.index(u)][su] = str(k)
-        bonds[nodes.index(v)][sv] = str(k)
-    return ", ".join(_agent(g, None, b) for b in bonds)
+    return ", ".join(_agent(g, None, b) for b in target_bonds(g))
 
 
 def convert(rs: RuleSet, *, modules: int, source: str | None = None) -> str:
