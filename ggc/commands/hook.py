@@ -5,7 +5,8 @@ several targets as ``ggc verify FILE --all-targets [OPTIONS]`` does, unless ``--
 pre-commit passes every changed .gg and rules.json file; the options (the hook's ``args`` in
 ``.pre-commit-config.yaml``) apply to each and are the ones ``ggc verify`` takes for one file's
 text report: ``--modules``, ``--max-states``, ``--forward-only``, ``--strict``, ``--all-n``,
-``--target``, ``--frr`` and ``--start``. Each file runs through ggc's own command line (its
+``--target``, ``--frr`` and ``--start``. Everything after ``--`` is a file, so a file whose
+name starts with ``-`` is passed as ``-- -name.gg``. Each file runs through ggc's own command line (its
 error rendering, crash handler and exit statuses). The exit status is the worst of the runs:
 2 usage error > 1 a property fails or the input has a mistake > 3 undecided > 0.
 """
@@ -31,7 +32,8 @@ __all__ = ["main"]
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m ggc.commands.hook",
                                 description="Verify each .gg or rules.json file as ggc verify does "
-                                            "(every target of a file with several).")
+                                            "(every target of a file with several).",
+                                epilog="Every word after -- is a file, even one that starts with -.")
     p.add_argument("files", nargs="*", metavar="FILE", help="the .gg and rules.json files to verify")
     p.add_argument("--modules", type=parse_modules, metavar="N|A..B",
                    help="number(s) of modules (default: each file's 'modules' setting, else its size)")
@@ -74,10 +76,15 @@ def _several_targets(path: str) -> bool:
 def main(argv: Sequence[str] | None = None) -> int:
     """Verify every file of ``argv`` (default ``sys.argv[1:]``); the worst exit status."""
     parser = _parser()
+    given = list(sys.argv[1:] if argv is None else argv)
+    # argparse's intermixed parsing does not honour "--": split there ourselves, so that every
+    # word after it is a file even when it starts with "-".
+    cut = given.index("--") if "--" in given else len(given)
     try:
-        args = parser.parse_intermixed_args(argv)  # options may come before, between or after files
+        args = parser.parse_intermixed_args(given[:cut])  # options before, between or after files
     except SystemExit as exc:  # argparse's exit after --help or a usage error
         return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    args.files += given[cut + 1:]
     options = _options(args) + ["--format", "text", "--progress", "never"]
     codes = [EXIT_OK]
     for path in args.files:
