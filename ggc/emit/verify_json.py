@@ -1,6 +1,6 @@
 """A ``ggc verify`` report as ``ggc-verify/1`` JSON (docs/verify.md; its schema is
-:data:`ggc.verify.report.JSON_SCHEMA`): every run, every property with its numbers and trace, the
-claims for every N, whether the verdict is the one for every N, the verdict and the exit code. No timings: the same run gives the same bytes.
+:data:`ggc.verify.report.JSON_SCHEMA`): every run, every property with its numbers and trace, whether ports and geometry were
+checked, the claims for every N, whether the verdict is the one for every N, the verdict and the exit code. No timings: the same run gives the same bytes.
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ def convert(report: Report) -> str:
         "frr": rs.frr,
         "strict": report.strict,
         "max_states": report.max_states,
+        "checks": report.checks.to_json(),
         "runs": [_run(report, r) for r in report.runs],
         "all_n": report.all_n.to_json() if report.all_n is not None else None,
         "every_n": report.every_n,

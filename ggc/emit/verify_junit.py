@@ -1,6 +1,7 @@
 """A ``ggc verify`` report as JUnit XML (docs/verify.md): one ``<testsuite>`` per N with one
 ``<testcase>`` per property (a failure with its trace, an error when undecided), and one suite for
-the claims for every N (a failure with its counterexample, a skip when not proved). An input that
+the claims for every N (a failure with its counterexample, a skip when not proved); each suite's
+``<properties>`` say whether ports and geometry were checked. An input that
 could not be verified is one suite whose one case is an ``<error>`` carrying the diagnostics;
 ``--all-targets`` puts every target's suites in one document.
 """
@@ -27,9 +28,18 @@ class InputError:
     text: str
 
 
+def _value(value: object) -> str:
+    """A property's value as JUnit writes it (booleans in lower case)."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def _suites(report: Report) -> tuple[list[str], int, int, int]:
     """The suites of one report, and its numbers of tests, failures and errors."""
     name = report.ruleset.target.name
+    # Every suite records which readings of the target were checked.
+    props = "    <properties>\n" + "".join(
+        f'      <property name="{key}" value={quoteattr(_value(value))}/>\n'
+        for key, value in report.checks.to_json().items() if value is not None) + "    </properties>\n"
     suites = []
     total = fails = errors = 0
     for r in report.runs:
@@ -55,7 +65,7 @@ def _suites(report: Report) -> tuple[list[str], int, int, int]:
         fails += nf
         errors += ne
         suites.append(f'  <testsuite name="{escape(name)} N={r.modules}" tests="{len(r.findings)}" '
-                      f'failures="{nf}" errors="{ne}">\n' + "\n".join(cases) + "\n  </testsuite>")
+                      f'failures="{nf}" errors="{ne}">\n' + props + "\n".join(cases) + "\n  </testsuite>")
     if report.all_n is not None:
         cases = []
         nf = 0
@@ -74,7 +84,7 @@ def _suites(report: Report) -> tuple[list[str], int, int, int]:
         total += len(cases)
         fails += nf
         suites.append(f'  <testsuite name="{escape(name)} all N" tests="{len(cases)}" failures="{nf}" '
-                      f'errors="0">\n' + "\n".join(cases) + "\n  </testsuite>")
+                      f'errors="0">\n' + props + "\n".join(cases) + "\n  </testsuite>")
     return suites, total, fails, errors
 
 

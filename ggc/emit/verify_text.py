@@ -1,4 +1,4 @@
-"""A ``ggc verify`` report as text (docs/verify.md): a line per N and per property, each failing
+"""A ``ggc verify`` report as text (docs/verify.md): whether ports and geometry were checked, a line per N and per property, each failing
 property's shortest trace and offending state, and the result line. ``ggc verify`` and the
 pre-commit hook (:mod:`ggc.commands.hook`) print it.
 """
@@ -21,7 +21,7 @@ def _header(rep: Report) -> str:
 def convert(rep: Report, *, timing: bool = False) -> str:
     """The text of ``rep``; with ``timing`` each N's line adds its seconds and states/s
     (the report is otherwise the same on every run)."""
-    out = [_header(rep)]
+    out = [_header(rep), rep.checks.text()]
     for r in rep.runs:
         head = (f"N = {r.modules}: {r.states:,} states, {r.transitions:,} transitions, "
                 f"{r.types} component types")

@@ -31,6 +31,7 @@ from typing import Any
 
 from ggc.model.types import FREE, ComponentTypes, Transition
 from ggc.rules.check import reversal_findings
+from ggc.verify.geometry import component_fault
 from ggc.verify.properties import label_collisions, verify_run
 from ggc.verify.trace import tree_text
 from ggc.verify.undo import undo_failures, undo_sites
@@ -241,7 +242,7 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
     limit = (f"the closure was cut short past {max_types:,} types" if len(places) > max_types else
              "the closure of component types is incomplete (types larger than the target are not followed)")
     # safety
-    unsafe = [t for t in places if not types.safe[t]]
+    unsafe = [t for t in places if component_fault(types, t) is not None]
     if unsafe:
         worst = min(unsafe, key=lambda t: (cost[t], t))
         res.claims.append(Claim("safety", "fail", f"a malformed structure ({types.size[worst]} modules, not a "

@@ -25,6 +25,7 @@ from ggc.model.graph import bottom_sccs, can_reach, state_graph
 from ggc.model.types import FREE, ComponentTypes, Transition
 from ggc.rules.check import check, unproduced_labels
 from ggc.rules.ir import RuleSet
+from ggc.verify.geometry import component_fault
 from ggc.verify.trace import Trace, render_state, trace_to
 from ggc.verify.undo import undo_failures, undo_sites
 
@@ -160,20 +161,41 @@ def _is_self_loop(consumed: tuple[int, ...], tr: Transition) -> bool:
 
 
 def safety(ev: Evidence) -> Finding:
-    """Every reachable component type is a subtree of the target."""
+    """Every reachable component type may form (:func:`ggc.verify.geometry.component_fault`): a
+    subtree of the target, and for a ported rule set a port-respecting one that uses no port
+    twice and does not overlap itself on the lattice."""
     types, reached = ev.types, ev.reached
-    unsafe = sorted(t for t in reached if not types.safe[t])
+    faults = {t: why for t in reached if (why := component_fault(types, t)) is not None}
+    unsafe = sorted(faults)
+    total = len(reached) + 1
+    numbers = {"types": total, "unsafe_types": len(unsafe)}
     if unsafe:
-        bad = set(unsafe)
-        where = ev.first_state(lambda s: any(t in bad for t in s[1:]))
-        f = Finding("safety", "fail", f"{len(unsafe)} of {len(reached) + 1} reachable component types "
-                    f"are not subtrees of the target", numbers={"types": len(reached) + 1,
-                                                                "unsafe_types": len(unsafe)})
-        f.details.append("malformed: " + render_state(types, (0, unsafe[0]))[0])
-        return ev.attach(f, where)
-    return Finding("safety", "unknown" if ev.ex.truncated else "pass",
-                   f"all {len(reached) + 1} reachable component types are subtrees of the "
-                   f"target{ev.partial}", numbers={"types": len(reached) + 1, "unsafe_types": 0})
+        where = ev.first_state(lambda s: any(t in faults for t in s[1:]))
+        if types.ported:
+            f = Finding("safety", "fail", f"{len(unsafe)} of {total} reachable component types cannot "
+                        f"form physically or are not port-respecting subtrees of the target", numbers=numbers)
+        else:
+            f = Finding("safety", "fail", f"{len(unsafe)} of {total} reachable component types "
+                        f"are not subtrees of the target", numbers=numbers)
+        ev.attach(f, where)
+        if not types.ported:
+            f.details.append("malformed: " + render_state(types, (0, unsafe[0]))[0])
+            return f
+        # The nearest offending state's parent has no unsafe component (it was found earlier)
+        # and one step makes one component: its last step's rule made the one shown.
+        shown, rule = unsafe[0], ""
+        if where is not None and f.trace is not None and f.trace.steps:
+            shown = next(t for t in ev.ex.states[where][1:] if t in faults)
+            rule = f" (made by rule r{f.trace.steps[-1].rule})"
+        f.details.append("malformed: " + render_state(types, (0, shown))[0])
+        f.details.append(f"the component{rule} {faults[shown]}")
+        return f
+    if types.ported:
+        figure = (f"all {total} reachable component types are port-respecting subtrees of the target, "
+                  f"use no port twice and do not overlap on the lattice{ev.partial}")
+    else:
+        figure = f"all {total} reachable component types are subtrees of the target{ev.partial}"
+    return Finding("safety", "unknown" if ev.ex.truncated else "pass", figure, numbers=numbers)
 
 
 def completion(ev: Evidence) -> Finding:

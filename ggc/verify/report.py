@@ -14,6 +14,7 @@ from typing import Any
 from ggc.model.types import ComponentTypes
 from ggc.rules.ir import RuleSet
 from ggc.verify.alln import AllN
+from ggc.verify.geometry import Checks, checks
 from ggc.verify.properties import RunResult
 
 __all__ = ["Report", "FORMAT", "JSON_SCHEMA"]
@@ -35,6 +36,11 @@ class Report:
     #: Whether the verdict is the one for every N (no ``--modules``): it passes only when the
     #: proof for every N holds, and is undecided when it neither holds nor fails.
     every_n: bool = False
+
+    @property
+    def checks(self) -> Checks:
+        """Whether ports and geometry were checked (docs/verify.md, "Ports and geometry")."""
+        return checks(self.types)
 
     @property
     def verdict(self) -> str:
@@ -88,7 +94,7 @@ JSON_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "ggc-verify/1",
     "type": "object",
-    "required": ["format", "input", "target", "rules", "frr", "strict", "max_states", "runs", "all_n",
+    "required": ["format", "input", "target", "rules", "frr", "strict", "max_states", "checks", "runs", "all_n",
                  "every_n", "verdict", "exit_code"],
     "properties": {
         "format": {"const": FORMAT},
@@ -99,6 +105,12 @@ JSON_SCHEMA: dict[str, Any] = {
         "frr": {"type": "number"},
         "strict": {"type": "boolean"},
         "max_states": {"type": ["integer", "null"]},
+        "checks": {"type": "object",
+                   "required": ["ports", "geometry", "final_labels", "not_applicable_because"],
+                   "properties": {"ports": {"enum": ["checked", "not applicable"]},
+                                  "geometry": {"enum": ["checked", "not applicable"]},
+                                  "final_labels": {"type": "boolean"},
+                                  "not_applicable_because": {"type": ["string", "null"]}}},
         "runs": {"type": "array", "items": {
             "type": "object",
             "required": ["modules", "status", "states", "transitions", "component_types", "truncated",

@@ -84,8 +84,8 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
     (the verdict then counts the proof's failures only). ``progress`` (auto: when stderr is a
     terminal, always, never) shows a progress line on stderr once a run takes more than a
     second."""
-    from ggc.model import ComponentTypes
     from ggc.verify.alln import COUNTEREXAMPLE_STATES, prove_all_n
+    from ggc.verify.geometry import verifier_types
     from ggc.verify.properties import verify_run
 
     if modules is not None:
@@ -97,7 +97,7 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
                 # Known without exploring: refused at once, not after minutes of exploration.
                 raise UsageError(f"N = {n:,}: at least {least:,} reachable states, more than "
                                  f"--max-states {max_states:,}; raise --max-states or verify fewer --modules")
-    model = ComponentTypes(rs)
+    model = verifier_types(rs)
     every_n = modules is None
     search = COUNTEREXAMPLE_STATES if max_states is None else min(max_states, COUNTEREXAMPLE_STATES)
     proof = prove_all_n(model, search_states=search, strict=strict) if every_n or all_n else None
