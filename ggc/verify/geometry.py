@@ -10,7 +10,8 @@ component is safe when :func:`component_fault` finds nothing wrong with it:
 * no module uses one port for two edges (a construct docked at a port already in use);
 * no two modules land on one cell of the square lattice its ports imply (a collision,
   :func:`ggc.model.geometry.lattice_cells`);
-* it is a port-respecting subtree of the target (:func:`ggc.model.geometry.port_embedding`).
+* it is a port-respecting subtree of the target (what :func:`ggc.model.geometry.port_embedding`
+  decides, with the edges listed once and fewer starts tried).
 
 A rule set that is not ported is read as before: a component is compared as a labelled shape,
 complete when its shape is the target's and safe when its shape is a subtree of the target.
@@ -23,7 +24,7 @@ import functools
 from dataclasses import dataclass
 from typing import Any
 
-from ggc.model.geometry import PortIndex, lattice_cells, port_embedding, port_index
+from ggc.model.geometry import PortIndex, lattice_cells, port_index
 from ggc.model.tables import rule_tables
 from ggc.model.types import ComponentTypes, is_ported
 from ggc.ports import PORTS
@@ -111,9 +112,65 @@ def component_fault(types: ComponentTypes, t: int) -> str | None:
         if v != u:
             return (f"overlaps itself on the lattice: modules {name(labels[v])} and {name(labels[u])} "
                     f"land on one cell (a collision)")
-    if port_embedding(adj, ports, _target_ports(types.ruleset.target)) is None:
+    if not _embeds(adj, ports, _target_ports(types.ruleset.target)):
         return "is not a port-respecting subtree of the target"
     return None
+
+
+def _embeds(adj: tuple[tuple[int, ...], ...], ports: tuple[tuple[int, ...], ...], target: PortIndex) -> bool:
+    """Whether some one-to-one map of the component's modules to the target's keeps every edge
+    and its ports (what :func:`ggc.model.geometry.port_embedding` decides). The component's
+    edges are listed once, breadth-first from module 0, and only target modules offering
+    module 0's ports are tried as its image: each try is then a forced walk (with choices only
+    where the target uses a port twice), so the whole check is about linear in practice."""
+    n = len(adj)
+    if n > len(target):
+        return False
+    if n == 1:
+        return True
+    edges: list[tuple[int, int, int, int]] = []  # (u, v, port of u, port of v), parents first
+    seen = [False] * n
+    seen[0] = True
+    order = [0]
+    for u in order:
+        for i, v in enumerate(adj[u]):
+            if not seen[v]:
+                seen[v] = True
+                order.append(v)
+                edges.append((u, v, ports[u][i], ports[v][adj[v].index(u)]))
+    need = [(p, q) for u, _v, p, q in edges if u == 0]
+    for start, at in enumerate(target):
+        if all(any(yq == q for _y, yq in at.get(p, ())) for p, q in need) and _walk(edges, n, target, start):
+            return True
+    return False
+
+
+def _walk(edges: list[tuple[int, int, int, int]], n: int, target: PortIndex, start: int) -> bool:
+    """Whether the edges, parents first, map into the target with module 0 on ``start``:
+    depth-first over the edges with a choice point wherever the target offers several."""
+    image = [-1] * n
+    image[0] = start
+    used = {start}
+    choice = [0] * len(edges)
+    k = 0
+    while 0 <= k < len(edges):
+        u, v, p, q = edges[k]
+        options = [y for y, yq in target[image[u]].get(p, ()) if yq == q]
+        while choice[k] < len(options) and options[choice[k]] in used:
+            choice[k] += 1
+        if choice[k] < len(options):
+            image[v] = options[choice[k]]
+            used.add(image[v])
+            choice[k] += 1
+            k += 1
+            continue
+        # No option left here: undo the previous edge's choice and try its next one.
+        choice[k] = 0
+        k -= 1
+        if k >= 0:
+            used.discard(image[edges[k][1]])
+            image[edges[k][1]] = -1
+    return k == len(edges)
 
 
 @functools.lru_cache(maxsize=8)
