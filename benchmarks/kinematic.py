@@ -1,41 +1,106 @@
-"""Steps per second of the kinematic engine for 10, 100 and 1,000 modules (one core).
+"""Steps per second of the two kinematic worlds, side by side, at 10^2 ... 10^5 modules.
 
-    python benchmarks/kinematic.py [--steps S] [--repeats R] [--grammar hexapod]
+    python benchmarks/kinematic.py [--modules 100,1000,10000,100000] [--repeats R]
+                                   [--grammar hexapod] [--profile]
 
-Each case runs R times for S time steps, after a warm-up of W steps (default 600 = 60 s of
-simulated time, so that seeds, structures and docking attempts are under way), with ASA on
-(MSI 60 s), and reports the median steps/s. The module count is the
-environment's N; the target is the grammar's (hexapod: 23 modules, so at 100 and 1,000 there
-are several hexapods' worth of modules assembling in parallel).
+``World`` is the engine whose decisions are Python (ASA on, MSI 60 s); ``SwarmWorld`` runs the
+grammar's compiled controller (``ggc firmware``'s files built with the system C compiler) for
+every module in one call per step, with its invariant checks on (``check="raise"``) and off.
+Each case runs in a fresh process (so that its peak RSS is its own) R times: a warm-up of W
+steps (so that seeds, structures and docking attempts are under way), then S timed steps; the
+steps, warm-ups and repeats shrink at the big sizes (see ``_plan``). Reported: the median
+steps/s by wall clock and by CPU time (``time.process_time``, less noisy on a loaded machine),
+the median ×real time at dt 0.1 s, and the process's peak RSS. ``--profile`` prints the top
+functions of one timed run of each case (cProfile, own time).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import json
+import os
+import pstats
+import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
-from ggc.pipeline import compile_source
-from ggc.sim.engine import ASAParams
-from ggc.sim.kinematic import KinematicParams, World
+ROOT = Path(__file__).resolve().parents[1]
+ENGINES = ("world", "swarm", "swarm-nocheck")
 
 
-def bench(grammar: str, n: int, steps: int, repeats: int, warmup: int, seed: int = 1) -> tuple[float, dict[str, float]]:
-    rs = compile_source(str(Path(__file__).resolve().parents[1] / "grammars" / f"{grammar}.gg")).ruleset
-    rates = []
-    info: dict[str, float] = {}
+def _plan(n: int, steps: int, warmup: int, repeats: int) -> tuple[int, int, int]:
+    """(steps, warm-up, repeats) for n modules: fewer at the big sizes."""
+    if n >= 100_000:
+        return max(3, steps // 40), max(10, warmup // 20), 1
+    if n >= 10_000:
+        return max(10, steps // 10), max(30, warmup // 4), min(repeats, 2)
+    return steps, warmup, repeats
+
+
+def _controller(grammar: str) -> Any:
+    from ggc.emit import firmware
+    from ggc.layout import problem_from_target, solve
+    from ggc.pipeline import compile_source
+    from ggc.sim.kinematic.controller import load_controller
+
+    rs = compile_source(str(ROOT / "grammars" / f"{grammar}.gg")).ruleset
+    files = firmware.convert(firmware.build_tables(rs, solve(problem_from_target(rs.target)), f"{grammar}.gg"))
+    folder = Path(tempfile.mkdtemp(prefix="ggc-bench-fw-"))
+    for name, text in files.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    return load_controller(folder)
+
+
+def _world(engine: str, grammar: str, n: int, seed: int) -> Any:
+    from ggc.sim.engine import ASAParams
+    from ggc.sim.kinematic import KinematicParams, World
+
+    if engine == "world":
+        from ggc.pipeline import compile_source
+
+        rs = compile_source(str(ROOT / "grammars" / f"{grammar}.gg")).ruleset
+        return World(rs, n, KinematicParams(), seed, ASAParams(msi=60.0))
+    from ggc.sim.kinematic.controller import Config
+    from ggc.sim.kinematic.swarm import SwarmWorld
+
+    return SwarmWorld(_controller(grammar), n, KinematicParams(), seed, Config(msi=60.0),
+                      check="raise" if engine == "swarm" else "off")
+
+
+def run_case(engine: str, grammar: str, n: int, steps: int, warmup: int, repeats: int,
+             profile: bool) -> dict[str, Any]:
+    """One case in this process: medians over ``repeats`` seeds."""
+    wall, cpu = [], []
+    largest = 0
+    top = ""
     for r in range(repeats):
-        w = World(rs, n, KinematicParams(), seed + r, ASAParams(msi=60.0))
+        w = _world(engine, grammar, n, 1 + r)
         for _ in range(warmup):
             w.step()
-        t0 = time.perf_counter()
+        prof = cProfile.Profile() if profile and r == 0 else None
+        if prof is not None:
+            prof.enable()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             w.step()
-        rates.append(steps / (time.perf_counter() - t0))
-        info = {"arena": w.side, "largest": w.largest(), "structures": len(w.structures)}
-    return statistics.median(rates), info
+        wall.append(steps / (time.perf_counter() - t0))
+        cpu.append(steps / max(time.process_time() - c0, 1e-9))
+        if prof is not None:
+            prof.disable()
+            out = tempfile.TemporaryFile("w+")
+            pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(12)
+            out.seek(0)
+            top = out.read()
+        largest = max(largest, int(w.largest()))
+    return {"engine": engine, "n": n, "steps": steps, "warmup": warmup, "repeats": repeats,
+            "wall": statistics.median(wall), "cpu": statistics.median(cpu), "largest": largest,
+            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, "profile": top}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,15 +109,37 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=int, default=600)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--grammar", default="hexapod")
-    ap.add_argument("--modules", default="10,100,1000")
+    ap.add_argument("--modules", default="100,1000,10000,100000")
+    ap.add_argument("--engines", default=",".join(ENGINES))
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--case", help=argparse.SUPPRESS)  # one case, run in a child process
     args = ap.parse_args(argv)
-    print(f"kinematic engine, {args.grammar}, {args.steps} steps after {args.warmup} x {args.repeats} "
-          f"(median), dt 0.1 s")
-    print(f"{'modules':>8} {'arena':>7} {'structures':>10} {'steps/s':>10} {'x real time':>12}")
+    if args.case:
+        engine, n, steps, warmup, repeats = args.case.split(":")
+        print(json.dumps(run_case(engine, args.grammar, int(n), int(steps), int(warmup), int(repeats),
+                                  args.profile)))
+        return 0
+    load = os.getloadavg()
+    print(f"kinematic worlds, {args.grammar}, dt 0.1 s, load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print(f"{'engine':>14} {'modules':>8} {'steps':>6} {'warm':>5} {'reps':>4} {'steps/s':>9} "
+          f"{'cpu st/s':>9} {'x real':>8} {'largest':>7} {'peak MB':>8}")
     for n in (int(x) for x in args.modules.split(",")):
-        rate, info = bench(args.grammar, n, args.steps, args.repeats, args.warmup)
-        print(f"{n:>8} {info['arena']:>7.0f} {info['structures']:>10.0f} {rate:>10.1f} {rate * 0.1:>12.1f}")
-        sys.stdout.flush()
+        steps, warmup, repeats = _plan(n, args.steps, args.warmup, args.repeats)
+        for engine in args.engines.split(","):
+            cmd = [sys.executable, __file__, "--grammar", args.grammar,
+                   "--case", f"{engine}:{n}:{steps}:{warmup}:{repeats}"]
+            if args.profile:
+                cmd.append("--profile")
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                print(f"{engine:>14} {n:>8} failed: {proc.stderr.strip().splitlines()[-1:]}")
+                continue
+            r = json.loads(proc.stdout.strip().splitlines()[-1])
+            print(f"{engine:>14} {n:>8} {steps:>6} {warmup:>5} {repeats:>4} {r['wall']:>9.1f} {r['cpu']:>9.1f} "
+                  f"{r['wall'] * 0.1:>8.2f} {r['largest']:>7} {r['rss_mb']:>8.0f}")
+            if args.profile:
+                print(r["profile"])
+            sys.stdout.flush()
     return 0
 
 
