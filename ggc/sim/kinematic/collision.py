@@ -15,6 +15,7 @@ from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import ARENA_TOO_SMALL
+from ggc.sim.kinematic.neighbours import CellIndex
 from ggc.sim.kinematic.state import F64, I64, B
 
 __all__ = ["R_DISC", "NEAR", "footprints_overlap", "overlapping_pairs", "conflicts",
@@ -94,14 +95,21 @@ def reject_overlapping_moves(old_pos: F64, old_th: F64, old_box: B,
     return rejected
 
 
-def footprint_clear(pos: F64, box: B, side: float, k: int, at: F64, as_box: bool) -> bool:
+def footprint_clear(pos: F64, box: B, side: float, k: int, at: F64, as_box: bool,
+                    index: CellIndex | None = None) -> bool:
     """Whether module k's footprint at ``at`` (a square if ``as_box``) would be inside the arena
-    and overlap no other module's."""
+    and overlap no other module's. ``index`` (built from ``pos``) gives the candidates near
+    ``at`` instead of a scan of all modules; the answer is the same."""
     half = 0.5 if as_box else R_DISC
     if not (half - _EPS <= at[0] <= side - half + _EPS and half - _EPS <= at[1] <= side - half + _EPS):
         return False
-    d = np.abs(pos - at)
-    near = np.nonzero((d[:, 0] < NEAR) & (d[:, 1] < NEAR))[0]
+    if index is None:
+        d = np.abs(pos - at)
+        near = np.nonzero((d[:, 0] < NEAR) & (d[:, 1] < NEAR))[0]
+    else:
+        near = index.in_box(at - NEAR, at + NEAR)
+        d = np.abs(pos[near] - at)
+        near = near[(d[:, 0] < NEAR) & (d[:, 1] < NEAR)]
     near = near[near != k]
     if not len(near):
         return True

@@ -9,6 +9,8 @@ where they cut no blocked corner.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ggc.sim.kinematic.collision import R_DISC
@@ -24,6 +26,9 @@ PLAN_CLEAR = 0.08
 PLAN_MARGIN = 2.5
 #: How far ahead along its plan an approaching module steers (units).
 LOOKAHEAD = 1.0
+#: Half-width (lattice steps) of the patch an obstacle can block: a blocked point is closer
+#: than 0.5 + R_DISC + PLAN_CLEAR on both axes, and the patch is centred on the nearest point.
+_PATCH = int(math.ceil((0.5 + R_DISC + PLAN_CLEAR) / PLAN_H)) + 1
 
 
 class PathField:
@@ -79,10 +84,20 @@ def plan_path(goal: F64, window: F64, obstacles: F64, side: float) -> PathField:
     reach = 0.5 + R_DISC + PLAN_CLEAR
     inwin = np.all(obstacles >= lo - reach, axis=1) & np.all(obstacles <= hi + reach, axis=1)
     free = np.ones((nx, ny), dtype=bool)
-    for c in obstacles[inwin]:
-        dx = np.maximum(np.abs(gx - c[0]) - 0.5, 0.0)
-        dy = np.maximum(np.abs(gy - c[1]) - 0.5, 0.0)
-        free &= (dx[:, None] ** 2 + dy[None, :] ** 2) >= (R_DISC + PLAN_CLEAR) ** 2
+    obs = obstacles[inwin]
+    if len(obs):
+        # An obstacle blocks only lattice points closer than ``reach`` on both axes: a patch of
+        # (2 w + 1)^2 points round its nearest one, all obstacles' patches in one pass.
+        off = np.arange(-_PATCH, _PATCH + 1)
+        near = np.round((obs - base) / PLAN_H).astype(np.int64)
+        ii, jj = near[:, 0, None] + off, near[:, 1, None] + off
+        inside = ((ii >= 0) & (ii < nx))[:, :, None] & ((jj >= 0) & (jj < ny))[:, None, :]
+        ii, jj = np.clip(ii, 0, nx - 1), np.clip(jj, 0, ny - 1)
+        dx = np.maximum(np.abs(gx[ii] - obs[:, 0, None]) - 0.5, 0.0)
+        dy = np.maximum(np.abs(gy[jj] - obs[:, 1, None]) - 0.5, 0.0)
+        hit = inside & ((dx[:, :, None] ** 2 + dy[:, None, :] ** 2) < (R_DISC + PLAN_CLEAR) ** 2)
+        k, a, b = np.nonzero(hit)
+        free[ii[k, a], jj[k, b]] = False
     gi, gj = int(-k_lo[0]), int(-k_lo[1])
     free[gi, gj] = True
     dist = np.full((nx, ny), np.inf)

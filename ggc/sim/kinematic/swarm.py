@@ -286,34 +286,35 @@ class SwarmWorld:
         hin["n_seen"][looking] = ok.sum(axis=1).astype(np.uint8)
 
     def _deliver(self) -> None:
-        """This step's messages into the inboxes (at most INBOX_MAX each; the rest dropped)."""
+        """This step's messages into the inboxes (at most INBOX_MAX each, in the order they were
+        queued; the rest dropped). Linear in the messages due: a stable radix sort by receiver
+        (16-bit ids) and each message's rank among its receiver's from the group starts."""
         hin = self.hal_in
         hin["n_in"] = 0
         due = self._queue.pop(self.steps, [])
         if not due:
             return
         msgs = np.concatenate(due)
-        dst = msgs["dst"].astype(np.int64)
+        dst = msgs["dst"]
         ok = self.alive[dst]
         wired = msgs["port"] < 4
         # A wired message arrives only over the latch it was sent through, still closed.
-        src = msgs["src"].astype(np.int64)
-        port = np.minimum(msgs["port"].astype(np.int64), 3)
-        ok &= ~wired | (self.link[dst, port] == src)
-        msgs = msgs[ok]
-        dst = dst[ok]
+        port = np.minimum(msgs["port"], 3)
+        ok &= ~wired | (self.link[dst, port] == msgs["src"])
+        if not ok.all():
+            msgs, dst = msgs[ok], dst[ok]
         if not len(msgs):
             return
         order = np.argsort(dst, kind="stable")
-        msgs, dst = msgs[order], dst[order]
-        start = np.searchsorted(dst, dst, side="left")
-        rank = np.arange(len(dst)) - start
-        keep = rank < INBOX_MAX
-        self.dropped += int((~keep).sum())
-        self.delivered += int(keep.sum())
-        msgs, dst, rank = msgs[keep], dst[keep], rank[keep]
-        hin["inbox"][dst, rank] = msgs
+        dst = dst[order]
         counts = np.bincount(dst, minlength=self.n)
+        start = np.cumsum(counts) - counts
+        rank = np.arange(len(dst)) - start[dst]
+        keep = rank < INBOX_MAX
+        kept = int(np.count_nonzero(keep))
+        self.dropped += len(dst) - kept
+        self.delivered += kept
+        hin["inbox"][dst[keep], rank[keep]] = msgs[order[keep]]
         hin["n_in"] = np.minimum(counts, INBOX_MAX).astype(np.uint8)
 
     # -- 3. what the modules did -------------------------------------------------------------
@@ -434,18 +435,35 @@ class SwarmWorld:
                 self._queue[self.steps + 1 + self.latency_steps].append(radio)
 
     def _expand_broadcasts(self, radio: npt.NDArray[Any]) -> npt.NDArray[Any]:
-        uni = radio[radio["dst"] != BROADCAST]
-        parts = [uni]
-        for m in radio[radio["dst"] == BROADCAST]:
-            src = int(m["src"])
-            to = np.nonzero(self.alive)[0]
-            if self.radio_range is not None:
-                to = to[np.hypot(*(self.pos[to] - self.pos[src]).T) <= self.radio_range]
-            to = to[to != src]
-            copies = np.repeat(m[None], len(to))
-            copies["dst"] = to.astype(np.uint16)
-            parts.append(copies)
-        return np.concatenate(parts) if len(parts) > 1 else uni
+        """The unicasts, then for each broadcast in turn a copy to every live module within
+        ``radio_range`` of its sender (every live module without a range) but the sender, in
+        module order. Linear in the copies made: one repeat for all broadcasts, and with a range
+        the candidates from one KD-tree ball query, kept by the exact distance test."""
+        bcast = radio["dst"] == BROADCAST
+        uni: npt.NDArray[Any] = radio[~bcast]
+        if not bcast.any():
+            return uni
+        b = radio[bcast]
+        src = b["src"].astype(np.int64)
+        to = np.nonzero(self.alive)[0]
+        if self.radio_range is None:
+            rows = np.repeat(np.arange(len(b)), len(to))
+            dst = np.tile(to, len(b))
+        else:
+            r = self.radio_range
+            # The ball's slack only widens the candidates; the test below is the exact one.
+            near = cKDTree(self.pos[to]).query_ball_point(self.pos[src], r * (1.0 + 1e-9) + 1e-12,
+                                                           return_sorted=True)
+            rows = np.repeat(np.arange(len(b)), [len(c) for c in near])
+            dst = to[np.concatenate(near).astype(np.int64)] if len(rows) else np.zeros(0, dtype=np.int64)
+            d = self.pos[dst] - self.pos[src[rows]]
+            inside = np.hypot(d[:, 0], d[:, 1]) <= r
+            rows, dst = rows[inside], dst[inside]
+        other = dst != src[rows]
+        copies = b[rows[other]]
+        copies["dst"] = dst[other].astype(np.uint16)
+        out: npt.NDArray[Any] = np.concatenate([uni, copies])
+        return out
 
     # -- 6. motion --------------------------------------------------------------------------
     def _drive_commands(self) -> None:
@@ -641,10 +659,13 @@ class SwarmWorld:
         j = self.link[i, p]
         g = coo_matrix((np.ones(len(i)), (i, j)), shape=(self.n, self.n))
         _, comp = connected_components(g, directed=False)
-        groups: dict[int, list[int]] = defaultdict(list)
-        for k in np.unique(np.concatenate([i, j])).tolist():
-            groups[int(comp[k])].append(k)
-        return sorted((sorted(v) for v in groups.values()), key=lambda s: (-len(s), s))
+        members = np.unique(np.concatenate([i, j]))
+        c = comp[members]
+        order = np.argsort(c, kind="stable")
+        members, c = members[order], c[order]
+        cuts = np.flatnonzero(np.diff(c)) + 1
+        groups = [part.tolist() for part in np.split(members, cuts)]
+        return sorted(groups, key=lambda s: (-len(s), s))
 
     def largest(self) -> int:
         """Modules in the largest structure (1 when there is none)."""
