@@ -24,7 +24,8 @@ from ggc.sim.kinematic.state import BEHAVIOUR_NAMES, DOCKED
 from ggc.sim.kinematic.world import World
 from ggc.sim.params import SimParams
 
-__all__ = ["Recording", "record_trial", "write_animation", "check_animation_path", "to_html", "to_gif", "draw_frame", "STATE_COLOURS"]
+__all__ = ["Recording", "record_trial", "frame_cap", "MAX_POSES", "MIN_FRAMES", "write_animation",
+           "check_animation_path", "to_html", "to_gif", "draw_frame", "STATE_COLOURS"]
 
 #: Colours of the free behaviours (indexed as world.X, W, APPROACH, DOCKIN, LEAVE).
 STATE_COLOURS = ("#9e9e9e", "#d0d0d0", "#ff9800", "#ffd54f", "#e53935")
@@ -64,10 +65,11 @@ class Recording:
         colour = np.where(w.sid >= 0, DOCKED, w.beh).astype(np.int64)
         for s in w.structures.values():
             colour[s.members] = -1 if s.decomposing else 5 + s.sid % len(STRUCTURE_COLOURS)
-        row: list[float] = []
-        for i in range(w.n):
-            row.extend((round(float(w.pos[i, 0]), 3), round(float(w.pos[i, 1]), 3),
-                        round(float(w.th[i]) if w.sid[i] < 0 else math.pi / 2, 3), int(colour[i])))
+        # Python's round of each float (correctly rounded, unlike numpy's), whole columns at once.
+        xs = [round(v, 3) for v in w.pos[:, 0].tolist()]
+        ys = [round(v, 3) for v in w.pos[:, 1].tolist()]
+        ts = [round(v, 3) for v in np.where(w.sid < 0, w.th, math.pi / 2).tolist()]
+        row: list[float] = [v for quad in zip(xs, ys, ts, colour.tolist()) for v in quad]
         e: list[int] = []
         for s in w.structures.values():
             for a, b in sorted(s.edges):
@@ -77,11 +79,23 @@ class Recording:
         self.edges.append(e)
 
 
+#: A recording keeps at most this many module poses in all (fewer, further apart frames for
+#: large swarms: a page of 10^4 modules stays about 25 MB), but no fewer than MIN_FRAMES frames.
+MAX_POSES = 1_000_000
+MIN_FRAMES = 30
+
+
+def frame_cap(cap: int, n: int) -> int:
+    """The frames a recording of ``n`` modules keeps: ``cap``, fewer (down to MIN_FRAMES) when
+    that many frames would hold more than MAX_POSES poses."""
+    return min(cap, max(MIN_FRAMES, MAX_POSES // max(n, 1)))
+
+
 def record_trial(rs: RuleSet, n: int, params: SimParams, seed: int, cap: int = 600,
                  kparams: KinematicParams | None = None) -> tuple[KinematicTrialResult, Recording]:
     """Re-run one trial (identical to the unrecorded run) and keep at most ``cap`` frames."""
     kp = kparams if kparams is not None else KinematicParams()
-    rec = Recording(side=kp.arena_side(n), n=n, cap=cap)
+    rec = Recording(side=kp.arena_side(n), n=n, cap=frame_cap(cap, n))
     res, w = run_world(rs, n, params, seed, kp, on_step=rec)
     if not rec.times or rec.times[-1] < round(w.time, 3):
         rec.capture(w)  # the final state (the completed target) is always the last frame
@@ -173,9 +187,10 @@ draw(); requestAnimationFrame(tick);
 
 
 def draw_frame(ax: Any, rec: Recording, k: int) -> None:
-    """Draw frame ``k`` of ``rec`` on matplotlib axes ``ax``."""
-    from matplotlib.patches import Rectangle
-    from matplotlib.transforms import Affine2D
+    """Draw frame ``k`` of ``rec`` on matplotlib axes ``ax``: all modules as one collection of
+    squares and all docked pairs as one collection of lines (two artists, whatever the number of
+    modules: one artist per module took seconds a frame at 10^4 modules)."""
+    from matplotlib.collections import LineCollection, PolyCollection
 
     ax.clear()
     ax.set_xlim(0, rec.side)
@@ -184,15 +199,18 @@ def draw_frame(ax: Any, rec: Recording, k: int) -> None:
     ax.set_xticks([])
     ax.set_yticks([])
     f = np.array(rec.frames[k]).reshape(-1, 4)
-    e = rec.edges[k]
-    for a, b in zip(e[0::2], e[1::2]):
-        ax.plot([f[a, 0], f[b, 0]], [f[a, 1], f[b, 1]], color="#222", lw=1.5, zorder=3)
-    for x, y, th, c in f:
-        c = int(c)
-        col = DECOMPOSING if c < 0 else STATE_COLOURS[c] if c < 5 else STRUCTURE_COLOURS[c - 5]
-        r = Rectangle((x - 0.45, y - 0.45), 0.9, 0.9, facecolor=col, edgecolor="#333", lw=0.5, zorder=2)
-        r.set_transform(Affine2D().rotate_around(x, y, th - math.pi / 2) + ax.transData)
-        ax.add_patch(r)
+    e = np.array(rec.edges[k], dtype=np.int64).reshape(-1, 2)
+    if len(e):
+        ax.add_collection(LineCollection(list(f[e][:, :, :2]), colors="#222", linewidths=1.5, zorder=3))
+    # Each square's corners turned about its centre by heading - 90 degrees.
+    a = f[:, 2] - math.pi / 2
+    c, s = np.cos(a), np.sin(a)
+    corners = np.array([[-0.45, -0.45], [0.45, -0.45], [0.45, 0.45], [-0.45, 0.45]])
+    verts = f[:, None, :2] + np.stack([corners[None, :, 0] * c[:, None] - corners[None, :, 1] * s[:, None],
+                                       corners[None, :, 0] * s[:, None] + corners[None, :, 1] * c[:, None]], axis=2)
+    palette = np.array([*STATE_COLOURS, *STRUCTURE_COLOURS, DECOMPOSING])
+    faces = palette[np.where(f[:, 3] < 0, len(palette) - 1, f[:, 3]).astype(np.int64)]
+    ax.add_collection(PolyCollection(verts, facecolors=faces, edgecolors="#333", linewidths=0.5, zorder=2))
     ax.set_title(f"{rec.title}\nt = {rec.times[k]:.0f} s", fontsize=7)
 
 
