@@ -130,9 +130,12 @@ def is_ported(rs: RuleSet, tables: RuleTables) -> bool:
 class ComponentTypes:
     """The interned component types of one rule set, with lazily computed transitions."""
 
-    def __init__(self, rs: RuleSet, tables: RuleTables | None = None, *, exact: bool = False) -> None:
+    def __init__(self, rs: RuleSet, tables: RuleTables | None = None, *, exact: bool = False,
+                 share: ComponentTypes | None = None) -> None:
+        """``share``: another store of the same rule set, tables and ``exact`` whose rule
+        index (and rule tables) this one shares instead of building its own."""
         self.ruleset = rs
-        self.tables = tables if tables is not None else rule_tables(rs)
+        self.tables: RuleTables = share.tables if share is not None else tables if tables is not None else rule_tables(rs)
         self.exact = exact
         t = rs.target
         #: Whether rules apply on their ports and components are laid out by them.
@@ -144,21 +147,24 @@ class ComponentTypes:
         self.forward: set[int] = {r.id for r in rs.rules if r.reverse_of is None}
         #: (label of u, label of v) -> the edge rules u - v may undergo, each once; (label of a,
         #: label of b) -> the constructs that may join a to b, each once.
-        self.edge_rules, self.construct_rules = rule_index(self.tables, self.ported)
+        index = ((share.edge_rules, share.construct_rules) if share is not None
+                 else rule_index(self.tables, self.ported))
+        self.edge_rules: dict[tuple[int, int], list[EdgeRule]] = index[0]
+        self.construct_rules: dict[tuple[int, int], list[ConstructRule]] = index[1]
         partners: dict[int, int] = {}
         for (a, b) in self.construct_rules:
             partners[a] = partners.get(a, 0) | (1 << b)
         self._partners = partners
 
         self.canon = Canon()
-        index = {n: i for i, n in enumerate(t.nodes)}
+        node = {n: i for i, n in enumerate(t.nodes)}
         tadj: list[list[int]] = [[] for _ in t.nodes]
         tports: list[list[int]] = [[] for _ in t.nodes]
         for (u, v), pair in zip(t.edges, t.edge_ports if self.ported else [(None, None)] * len(t.edges)):
-            tadj[index[u]].append(index[v])
-            tadj[index[v]].append(index[u])
-            tports[index[u]].append(PORTS.index(pair[0]) if pair[0] is not None else NO_PORT)
-            tports[index[v]].append(PORTS.index(pair[1]) if pair[1] is not None else NO_PORT)
+            tadj[node[u]].append(node[v])
+            tadj[node[v]].append(node[u])
+            tports[node[u]].append(PORTS.index(pair[0]) if pair[0] is not None else NO_PORT)
+            tports[node[v]].append(PORTS.index(pair[1]) if pair[1] is not None else NO_PORT)
         self.target_size = len(t.nodes)
         self.target_shape = self.canon.shape(tadj)
         self._oracle = SubtreeOracle(self.canon, tadj)
@@ -200,7 +206,7 @@ class ComponentTypes:
         ``adj``) matter only when the rule set is ported."""
         if ports is None or not self.ported:
             ports = tuple((NO_PORT,) * len(a) for a in adj)
-        key = self.canon.key(labels, adj, ports if self.ported else None)
+        key = self.key(labels, adj, ports)
         tid = self._by_key.get(key)
         if tid is not None:
             return tid
@@ -210,12 +216,7 @@ class ComponentTypes:
         self.adj.append(adj)
         self.ports.append(ports)
         self.size.append(len(labels))
-        if self.exact:
-            finals = labels if self.final_labels else [SHAPE_LABEL] * len(labels)
-            self.complete.append(len(labels) == self.target_size and self.canon.key(
-                finals, adj, ports if self.ported else None) == self._target_key)
-        else:
-            self.complete.append(self.canon.shape(adj) == self.target_shape)
+        self.complete.append(self.completes(labels, adj, ports))
         why = self._unsafe(adj, ports)
         self.safe.append(why is None)
         self.unsafe_reason.append(why)
@@ -229,6 +230,19 @@ class ComponentTypes:
         self.unary.append(None)
         self.unary_witness.append([])
         return tid
+
+    def key(self, labels: tuple[int, ...], adj: tuple[tuple[int, ...], ...], ports: Ports) -> int:
+        """The canonical id of a labelled tree (with its ports when the rule set is ported):
+        equal exactly for the trees :meth:`intern` gives one type."""
+        return self.canon.key(labels, adj, ports if self.ported else None)
+
+    def completes(self, labels: tuple[int, ...], adj: tuple[tuple[int, ...], ...], ports: Ports) -> bool:
+        """Whether a labelled tree is a complete target (see the module docstring)."""
+        if self.exact:
+            finals = labels if self.final_labels else [SHAPE_LABEL] * len(labels)
+            return len(labels) == self.target_size and self.canon.key(
+                finals, adj, ports if self.ported else None) == self._target_key
+        return self.canon.shape(adj) == self.target_shape
 
     def _unsafe(self, adj: tuple[tuple[int, ...], ...], ports: Ports) -> str | None:
         if self.ported:

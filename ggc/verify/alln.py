@@ -16,8 +16,8 @@ of modules, not only the N explored.
    (reversibility, every N), and every reachable state reaches a complete target for every
    N ≥ N0, the fewest modules that form one (completion, hence deadlock-freedom).
 3. Where that sufficient condition fails, the incomplete type of least cost outside D is named
-   (it *blocks* the proof), and the explicit explorer searches N upwards for a
-   counterexample, with its shortest trace. z3's state equation is asked about
+   (it *blocks* the proof), and the explicit explorer searches N upwards, from the size of the
+   smallest blocking type, for the smallest counterexample, with its shortest trace. z3's state equation is asked about
    deadlock-freedom only then: it can still prove that part of completion.
 
 Every claim is cross-checked against the explicit explorer (``tests/verify/test_alln.py``).
@@ -29,22 +29,26 @@ import heapq
 from dataclasses import dataclass, field
 from typing import Any
 
+from ggc.model.shared import SharedTypes
 from ggc.model.types import FREE, ComponentTypes, Transition
 from ggc.rules.check import reversal_findings
 from ggc.verify.properties import label_collisions, verify_run
 from ggc.verify.trace import tree_text
-from ggc.verify.undo import undo_failures, undo_sites
+from ggc.verify.undo import irreversibility_problem, undone_by
 
 __all__ = ["Claim", "AllN", "Closure", "closure", "decomposable", "costs", "prove_all_n",
-           "COUNTEREXAMPLE_STATES", "Z3_MAX_PLACES", "CLOSURE_BASE", "CLOSURE_PER_MODULE"]
+           "COUNTEREXAMPLE_STATES", "Z3_MAX_PLACES", "CLOSURE_BASE_BYTES", "CLOSURE_BYTES_PER_MODULE", "safety"]
 
 #: The state limit of each explicit run that searches a counterexample.
 COUNTEREXAMPLE_STATES = 100_000
-#: The closure is cut short past ``CLOSURE_BASE + CLOSURE_PER_MODULE * |V|`` types (RSGP's
-#: closures have |V| to 2|V|; a rule set whose closure grows far beyond that, e.g. one whose
-#: types combine freely, is left to the explorer rather than paired type by type for ever).
-CLOSURE_BASE = 1000
-CLOSURE_PER_MODULE = 20
+#: The memory the closure's store may take, in proportion to the target:
+#: ``CLOSURE_BASE_BYTES + CLOSURE_BYTES_PER_MODULE * |V|``, counting each type at
+#: :attr:`~ggc.model.shared.SharedTypes.type_bytes` (about 1.2 KB for small targets, 3 KB at
+#: 10^5 modules). RSGP's closures have |V| to 2|V| types, far below it; a rule set whose types
+#: combine freely can have vastly more, and is then left to the explorer (for small targets
+#: the bound is the 1,000 + 20 |V| types it always was).
+CLOSURE_BASE_BYTES = 1000 * 1240
+CLOSURE_BYTES_PER_MODULE = 20 * 1240
 #: z3 is asked about deadlock-freedom only for closures up to this many types (its problem
 #: grows with the closure; the direct argument needs no such limit).
 Z3_MAX_PLACES = 4000
@@ -118,35 +122,77 @@ class Closure:
     closed: bool
 
 
-def closure(types: ComponentTypes, max_types: int | None = None) -> Closure:
-    """The closure of the free type under every transition (see the module docstring)."""
+def closure(store: SharedTypes, max_types: int | None = None) -> Closure:
+    """The closure of the free type under every transition (see the module docstring), in
+    the order of discovery: each type's unary transitions, then its constructs with each
+    type met before it (and itself) that has a module it may join. Partners are looked up by
+    the labels of open modules, never by scanning the types: linear in the types and
+    transitions."""
     places = [FREE]
-    known = {FREE}
+    position = {FREE: 0}
     arcs: list[Arc] = []
     closed = True
+    #: label -> the expanded types with an open module of that label, in place order.
+    having: dict[int, list[int]] = {}
     i = 0
     while i < len(places):
         t = places[i]
         i += 1
-        if types.size[t] > types.target_size:
+        if store.size[t] > store.target_size:
             closed = False
             continue
-        new: list[Arc] = [((t,), tr) for tr in types.unary_of(t)]
-        for u in places[:i]:
-            if types.size[u] > types.target_size:
-                continue
+        new: list[Arc] = [((t,), tr) for tr in store.unary_of(t)]
+        for lab in store.open_labels(t):
+            having.setdefault(lab, []).append(t)
+        met: set[int] = set()
+        for lab in store.partners(t):
+            met.update(having.get(lab, ()))
+        for u in sorted(met, key=position.__getitem__):
             a, b = (u, t) if u <= t else (t, u)
-            if types.interacts(a, b):
-                new.extend(((a, b), tr) for tr in types.binary_of(a, b))
+            new.extend(((a, b), tr) for tr in store.binary_of(a, b))
         for arc in new:
             arcs.append(arc)
             for p in arc[1][2]:
-                if p not in known:
-                    known.add(p)
+                if p not in position:
+                    position[p] = len(places)
                     places.append(p)
         if max_types is not None and len(places) > max_types:
             return Closure(places, arcs, False)
     return Closure(places, arcs, closed)
+
+
+def safety(store: SharedTypes, cl: Closure) -> dict[int, str]:
+    """Per unsafe type of the closure, why (docs/verify.md, "Safety for every N"). A type is
+    *certified* safe, without looking at its tree, when it is complete and safe, or a
+    communicate away from a certified type (same shape, same ports), or a part of a destroy
+    of one, or consumed by a construct that makes one: each is a subtree, with its ports, of
+    a certified type. Every other type is checked explicitly (the exact method, O(|t|))."""
+    scratch = store.scratch
+    implies: dict[int, list[int]] = {}
+    for consumed, tr in cl.arcs:
+        if len(consumed) == 2:
+            implies.setdefault(tr[2][0], []).extend(consumed)
+        elif store.is_communicate(tr):
+            implies.setdefault(consumed[0], []).append(tr[2][0])
+            implies.setdefault(tr[2][0], []).append(consumed[0])
+        else:
+            implies.setdefault(consumed[0], []).extend(tr[2])
+    # A complete type has the target's shape, so it embeds; with ports it is checked as well
+    # (the target itself may be laid out so that it overlaps).
+    certified = {t for t in cl.places if store.complete[t] and (not store.ported or scratch.safe[store.explicit(t)])}
+    queue = list(certified)
+    while queue:
+        for u in implies.get(queue.pop(), ()):
+            if u not in certified:
+                certified.add(u)
+                queue.append(u)
+    out: dict[int, str] = {}
+    for t in cl.places:
+        if t not in certified and t != FREE:
+            why = scratch.unsafe_reason[store.explicit(t)]
+            if why is not None:
+                out[t] = why
+    return out
 
 
 def _produced(tr: Transition) -> list[int]:
@@ -225,12 +271,15 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
                 search_states: int | None = COUNTEREXAMPLE_STATES, strict: bool = False) -> AllN:
     """Decide, for every N, what the closure can decide (see the module docstring); where the
     decomposition argument does not hold, explore explicitly (at most ``search_states`` states
-    per N; None: no search) for a first counterexample. The closure is cut short past
-    ``max_types`` types (None: ``CLOSURE_BASE + CLOSURE_PER_MODULE * |V|``)."""
-    V = types.target_size
+    per N; None: no search) for the smallest counterexample. The closure is built in a
+    :class:`~ggc.model.shared.SharedTypes` over ``types``' rule set (``types`` itself is left
+    as it was: the explorer's runs use it) and cut short past ``max_types`` types (None: as
+    many as ``CLOSURE_BASE_BYTES + CLOSURE_BYTES_PER_MODULE * |V|`` of memory hold)."""
+    store = SharedTypes(types)
+    V = store.target_size
     if max_types is None:
-        max_types = CLOSURE_BASE + CLOSURE_PER_MODULE * V
-    cl = closure(types, max_types)
+        max_types = (CLOSURE_BASE_BYTES + CLOSURE_BYTES_PER_MODULE * V) // store.type_bytes
+    cl = closure(store, max_types)
     places, arcs, closed = cl.places, cl.arcs, cl.closed
     cost = costs(cl)
     res = AllN(len(places), len(arcs))
@@ -241,12 +290,12 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
     limit = (f"the closure was cut short past {max_types:,} types" if len(places) > max_types else
              "the closure of component types is incomplete (types larger than the target are not followed)")
     # safety
-    unsafe = [t for t in places if not types.safe[t]]
+    unsafe = safety(store, cl)
     if unsafe:
         worst = min(unsafe, key=lambda t: (cost[t], t))
-        res.claims.append(Claim("safety", "fail", f"a malformed structure ({types.size[worst]} modules, not a "
+        res.claims.append(Claim("safety", "fail", f"a malformed structure ({store.size[worst]} modules, not a "
                                 f"subtree of the target) forms for every N >= {cost[worst]}", cost[worst],
-                                (f"malformed: {tree_text(types, worst)}",)))
+                                (f"malformed: {_text(store, worst)}",)))
     elif not closed:
         res.claims.append(Claim("safety", "unproved", limit))
     else:
@@ -254,8 +303,8 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
                                 f"number of modules can form are subtrees of the target"))
     proper = [(c, tr) for c, tr in arcs if sorted(c) != _produced(tr)]
     # stability
-    changes = [(c, tr) for c, tr in arcs if any(types.complete[t] for t in c)
-               and any(rid == tr[0] for rid, _undo in undo_sites(types, c))]
+    changes = [(c, tr) for c, tr in arcs if any(store.complete[t] for t in c)
+               and any(app.rule == tr[0] for app in store.applications(c))]
     if changes:
         c, tr = min(changes, key=lambda a: need(a[0]))
         res.claims.append(Claim("stability", "fail", f"rule r{tr[0]} changes a complete target for every "
@@ -265,15 +314,20 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
     else:
         res.claims.append(Claim("stability", "proved", "for every N, no rule applies to a complete target"))
     # single irreversible rule (semantic)
-    consumed_sets = sorted({c for c, _tr in arcs})
-    bad = [(need(c), why) for c, _rid, why in undo_failures(types, consumed_sets)]
+    bad = []
+    for c in sorted({c for c, _tr in arcs}):
+        for app in store.applications(c):
+            why_not = irreversibility_problem(app.rule, undone_by(app, store.edge_rules, store.construct_rules),
+                                              store.final_rule)
+            if why_not is not None:
+                bad.append((need(c), why_not))
     # What the declared reversals get wrong (a dangling or missing reverse_of, zero or several
     # irreversible rules) fails the property for every N, as the explicit check says.
     declared = reversal_findings(types.ruleset)
     if declared:
         more = f" (and {len(declared) - 1} more)" if len(declared) > 1 else ""
         res.claims.append(Claim("single-irreversible", "fail", declared[0].message + more))
-    elif types.final_rule is None:
+    elif store.final_rule is None:
         res.claims.append(Claim("single-irreversible", "fail", "no rule is declared irreversible"))
     elif bad:
         n, why = min(bad)
@@ -282,9 +336,9 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
         res.claims.append(Claim("single-irreversible", "unproved", limit))
     else:
         res.claims.append(Claim("single-irreversible", "proved", f"for every N, every one of the {len(proper)} "
-                                f"transitions but r{types.final_rule}'s is undone by one transition"))
+                                f"transitions but r{store.final_rule}'s is undone by one transition"))
     # a complete target forms
-    goal = [t for t in places if types.complete[t]]
+    goal = [t for t in places if store.complete[t]]
     best = min((cost[t] for t in goal), default=None)
     res.bound = best
     if best is not None:
@@ -297,8 +351,8 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
         res.claims.append(Claim("target-reachable", "unproved", limit))
     # completion and reversibility: decomposition
     members, _how = decomposable(cl)
-    blocking = sorted((t for t in places if not types.complete[t] and t not in members),
-                      key=lambda t: (cost.get(t, 1 << 62), types.size[t], t))
+    blocking = sorted((t for t in places if not store.complete[t] and t not in members),
+                      key=lambda t: (cost.get(t, 1 << 62), store.size[t], t))
     if closed and not blocking and best is not None:
         res.claims.append(Claim("completion", "proved", f"for every N >= {best}: every incomplete type of the "
                                 f"closure decomposes on its own ({len(members) - 1} types), so every reachable "
@@ -307,21 +361,23 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
         res.claims.append(Claim("reversibility", "proved", "for every N: every incomplete type of the closure "
                                 "decomposes into free modules by rules inside itself"))
     else:
-        _undecomposed(types, cl, cost, blocking, best, closed, search_states, timeout_ms, proper, res, limit)
-    res.claims.append(_lint(types, cl, strict))
+        _undecomposed(types, store, cl, cost, blocking, best, closed, search_states, timeout_ms, proper, res,
+                      limit)
+    res.claims.append(_lint(store, cl, strict))
     return res
 
 
-def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], blocking: list[int],
-                  best: int | None, closed: bool, search_states: int | None, timeout_ms: int,
-                  proper: list[Arc], res: AllN, limit: str) -> None:
+def _undecomposed(types: ComponentTypes, store: SharedTypes, cl: Closure, cost: dict[int, int],
+                  blocking: list[int], best: int | None, closed: bool, search_states: int | None,
+                  timeout_ms: int, proper: list[Arc], res: AllN, limit: str) -> None:
     """Completion, deadlock-freedom and reversibility where the decomposition argument fails:
-    the blocking type, and the first counterexample the explorer finds, N upwards."""
+    the blocking type, and the smallest counterexample the explorer finds (on ``types``), N
+    upwards from the fewest modules that hold a blocking type."""
     why: tuple[str, ...] = (limit,)
     if closed and blocking:
         t = blocking[0]
-        why = (f"blocking type ({types.size[t]} modules, forms for every N >= {cost[t]}; no rule inside "
-               f"it starts a decomposition into free modules): {tree_text(types, t)}",)
+        why = (f"blocking type ({store.size[t]} modules, forms for every N >= {cost[t]}; no rule inside "
+               f"it starts a decomposition into free modules): {_text(store, t)}",)
     else:
         if closed:
             why = ("no number of modules forms a complete target",)
@@ -330,7 +386,12 @@ def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], bloc
     searched: int | None = None
     lo = 2
     if search_states is not None:
-        lo = max(2, min((cost[t] for t in blocking), default=best or 2))
+        # A state from which all-free is unreachable holds a type outside D (else its types
+        # decompose one after the other), an incomplete one unless the state holds a
+        # target: a blocking type. So no N below the smallest blocking type's size is a
+        # counterexample to reversibility, and the first N refuted from there is the smallest.
+        # (Its cost, where the search once began, is only an upper bound on the N that forms it.)
+        lo = max(2, min((store.size[t] for t in blocking), default=best or 2))
         hi = max(lo, best or lo) + 2
         n = lo
         while n <= hi:
@@ -367,31 +428,36 @@ def _undecomposed(types: ComponentTypes, cl: Closure, cost: dict[int, int], bloc
                 res.claims.append(Claim("deadlock-freedom", "unproved", f"not proved for every N: completion "
                                         f"fails for N = {n}"))
             elif closed and best is not None and len(cl.places) <= Z3_MAX_PLACES:
-                res.claims.append(_deadlock(types, cl.places, proper, best, timeout_ms, res))
+                res.claims.append(_deadlock(store, cl.places, proper, best, timeout_ms, res))
             else:
                 res.claims.append(Claim("deadlock-freedom", "unproved", f"not proved for every N{covered}"))
 
 
-def _lint(types: ComponentTypes, cl: Closure, strict: bool) -> Claim:
+def _lint(store: SharedTypes, cl: Closure, strict: bool) -> Claim:
     """Lint for every N: dead rules (no transition of the closure uses them), label collisions,
     and incomplete types of the closure with more than one growth point."""
-    rs = types.ruleset
+    rs = store.ruleset
     used = {tr[0] for _c, tr in cl.arcs}
     dead = [r.id for r in rs.rules if r.id not in used] if cl.closed else []
     found: list[str] = []
     if dead:
         found.append("dead rules (no number of modules enables them): " + ", ".join(f"r{x}" for x in dead))
     found.extend(label_collisions(rs))
-    growth = [t for t in cl.places if not types.complete[t] and types.size[t] >= 2 and types.growth_sites(t) > 1]
+    growth = [t for t in cl.places if not store.complete[t] and store.size[t] >= 2 and store.growth_sites(t) > 1]
     if growth:
         found.append(f"{len(growth)} partial structure type(s) with more than one growth point, e.g. "
-                     f"{tree_text(types, growth[0])}")
+                     f"{_text(store, growth[0])}")
     if found:
         return Claim("lint", "fail" if strict else "warn", f"{len(found)} finding(s)", None, tuple(found))
     return Claim("lint", "proved", "for every N: no dead rules, label collisions or extra growth points")
 
 
-def _deadlock(types: ComponentTypes, places: list[int], arcs: list[Arc], V: int, timeout_ms: int, res: AllN) -> Claim:
+def _text(store: SharedTypes, t: int) -> str:
+    """A type as :func:`ggc.verify.trace.tree_text` writes it (materialised: O(|t|))."""
+    return tree_text(store.scratch, store.explicit(t))
+
+
+def _deadlock(types: SharedTypes, places: list[int], arcs: list[Arc], V: int, timeout_ms: int, res: AllN) -> Claim:
     import z3  # type: ignore[import-untyped]
 
     # A fresh context per question: z3's answers (the witness) then do not depend on what
