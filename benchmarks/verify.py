@@ -3,7 +3,8 @@
     python benchmarks/verify.py              # hexapod N = 23…26, random trees of 30, 40, 50 modules
     python benchmarks/verify.py --quick      # skip the 50-module trees
     python benchmarks/verify.py --seeds 1 2 3 --repeats 5
-    python benchmarks/verify.py --proof 100 300 1000   # the proof for every N: chains, random trees
+    python benchmarks/verify.py --proof 100 1000 10000 100000          # the proof for every N
+    python benchmarks/verify.py --proof 100 1000 --baseline 855ef0e --explorer 100
 
 Each case runs in a fresh interpreter, so its peak resident memory (ru_maxrss) is its own. The
 time is the verification only (model, exploration and every property), not compiling or
@@ -14,9 +15,14 @@ come from a seeded generator: each new module docks at a uniformly chosen module
 has a free port (at most 4), and the RSGP rule set is verified at N = |V|.
 
 ``--proof SIZES`` times the proof for every N instead (what ``ggc verify`` does without
-``--modules``): per size a chain and a random tree, the whole process after start-up —
-compiling the target, the closure, the proof, the text report — once each (these cases are
-not short), with the closure's types and transitions and the verdict.
+``--modules``): per size a chain and a random tree per ``--seeds``, the whole process after
+start-up — compiling the target, the closure, the proof, the text report — the median of
+``--repeats`` runs (one run once a case takes more than 10 s), with the closure's types and
+transitions and the verdict. ``--baseline GITREF`` runs the same cases with ggc as it was at
+that commit (``git archive`` into a temporary directory, no worktree), row beside row, up to
+``--baseline-max`` modules; ``--explorer SIZES`` adds the explicit explorer at N = |V| on
+those sizes (``--explorer-states`` states at most). Each case runs in a fresh interpreter
+under a 4 GB address-space limit (``ulimit -v``).
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ import resource
 import statistics
 import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -78,32 +86,95 @@ def chain_source(n: int) -> str:
     return f"target chain{n} {{\n" + "\n".join(f"    n{i} -- n{i + 1}" for i in range(n - 1)) + "\n}\n"
 
 
-def run_proof(kind: str, size: int, seed: int) -> dict[str, object]:
+def run_proof(kind: str, size: int, seed: int, repeats: int) -> dict[str, object]:
     from ggc.emit import verify_text
     from ggc.pipeline import compile_text
     from ggc.verify.run import run
 
-    t0, c0 = time.perf_counter(), time.process_time()
+    walls, cpus = [], []
+    rep = None
     text = chain_source(size) if kind == "chain" else random_tree_source(size, seed)
-    rs = compile_text(text).ruleset
-    rep = run(rs)
-    verify_text.convert(rep)
-    assert rep.all_n is not None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        rs = compile_text(text).ruleset
+        rep = run(rs)
+        verify_text.convert(rep)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+        if walls[-1] > 10.0:
+            break
+    assert rep is not None and rep.all_n is not None
     return {"case": f"{kind}{size}" + ("" if kind == "chain" else f" seed {seed}"), "modules": size,
             "types": rep.all_n.places, "transitions": rep.all_n.transitions,
-            "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+            "seconds": statistics.median(walls), "cpu_seconds": statistics.median(cpus), "runs": len(walls),
             "verdict": rep.verdict, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def proof_rows(sizes: list[int], seeds: list[int]) -> None:
-    print(f"{'case':<20}{'types':>8}{'transitions':>13}{'seconds':>10}{'cpu s':>9}{'peak MB':>10}  verdict")
+def run_explorer(kind: str, size: int, seed: int, max_states: int) -> dict[str, object]:
+    from ggc.model import ComponentTypes
+    from ggc.pipeline import compile_text
+    from ggc.verify.properties import verify_run
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    rs = compile_text(chain_source(size) if kind == "chain" else random_tree_source(size, seed)).ruleset
+    res = verify_run(ComponentTypes(rs), size, max_states)
+    verdict = "limit" if res.truncated else "fail" if res.failed else "pass"
+    return {"case": "", "modules": size, "types": res.types, "transitions": res.transitions,
+            "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0, "runs": 1,
+            "verdict": f"{verdict} ({res.states:,} states)",
+            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def _case(args: list[str], pythonpath: str | None) -> dict[str, object] | None:
+    env = dict(os.environ)
+    if pythonpath is not None:
+        env["PYTHONPATH"] = pythonpath
+    # The proof of the baseline runs from its own copy of ggc, not this checkout.
+    cmd = ["bash", "-c", 'ulimit -v 4000000 && exec "$@"', "case", sys.executable, __file__, *args]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=pythonpath or ROOT)
+    if out.returncode != 0:
+        return None
+    row: dict[str, object] = json.loads(out.stdout)
+    return row
+
+
+def _baseline(ref: str) -> str:
+    """A temporary directory holding ggc as it was at ``ref``."""
+    where = tempfile.mkdtemp(prefix="ggc-baseline-")
+    archive = subprocess.run(["git", "-C", ROOT, "archive", ref, "ggc"], check=True, capture_output=True).stdout
+    with tempfile.TemporaryFile() as fh:
+        fh.write(archive)
+        fh.seek(0)
+        with tarfile.open(fileobj=fh) as tar:
+            tar.extractall(where, filter="data")
+    return where
+
+
+def proof_rows(sizes: list[int], seeds: list[int], repeats: int, baseline: str | None, baseline_max: int,
+               explorer: list[int], explorer_states: int, rows_out: list[dict[str, object]]) -> None:
+    print(f"{'case':<20}{'run':<10}{'types':>8}{'transitions':>13}{'seconds':>10}{'cpu s':>9}{'peak MB':>10}"
+          f"  verdict")
+    base = _baseline(baseline) if baseline is not None else None
     for size in sizes:
         for kind, seed in [("chain", 0)] + [("tree", s) for s in seeds]:
-            out = subprocess.run([sys.executable, __file__, "--proof-case", kind, str(size), str(seed)],
-                                 check=True, capture_output=True, text=True)
-            row = json.loads(out.stdout)
-            print(f"{row['case']:<20}{row['types']:>8,}{row['transitions']:>13,}{row['seconds']:>10.2f}"
-                  f"{row['cpu_seconds']:>9.2f}{row['peak_mb']:>10.0f}  {row['verdict']}", flush=True)
+            runs: list[tuple[str, list[str], str | None]] = [
+                ("ggc", ["--repeats", str(repeats), "--proof-case", kind, str(size), str(seed)], None)]
+            if base is not None and size <= baseline_max:
+                runs.append((f"{baseline}", ["--repeats", str(repeats), "--proof-case", kind, str(size),
+                                             str(seed)], base))
+            if size in explorer:
+                runs.append(("explorer", ["--explorer-case", kind, str(size), str(seed), str(explorer_states)],
+                             None))
+            name = f"{kind}{size}" + ("" if kind == "chain" else f" seed {seed}")
+            for label, args, path in runs:
+                row = _case(args, path)
+                if row is None:
+                    print(f"{name:<20}{label:<10}{'':>8}{'':>13}{'':>10}{'':>9}{'':>10}  failed (limit or error)")
+                    continue
+                row["case"], row["run"] = name, label
+                rows_out.append(row)
+                print(f"{name:<20}{label:<10}{row['types']:>8,}{row['transitions']:>13,}{row['seconds']:>10.2f}"
+                      f"{row['cpu_seconds']:>9.2f}{row['peak_mb']:>10.0f}  {row['verdict']}", flush=True)
 
 
 def main() -> int:
@@ -115,14 +186,31 @@ def main() -> int:
     p.add_argument("--proof", type=int, nargs="+", metavar="SIZE",
                    help="time the proof for every N on a chain and random trees of these sizes")
     p.add_argument("--case", nargs=4, metavar=("KIND", "SIZE", "SEED", "N"), help=argparse.SUPPRESS)
+    p.add_argument("--baseline", metavar="GITREF", help="also time the proof of ggc at this commit")
+    p.add_argument("--baseline-max", type=int, default=1000, metavar="SIZE",
+                   help="the largest size the baseline runs (default 1000: it is quadratic)")
+    p.add_argument("--explorer", type=int, nargs="+", default=[], metavar="SIZE",
+                   help="also run the explicit explorer at N = |V| on these sizes")
+    p.add_argument("--explorer-states", type=int, default=1_000_000)
     p.add_argument("--proof-case", nargs=3, metavar=("KIND", "SIZE", "SEED"), help=argparse.SUPPRESS)
+    p.add_argument("--explorer-case", nargs=4, metavar=("KIND", "SIZE", "SEED", "STATES"), help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.proof_case:
         kind, size, seed = args.proof_case
-        print(json.dumps(run_proof(kind, int(size), int(seed))))
+        print(json.dumps(run_proof(kind, int(size), int(seed), args.repeats)))
+        return 0
+    if args.explorer_case:
+        kind, size, seed, states = args.explorer_case
+        print(json.dumps(run_explorer(kind, int(size), int(seed), int(states))))
         return 0
     if args.proof:
-        proof_rows(args.proof, args.seeds[:1])
+        proof: list[dict[str, object]] = []
+        proof_rows(args.proof, args.seeds, args.repeats, args.baseline, args.baseline_max, args.explorer,
+                   args.explorer_states, proof)
+        if args.json:
+            with open(args.json, "w", encoding="utf-8") as fh:
+                json.dump(proof, fh, indent=2)
+                fh.write("\n")
         return 0
     if args.case:
         kind, size, seed, n = args.case
