@@ -10,13 +10,15 @@ from __future__ import annotations
 import os
 from typing import Any
 
-__all__ = ["FORMATS", "DEFAULT_DPI", "plot_format", "pyplot", "save_figure"]
+__all__ = ["FORMATS", "DEFAULT_DPI", "MAX_DPI", "plot_format", "pyplot", "save_figure"]
 
 #: The file types a figure can be written as, by extension.
 FORMATS = (".png", ".pdf", ".svg")
 #: Dots per inch of a raster figure unless asked otherwise (PDF and SVG are vector graphics;
 #: the dpi only sizes what they embed as images).
 DEFAULT_DPI = 90
+#: The finest raster a figure is drawn at (a 6-inch figure at 1200 dpi is 7,200 pixels wide).
+MAX_DPI = 1200
 
 # No entry that names the matplotlib version or the date, which would make files differ between
 # machines or runs for the same data.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 import os
 import sys
 from collections.abc import Mapping
@@ -23,7 +24,7 @@ from ggc.emit import sim_results
 from ggc.errorcodes import BAD_EXPERIMENT
 from ggc.inputs import read_source
 from ggc.output import write_output
-from ggc.plotting import DEFAULT_DPI, plot_format
+from ggc.plotting import DEFAULT_DPI, MAX_DPI, plot_format
 from ggc.progress import ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
@@ -36,6 +37,11 @@ KINDS = ("run", "sweep")
 #: The figure of a run (``sweep`` is the only figure of a sweep).
 FIGURES = ("run", "progress", "seeds", "histogram", "sweep")
 _GRID_KEYS = ("frr", "modules", "msi", "mpp", "psplit")
+#: The most points a sweep's grid may have (the product of its lists' lengths): checked before
+#: the grid is built, so that a file of a few lists cannot ask for 10^9 points.
+MAX_GRID_POINTS = 10_000
+#: The most bins a histogram is given.
+MAX_BINS = 10_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,8 +116,9 @@ class _Fields:
 
     def number(self, key: str, default: Any = None, required: bool = False, positive: bool = True) -> Any:
         v = self.get(key, (int, float), default, required)
-        if v is not None and positive and not v > 0:
-            self._fail(self.path, f"[{self.table}] {key} must be positive, not {v!r}")
+        if v is not None and (not math.isfinite(v) or (positive and not v > 0) or (not positive and v < 0)):
+            self._fail(self.path, f"[{self.table}] {key} must be a {'positive' if positive else 'non-negative'} "
+                                  f"finite number, not {v!r}")
         return v
 
     def done(self) -> None:
@@ -161,11 +168,12 @@ def read_experiment(path: str) -> Experiment:
     asa = None
     if "asa" in doc:
         a = _Fields(path, "asa", top.get("asa", (dict,)))
-        asa = ASAParams(msi=float(a.number("msi", 50)), mpp=float(a.number("mpp", 1.0)),
-                        psplit=float(a.number("psplit", 0.0, positive=False)))
+        msi, mpp, psplit = (float(a.number("msi", 50)), float(a.number("mpp", 1.0)),
+                            float(a.number("psplit", 0.0, positive=False)))
         a.done()
-        if not (0 <= asa.mpp <= 1 and 0 <= asa.psplit <= 1):
+        if not (0 <= mpp <= 1 and 0 <= psplit <= 1):
             _Fields._fail(path, "[asa] mpp and psplit are probabilities (from 0 to 1)")
+        asa = ASAParams(msi=msi, mpp=mpp, psplit=psplit)
     kin = top.get("kinematic", (dict,), {})
     known = {f.name for f in dataclasses.fields(KinematicParams)}
     for k in kin:
@@ -176,12 +184,20 @@ def read_experiment(path: str) -> Experiment:
     grid: dict[str, tuple[Any, ...]] = {}
     if kind == "sweep":
         g = _Fields(path, "grid", top.get("grid", (dict,), required=True))
+        size = math.prod(len(v) for k, v in g.data.items() if k in _GRID_KEYS and isinstance(v, list))
+        if size > MAX_GRID_POINTS:
+            _Fields._fail(path, f"[grid] has {size:,} points; a sweep has at most {MAX_GRID_POINTS:,}")
         for k in _GRID_KEYS:
             values = g.get(k, (list,))
             if values is not None:
-                if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-                                         or k in ("psplit",) and v == 0 for v in values):
-                    _Fields._fail(path, f"[grid] {k} must be a list of positive numbers")
+                if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                         and math.isfinite(v) and (v > 0 or k == "psplit" and v == 0)
+                                         for v in values):
+                    _Fields._fail(path, f"[grid] {k} must be a list of positive finite numbers")
+                if k in ("mpp", "psplit") and not all(v <= 1 for v in values):
+                    _Fields._fail(path, f"[grid] {k} values are probabilities (from 0 to 1)")
+                if k == "modules" and not all(isinstance(v, int) and v >= 2 for v in values):
+                    _Fields._fail(path, "[grid] modules must be a list of integers >= 2")
                 grid[k] = tuple(values)
         g.done()
         if asa is None and ("mpp" in grid or "psplit" in grid) and "msi" not in grid:
@@ -196,6 +212,8 @@ def read_experiment(path: str) -> Experiment:
                       title=o.get("title", (str,)), dpi=o.number("dpi", DEFAULT_DPI),
                       bins=o.get("bins", (int,), 20), series=o.get("series", (bool,), True))
     o.done()
+    if not outputs.dpi <= MAX_DPI or not 1 <= outputs.bins <= MAX_BINS:
+        _Fields._fail(path, f"[output] dpi is at most {MAX_DPI} and bins from 1 to {MAX_BINS:,}")
     if outputs.figure not in FIGURES or (outputs.figure == "sweep") != (kind == "sweep"):
         _Fields._fail(path, f"[output] figure {outputs.figure!r} does not fit a {kind}")
     if outputs.plot is not None and plot_format(outputs.plot) is None:

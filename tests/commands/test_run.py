@@ -72,6 +72,15 @@ def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
     ('[experiment]\nkind = "sweep"\n[output]\nresults = "s.csv"\n', "needs a [grid] table"),
     ('[experiment]\nkind = "run"\n[output]\nresults = "r.json"\nplot = "r.jpg"\n', "a figure is .png"),
     ('[experiment\nkind = "run"\n', "not TOML"),
+    ('[experiment]\nkind = "run"\n[simulation]\nmax_time = inf\n[output]\nresults = "r.json"\n',
+     "max_time must be a positive finite number"),
+    ('[experiment]\nkind = "run"\n[asa]\nmpp = 2.0\n[output]\nresults = "r.json"\n', "are probabilities"),
+    ('[experiment]\nkind = "run"\n[output]\nresults = "r.json"\nplot = "r.png"\ndpi = 100000\n',
+     "dpi is at most 1200"),
+    ('[experiment]\nkind = "sweep"\n[grid]\nfrr = ' + str(list(range(1, 201))) + "\nmsi = "
+     + str(list(range(1, 201))) + '\n[output]\nresults = "s.csv"\n', "[grid] has 40,000 points"),
+    ('[experiment]\nkind = "sweep"\n[grid]\nmodules = [5.5]\n[output]\nresults = "s.csv"\n',
+     "modules must be a list of integers"),
 ])
 def test_a_bad_experiment_file_names_the_field(body: str, message: str, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:

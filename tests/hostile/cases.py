@@ -264,6 +264,83 @@ def bad_json(doc: dict[str, object]) -> dict[str, bytes]:
     }
 
 
+def _experiment_with(table: str, line: str) -> bytes:
+    """The base experiment file with ``line`` added to ``[table]`` (a new table if it has none)."""
+    text = EXPERIMENT.decode()
+    head = f"[{table}]\n"
+    if head in text:
+        return text.replace(head, head + line + "\n", 1).encode()
+    return (text + "\n" + head + line + "\n").encode()
+
+
+def bad_experiments() -> dict[str, bytes]:
+    """Experiment files for ``ggc run`` with one mistake each, and extreme ones: wrong types,
+    unknown keys, a missing or unreadable input, huge grids and counts, bad output paths."""
+    text = EXPERIMENT.decode()
+    sweep = text.replace('kind = "run"', 'kind = "sweep"')
+    return {
+        "empty": b"",
+        "not TOML": b"[experiment\nkind = run\n",
+        "NUL bytes": EXPERIMENT.replace(b"hostile", b"host\0ile"),
+        "binary garbage": bytes(range(256)) * 64,
+        "kind unknown": text.replace('kind = "run"', 'kind = "marathon"').encode(),
+        "kind a number": text.replace('kind = "run"', "kind = 1").encode(),
+        "trials a string": text.replace("trials = 2", 'trials = "two"').encode(),
+        "seed a float": text.replace("seed = 1", "seed = 1.5").encode(),
+        "seed 2^70": text.replace("seed = 1", f"seed = {2**70}").encode(),
+        "seed negative": text.replace("seed = 1", "seed = -1").encode(),
+        "trials 10^9": text.replace("trials = 2", "trials = 1000000000").encode(),
+        "modules 10^9": text.replace("modules = 5", "modules = 1000000000").encode(),
+        "max_time 1e300": _experiment_with("simulation", "max_time = 1e300"),
+        "max_time nan": _experiment_with("simulation", "max_time = nan"),
+        "max_time inf": _experiment_with("simulation", "max_time = inf"),
+        "sample_cap 10^12": _experiment_with("simulation", "sample_cap = 1000000000000"),
+        "engine unknown": text.replace('engine = "thesis"', 'engine = "warp"').encode(),
+        "asa msi a string": _experiment_with("asa", 'msi = "often"'),
+        "asa mpp 2": _experiment_with("asa", "mpp = 2.0"),
+        "misspelt field": _experiment_with("simulation", "trails = 3"),
+        "unknown table": _experiment_with("colour", "red = 1"),
+        "kinematic field unknown": text.replace('engine = "thesis"', 'engine = "kinematic"').encode()
+        + b"\n[kinematic]\ncolour = 3\n",
+        "kinematic table for thesis": _experiment_with("kinematic", "arena = 10.0"),
+        "kinematic arena negative": text.replace('engine = "thesis"', 'engine = "kinematic"').encode()
+        + b"\n[kinematic]\narena = -1.0\n",
+        "no input table": text.replace('[input]\nfile = "in.gg"\n', "").encode(),
+        "input missing": text.replace('file = "in.gg"', 'file = "missing.gg"').encode(),
+        "input a folder": text.replace('file = "in.gg"', 'file = "."').encode(),
+        "input /dev/zero": text.replace('file = "in.gg"', 'file = "/dev/zero"').encode(),
+        "input empty path": text.replace('file = "in.gg"', 'file = ""').encode(),
+        "input a number": text.replace('file = "in.gg"', "file = 5").encode(),
+        "no output table": text.replace('[output]\nresults = "r.json"\n', "").encode(),
+        "results in a missing folder": text.replace('results = "r.json"', 'results = "no/such/r.json"').encode(),
+        "results /dev/full": text.replace('results = "r.json"', 'results = "/dev/full"').encode(),
+        "results the input": text.replace('results = "r.json"', 'results = "in.gg"').encode(),
+        "results empty": text.replace('results = "r.json"', 'results = ""').encode(),
+        "results inside /proc": text.replace('results = "r.json"', 'results = "/proc/ggc-out"').encode(),
+        "plot .bmp": _experiment_with("output", 'plot = "p.bmp"'),
+        "dpi 10^9": _experiment_with("output", 'plot = "p.png"\ndpi = 1000000000'),
+        "bins 10^9": _experiment_with("output", 'plot = "p.png"\nfigure = "histogram"\nbins = 1000000000'),
+        "figure unknown": _experiment_with("output", 'figure = "pie"'),
+        "sweep without a grid": sweep.encode(),
+        "grid not lists": sweep.encode() + b"\n[grid]\nfrr = 6\n",
+        "grid empty list": sweep.encode() + b"\n[grid]\nfrr = []\n",
+        "grid of 10^9 points": sweep.encode() + (
+            f"\n[grid]\nfrr = {list(range(1, 1001))}\nmsi = {list(range(1, 1001))}\n"
+            f"mpp = {[i / 1000 for i in range(1, 1001)]}\n").encode(),
+        "grid of 10^5 values": sweep.encode() + f"\n[grid]\nfrr = {list(range(1, 100_001))}\n".encode(),
+        "grid frr 1e308": sweep.encode() + b"\n[grid]\nfrr = [1e308]\n",
+        "grid unknown key": sweep.encode() + b"\n[grid]\ncolour = [1]\n",
+    }
+
+
+def experiment_files() -> Iterator[Case]:
+    """``ggc run`` with every bad experiment file (it reads the case's in.gg, the base grammar)."""
+    base = _bases(INPUT)["run"]
+    for what, data in bad_experiments().items():
+        yield Case("bad experiment files", f"run {what}", tuple(base),
+                   files=(("exp.toml", data), ("in.gg", BASE_GG.read_bytes())))
+
+
 def _input_commands() -> dict[str, list[str]]:
     return {k: v for k, v in _bases(INPUT).items() if INPUT in v}
 
@@ -362,7 +439,7 @@ def large_inputs() -> Iterator[Case]:
 
 def all_cases() -> list[Case]:
     """Every case, in a fixed order; identities are unique."""
-    cases = [*option_values(), *input_files(), *special_paths(), *output_paths(), *command_lines(),
+    cases = [*option_values(), *input_files(), *experiment_files(), *special_paths(), *output_paths(), *command_lines(),
              *large_inputs()]
     # An input named in.gg carries the base grammar unless the case writes its own; rules.json
     # cases read in.json.

@@ -22,7 +22,7 @@ from ggc.pipeline import compile_source
 from tests.conftest import GRAMMARS
 from tests.optional.exports import CASES, case_id
 
-bionetgen = pytest.importorskip("bionetgen", reason="BioNetGen with NFsim: pip install 'ggc-robotics[test]'")
+bionetgen = pytest.importorskip("bionetgen", reason="BioNetGen with NFsim: pip install 'ggc-robotics[tools]'")
 
 BNG2 = Path(bionetgen.__file__).parent / ("bng-mac" if sys.platform == "darwin" else "bng-linux") / "BNG2.pl"
 #: What BioNetGen and NFsim say about every model of this shape: BNG rewrites its own .net file

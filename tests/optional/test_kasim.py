@@ -18,7 +18,7 @@ from ggc.model.chain import build_chain
 from ggc.pipeline import compile_source
 from tests.optional.exports import CASES, case_id
 
-kappy = pytest.importorskip("kappy", reason="KaSim 4's Python client: pip install 'ggc-robotics[test]'")
+kappy = pytest.importorskip("kappy", reason="KaSim 4's Python client: pip install 'ggc-robotics[tools]'")
 
 
 def _client(path: Path) -> Any:

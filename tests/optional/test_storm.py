@@ -14,7 +14,7 @@ from ggc.analyze.solve import completion_curve
 from ggc.emit import jani, prism
 from tests.analyze.helpers import grammar, random_tree_rules, trimer
 
-stormpy = pytest.importorskip("stormpy")
+stormpy = pytest.importorskip("stormpy", reason="Storm's Python binding: pip install 'ggc-robotics[test]'")
 
 from ggc.analyze.storm import storm_check  # noqa: E402
 
