@@ -32,7 +32,7 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "ggc.layout": ("ggc.rules",),
     "ggc.sim": ("ggc.model", "ggc.rules", "ggc.layout"),
     "ggc.emit": ("ggc.model", "ggc.rules", "ggc.layout", "ggc.verify", "ggc.analyze", "ggc.sim"),
-    "ggc.experiments": ("ggc.pipeline", "ggc.rules", "ggc.sim", "ggc.emit"),
+    "ggc.experiments": ("ggc.pipeline", "ggc.rules", "ggc.model", "ggc.sim", "ggc.analyze", "ggc.layout", "ggc.emit"),
 }
 
 

@@ -35,6 +35,7 @@ from scipy.sparse import csgraph
 
 from ggc.model.chain import KIND_NAMES, Chain
 from ggc.model.graph import can_reach
+from ggc.progress import Progress, ProgressFactory
 
 __all__ = ["Analysis", "WeightsOverflow", "analyse", "balance", "completion_curve", "expected_time", "transition_matrix",
            "CurveTooLong", "SOLVERS"]
@@ -44,6 +45,8 @@ F64 = npt.NDArray[np.float64]
 #: Uniformisation steps the completion curve may take before giving up on exactness: at most
 #: this many, and at most MAX_CURVE_WORK / (transitions) (each step is one sparse product).
 MAX_CURVE_STEPS = 2_000_000
+#: Uniformisation steps between two progress reports of a completion curve.
+CURVE_TICK = 1024
 MAX_CURVE_WORK = 15_000_000_000
 #: Needing this many times the allowed steps, the curve is refused at once instead of trying
 #: whether the quasi-stationary shortcut comes early enough.
@@ -313,12 +316,14 @@ def expected_time(chain: Chain, w: F64, solver: str = "auto") -> float:
 
 
 def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
-            horizon: float | None = None, solver: str = "auto") -> Analysis:
+            horizon: float | None = None, solver: str = "auto",
+            progress: ProgressFactory | None = None) -> Analysis:
     """Expected time, standard deviation, applications by kind and (with ``curve_points`` > 0)
     the completion curve of ``chain`` with FRR ``frr`` (None: the rule set's own weights).
 
     The curve spans ``[0, horizon]`` (default: mean + 5 standard deviations, or until the
-    probability of not having completed is below 1e-3 when the mean is infinite).
+    probability of not having completed is below 1e-3 when the mean is infinite). ``progress``
+    is asked for the stage ``completion curve``, whose units are uniformisation steps.
     """
     times: dict[str, float] = {"build": chain.seconds}
     t0 = time.perf_counter()
@@ -374,7 +379,8 @@ def analyse(chain: Chain, frr: float | None = None, curve_points: int = 0,
         t1 = time.perf_counter()
         h = horizon if horizon is not None else (mean + 5.0 * std if math.isfinite(mean) else None)
         try:
-            grid, probs = completion_curve(chain, w, h, curve_points, sysm, never=1.0 - prob)
+            grid, probs = completion_curve(chain, w, h, curve_points, sysm, never=1.0 - prob,
+                                           progress=None if progress is None else progress("completion curve"))
         except CurveTooLong as exc:
             skipped = str(exc)
         else:
@@ -401,11 +407,13 @@ def _completion_probability(chain: Chain, sysm: _System) -> float:
 
 
 def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
-                     sysm: _System | None = None, never: float = 0.0) -> tuple[F64, F64]:
+                     sysm: _System | None = None, never: float = 0.0,
+                     progress: Progress | None = None) -> tuple[F64, F64]:
     """P(first completion by time t) at ``points`` evenly spaced t in [0, horizon] (frames for
     ``thesis``, time units for ``ctmc``), by uniformisation. ``never`` is the probability of
     never completing (a rule set that can get stuck): without a ``horizon`` the curve runs until
-    it is within 0.1% of its limit, ``1 - never``.
+    it is within 0.1% of its limit, ``1 - never``. ``progress(steps, needed)`` is told every
+    :data:`CURVE_TICK` vector products once the number needed is known.
 
     Raises
     ------
@@ -490,12 +498,18 @@ def completion_curve(chain: Chain, w: F64, horizon: float | None, points: int,
             horizon = (len(surv) - 1) / q / scale
     steps_max = horizon * scale if thesis else horizon
     need = tail_end(steps_max)
+    if progress is not None:
+        progress(len(surv) - 1, need + 1)
     while len(surv) <= need and rho is None:
         if len(surv) > budget:
             raise CurveTooLong(f"{need:,} uniformisation steps needed (limit {budget:,}); "
                                f"the chain is stiff: exit weights up to {q:.3g} per "
                                f"{'attempt' if thesis else 'time unit'} over a horizon of {horizon:.4g}")
         step()
+        if progress is not None and len(surv) % CURVE_TICK == 0:  # by batches: a call per step costs
+            progress(len(surv), need + 1)
+    if progress is not None:
+        progress(need + 1, need + 1)
     s = np.array(surv)
     if rho is not None and len(s) <= need:
         if need - len(s) > HOPELESS * budget:

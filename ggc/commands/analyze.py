@@ -9,6 +9,7 @@ import sys
 
 from ggc.commands.argtypes import analysis_modules, frr_or_range, positive_number
 from ggc.commands.common import Subparsers, add_input_options, add_plot_options, check_plot, load_input
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK, SOLVER_FAILED
 from ggc.output import write_output
@@ -52,6 +53,7 @@ def register(sub: Subparsers) -> None:
     add_plot_options(a, "the completion curve (with --optimise: expected time against FRR)")
     a.add_argument("--timing", action="store_true", help="report seconds (reports are otherwise byte-stable)")
     a.add_argument("-o", "--output", default="-", metavar="OUT")
+    add_progress_option(a)
     a.set_defaults(func=run)
 
 
@@ -95,15 +97,18 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         raise UsageError(f"{args.file}: N = {n}: {exc}; raise --max-states or use fewer modules") from None
     optimum = None
     optimise_range = scan = None
+    display = ProgressDisplay(args.progress, prefix="ggc analyze: ")
     try:
-        if args.optimise:
-            optimise_range = frr_range or (1, 40)
-            optimum = optimise_frr(chain, *optimise_range, solver=args.solver)
-            if optimum.real is not None:
-                frr = optimum.real
-        elif frr_range is not None:
-            scan = tuple(frr_scan(chain, list(range(frr_range[0], frr_range[1] + 1)), args.solver))
-        res = analyse(chain, frr, args.curve_points, args.horizon, args.solver)
+        with display:
+            if args.optimise:
+                optimise_range = frr_range or (1, 40)
+                optimum = optimise_frr(chain, *optimise_range, solver=args.solver, progress=display("FRR scan"))
+                if optimum.real is not None:
+                    frr = optimum.real
+            elif frr_range is not None:
+                scan = tuple(frr_scan(chain, list(range(frr_range[0], frr_range[1] + 1)), args.solver,
+                                      display("FRR scan")))
+            res = analyse(chain, frr, args.curve_points, args.horizon, args.solver, display)
     except WeightsOverflow as exc:
         raise GgcError(Diagnostic(f"N = {chain.modules}: {exc}", SOLVER_FAILED, path=args.file,
                                   hint="use a smaller frr or smaller rule weights")) from None

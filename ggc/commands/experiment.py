@@ -1,8 +1,9 @@
-"""``ggc experiment``: reproduce a figure of the thesis's Chapter 5."""
+"""``ggc experiment``: run a shipped experiment file by name (a deprecated alias of ``ggc run``)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 
@@ -11,49 +12,59 @@ from ggc.commands.common import Subparsers, add_dpi_option
 from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
+from ggc.plotting import DEFAULT_DPI
 
-__all__ = ["register", "run", "EXPERIMENT_NAMES"]
+__all__ = ["register", "run", "shipped_names"]
 
-#: The experiments of ggc.experiments.thesis' table, named here so that
-#: building the parser imports no simulator (a test keeps the two in step): every ggc command builds
-#: this parser, and most of them never simulate.
-EXPERIMENT_NAMES = ("fig5.2", "fig5.3", "fig5.4", "fig5.5", "fig5.5-ssa", "fig5.6", "fig5.7",
-                    "ps5.8", "ps5.9", "ps5.10", "kin-hexapod23", "kin-hexapod115")
+
+def shipped_names() -> list[str]:
+    """The names of the shipped experiment files (``experiments/NAME.toml``), sorted."""
+    from ggc.experiments.files import SHIPPED
+
+    return sorted(n[:-5] for n in os.listdir(SHIPPED) if n.endswith(".toml"))
 
 
 def register(sub: Subparsers) -> None:
     """Add ``ggc experiment`` to the subcommands."""
-    e = sub.add_parser("experiment", help="reproduce a figure of the thesis (Chapter 5)",
-                       description="Reproduce one of the thesis's figures: the Matlab experiments "
-                                   "on the hexapod and the Player/Stage ones with the kinematic "
-                                   "engine. Each prints the thesis's claim beside ours; "
-                                   "docs/simulate.md and docs/kinematic.md compare them.")
-    e.add_argument("name", metavar="NAME", help="one of " + ", ".join(EXPERIMENT_NAMES) + ", or all")
+    e = sub.add_parser("experiment", help="run a shipped experiment file by name (deprecated: use ggc run)",
+                       description="Deprecated alias of ggc run: run the shipped experiment file "
+                                   "experiments/NAME.toml (installed with ggc) — the thesis's figures "
+                                   "and every figure of the documentation — or all of them. "
+                                   "--seed, --trials and --max-time override the file's for runs "
+                                   "and sweeps; docs/experiments.md describes the files.")
+    e.add_argument("name", metavar="NAME", help="an experiment file's name (fig5.2 … fig5.7, fig5.5-ssa, "
+                                                "ps5.8, ps5.9, ps5.10, kin-hexapod23, …), or all")
     e.add_argument("--out-dir", default=".", metavar="DIR")
-    e.add_argument("--seed", type=seed_int, default=1, metavar="S")
-    e.add_argument("--trials", type=positive_int, metavar="K", help="trials per point (default: the thesis's)")
+    e.add_argument("--seed", type=seed_int, metavar="S", help="first trial's seed (default: the file's)")
+    e.add_argument("--trials", type=positive_int, metavar="K", help="trials per point (default: the file's)")
     e.add_argument("--jobs", type=positive_int, default=1, metavar="J")
-    e.add_argument("--max-time", type=positive_number, metavar="T", help="frames (default 200000)")
+    e.add_argument("--max-time", type=positive_number, metavar="T", help="time limit (default: the file's)")
     add_progress_option(e)
     add_dpi_option(e)
     e.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
-    """Run the experiment(s) named; each prints its comparison with the thesis on stdout."""
-    from ggc.experiments.thesis import EXPERIMENTS, ExperimentOptions, hexapod
+    """Run the experiment file(s) named; each prints its one-line summary on stdout."""
+    from ggc.experiments.files import SHIPPED, execute, read_experiment
 
-    if args.name != "all" and args.name not in EXPERIMENTS:
-        raise UsageError(f"no experiment '{args.name}'; choose one of {', '.join(EXPERIMENTS)}, or all")
-
+    names = shipped_names()
+    if args.name != "all" and args.name not in names:
+        raise UsageError(f"no experiment '{args.name}'; choose one of {', '.join(names)}, or all")
     if not os.path.isdir(args.out_dir):
         raise UsageError(f"--out-dir {args.out_dir}: no such directory")
-    rs = hexapod()
-    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     with ProgressDisplay(args.progress) as display:
-        opts = ExperimentOptions(args.out_dir, args.seed, args.trials, args.jobs, args.max_time,
-                                 progress=display, dpi=args.dpi)
-        for name in names:
-            sys.stdout.write(EXPERIMENTS[name].run(rs, opts) + "\n")
+        for name in names if args.name == "all" else [args.name]:
+            exp = read_experiment(os.path.join(SHIPPED, f"{name}.toml"))
+            if exp.kind in ("run", "sweep"):
+                exp = dataclasses.replace(
+                    exp, seed=exp.seed if args.seed is None else args.seed,
+                    trials=exp.trials if args.trials is None else args.trials,
+                    max_time=exp.max_time if args.max_time is None else float(args.max_time))
+            if args.dpi != DEFAULT_DPI:
+                exp = dataclasses.replace(exp, outputs=dataclasses.replace(exp.outputs, dpi=args.dpi))
+            # Recorded as ggc run experiments/NAME.toml from a checkout records it.
+            summary = execute(exp, args.out_dir, args.jobs, display, record_path=f"experiments/{name}.toml")
+            sys.stdout.write(summary + "\n")
             sys.stdout.flush()
     return EXIT_OK

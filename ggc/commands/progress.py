@@ -13,14 +13,17 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import IO, Any
 
-__all__ = ["MODES", "LOG_INTERVAL", "add_progress_option", "ProgressLine", "ProgressDisplay"]
+__all__ = ["MODES", "LOG_INTERVAL", "STAGE_UNITS", "add_progress_option", "ProgressLine", "ProgressDisplay"]
 
 MODES = ("auto", "always", "never")
 #: Seconds between two progress lines off a terminal.
 LOG_INTERVAL = 30.0
+#: The units of the library's stages that do not count trials, by the end of their labels
+#: (ggc.analyze.solve, ggc.analyze.optimise, ggc.layout.solver).
+STAGE_UNITS = {"FRR scan": "FRR", "completion curve": "step", "layout search": "round"}
 
 
 def add_progress_option(p: argparse.ArgumentParser) -> None:
@@ -106,15 +109,22 @@ class ProgressDisplay:
     the way out, so that an interrupted bar ends its line before the error message."""
 
     def __init__(self, mode: str, unit: str = "trial", stream: IO[str] | None = None,
-                 interval: float = LOG_INTERVAL) -> None:
+                 interval: float | None = None, units: Mapping[str, str] | None = None,
+                 prefix: str = "") -> None:
         self.mode = mode
         self.unit = unit
         self.stream = stream
         self.interval = interval
+        #: The unit of a stage by the end of its label, where it is not ``unit``.
+        self.units = dict(STAGE_UNITS if units is None else units)
+        #: Put before every stage's label (``ggc analyze: ``).
+        self.prefix = prefix
         self.lines: list[ProgressLine] = []
 
     def __call__(self, label: str) -> ProgressLine:
-        line = ProgressLine(label, self.mode, self.unit, self.stream, self.interval)
+        unit = next((u for end, u in self.units.items() if label.endswith(end)), self.unit)
+        interval = self.interval if self.interval is not None else LOG_INTERVAL
+        line = ProgressLine(self.prefix + label, self.mode, unit, self.stream, interval)
         self.lines.append(line)
         return line
 

@@ -1,7 +1,6 @@
-"""The thesis's experiments as runs that write their files: each figure of Chapter 5 is one
-function that simulates, writes its data (ggc-sim/1 results through :mod:`ggc.emit.sim_results`,
-tidy sweep CSV) and its figure into an output folder, and returns a summary.
-:data:`ggc.experiments.thesis.EXPERIMENTS` is the table ``ggc experiment`` runs: the well-mixed
-figures (:mod:`~ggc.experiments.thesis`) and the kinematic engine's
-(:mod:`~ggc.experiments.kinematic`).
+"""Experiments described by files: :mod:`ggc.experiments.files` reads an experiment file (TOML: a
+run, a sweep, an exact analysis or a grid layout, and its outputs) and executes it, as ``ggc
+run`` does; the thesis's figures and every figure of the documentation ship as such files
+(``experiments/``, installed as :data:`ggc.experiments.files.SHIPPED`), which ``ggc experiment
+NAME`` runs by name.
 """

@@ -99,3 +99,30 @@ def test_sweep_reports_every_trial_as_it_finishes_with_two_jobs(tmp_path: Path) 
     run_sweep(rs, "thesis", Grid(frr=(2.0, 4.0), modules=(5,)), 3, 1, None, jobs=2,
               progress=lambda d, t: seen.append((d, t)))
     assert seen == [(d, 6) for d in range(1, 7)]
+
+
+def test_analyze_reports_its_stages_in_a_log_and_nothing_else_changes(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import ggc.analyze.solve
+    import ggc.commands.progress
+
+    # A long run in little time: a line at every report, a report every 16 uniformisation steps.
+    monkeypatch.setattr(ggc.commands.progress, "LOG_INTERVAL", 0.0)
+    monkeypatch.setattr(ggc.analyze.solve, "CURVE_TICK", 16)
+    outputs = {}
+    for mode in ("always", "never"):
+        report, plot = tmp_path / f"{mode}.json", tmp_path / f"{mode}.png"
+        assert main(["analyze", SNAKE, "--optimise", "frr", "--format", "json", "-o", str(report),
+                     "--plot", str(plot), "--progress", mode]) == 0
+        outputs[mode] = (report.read_bytes(), plot.read_bytes())
+        err = capsys.readouterr().err
+        lines = err.splitlines()
+        if mode == "never":
+            assert err == ""
+            continue
+        scan = [x for x in lines if x.startswith("ggc analyze: FRR scan: ")]
+        curve = [x for x in lines if x.startswith("ggc analyze: completion curve: ")]
+        assert len(scan) >= 40 and scan[-1].startswith("ggc analyze: FRR scan: 100% 40/40") and "FRR/s" in scan[-1]
+        assert len(curve) >= 5 and "100%" in curve[-1] and "step/s" in curve[-1]
+        assert len(scan) + len(curve) == len(lines)
+    assert outputs["always"] == outputs["never"]

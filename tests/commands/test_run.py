@@ -81,6 +81,23 @@ def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
      + str(list(range(1, 201))) + '\n[output]\nresults = "s.csv"\n', "[grid] has 40,000 points"),
     ('[experiment]\nkind = "sweep"\n[grid]\nmodules = [5.5]\n[output]\nresults = "s.csv"\n',
      "modules must be a list of integers"),
+    ('[experiment]\nkind = "run"\n[analysis]\nmodules = 5\n[output]\nresults = "r.json"\n',
+     '[analysis] is for kind = "analyze"'),
+    ('[experiment]\nkind = "analyze"\n[simulation]\ntrials = 2\n[output]\nresults = "a.json"\n',
+     '[simulation] is for kind = "run" or "sweep"'),
+    ('[experiment]\nkind = "analyze"\n[output]\nresults = "a.json"\nplot = "a.png"\nfigure = "frr"\n',
+     'figure "frr" needs [analysis] optimise = true or frr_range'),
+    ('[experiment]\nkind = "analyze"\n[analysis]\nfrr_range = [5, 2]\n[output]\nresults = "a.json"\n',
+     "frr_range is [A, B]"),
+    ('[experiment]\nkind = "layout"\n[output]\nresults = "l.json"\nplot = "l.png"\n', "the layout is drawn as .svg"),
+    ('[experiment]\nkind = "layout"\n[layout]\norient = { h = "E" }\n[output]\nresults = "l.json"\n',
+     "orient needs rotate = true"),
+    ('[experiment]\nkind = "run"\n[output]\nresults = "r.json"\nplot = "r.png"\nfigure = "frame"\n',
+     'figure = "frame" is for a kinematic engine'),
+    ('[experiment]\nkind = "run"\n[panels]\nmsi = [60]\nmpp = [1.0]\n[output]\nresults = "r.json"\n',
+     "[panels] varies one of msi, mpp, psplit"),
+    ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\n[output]\nresults = "r.json"\n'
+     'animate = "a.mp4"\n', "an animation is .html or .gif"),
 ])
 def test_a_bad_experiment_file_names_the_field(body: str, message: str, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
@@ -146,3 +163,93 @@ def test_an_interrupted_sweep_resumes_without_losing_or_repeating_trials(sig: in
         mp.undo()
     assert len(ran) == 24 - kept  # only the missing trials ran
     assert (cut / "s.csv").read_bytes() == (whole / "s.csv").read_bytes() and not journal.exists()
+
+
+RUN = """[experiment]
+kind = "run"
+[simulation]
+engine = "thesis"
+modules = 23
+trials = 24
+seed = 4
+max_time = 30000
+sample_cap = 16
+[output]
+results = "r.json"
+"""
+
+
+def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path: Path) -> None:
+    exp = tmp_path / "e.toml"
+    exp.write_text(f'[input]\nfile = "{GRAMMARS / "hexapod.gg"}"\n' + RUN, encoding="utf-8")
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    whole.mkdir()
+    cut.mkdir()
+    assert main(["run", str(exp), "--out-dir", str(whole)]) == 0
+    assert not (whole / "r.json.partial").exists()
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
+                            stderr=subprocess.PIPE, text=True, env=env)
+    journal = cut / "r.json.partial"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 3:
+            break
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the run finished before it could be interrupted (a very fast machine)")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "with --resume to finish the run" in err and not (cut / "r.json").exists()
+    kept = len(journal.read_text().splitlines()) - 1
+    assert 3 <= kept < 24
+    assert main(["run", str(exp), "--out-dir", str(cut)]) == 1  # not thrown away unasked
+    ran: list[int] = []
+    import ggc.sim.results
+
+    real = ggc.sim.results.run_trial
+
+    def counting(trial: object) -> object:
+        ran.append(1)
+        return real(trial)  # type: ignore[arg-type]
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(ggc.sim.results, "run_trial", counting)
+    try:
+        assert main(["run", str(exp), "--out-dir", str(cut), "--resume"]) == 0
+    finally:
+        mp.undo()
+    assert len(ran) == 24 - kept  # only the missing trials ran
+    assert (cut / "r.json").read_bytes() == (whole / "r.json").read_bytes() and not journal.exists()
+
+
+def test_a_kinematic_trial_survives_the_journal() -> None:
+    from ggc.experiments.files import _trial_from_journal
+    from ggc.pipeline import compile_source
+    from ggc.sim.params import SimParams
+    from ggc.sim.results import Trial, run_trial
+
+    rs = compile_source(str(GRAMMARS / "snake5.gg")).ruleset
+    from ggc.sim.kinematic.params import KinematicParams
+
+    r = run_trial(Trial(rs, "kinematic", 6, SimParams(max_time=60.0, sample_cap=16), 2, KinematicParams()))
+    again = _trial_from_journal(json.loads(json.dumps(r.to_json(True))))
+    assert again.to_json(True) == r.to_json(True) and type(again) is type(r)
+
+
+def test_an_analysis_and_a_layout_write_what_their_commands_write(tmp_path: Path) -> None:
+    snake = str(GRAMMARS / "snake5.gg")
+    p = _write(tmp_path, '[experiment]\nkind = "analyze"\n[analysis]\noptimise = true\n'
+                         '[output]\nresults = "a.json"\nplot = "a.png"\n')
+    assert main(["run", str(p), "--out-dir", str(tmp_path)]) == 0
+    assert main(["analyze", snake, "--optimise", "frr", "--format", "json", "-o", str(tmp_path / "b.json"),
+                 "--plot", str(tmp_path / "b.png")]) == 0
+    ours, theirs = (json.loads((tmp_path / n).read_text()) for n in ("a.json", "b.json"))
+    assert ours.pop("input") == str(GRAMMARS / "snake5.gg") and theirs.pop("input") == snake
+    assert ours == theirs and (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    p = _write(tmp_path, '[experiment]\nkind = "layout"\n[output]\nresults = "l.json"\nplot = "l.svg"\n')
+    assert main(["run", str(p), "--out-dir", str(tmp_path)]) == 0
+    assert main(["layout", snake, "-o", str(tmp_path / "m.json"), "--draw", str(tmp_path / "m.svg"), "-q"]) == 0
+    for a, b in (("l.json", "m.json"), ("l.svg", "m.svg")):
+        assert (tmp_path / a).read_text() == (tmp_path / b).read_text()
