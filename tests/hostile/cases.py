@@ -439,8 +439,8 @@ def large_inputs() -> Iterator[Case]:
 
 def all_cases() -> list[Case]:
     """Every case, in a fixed order; identities are unique."""
-    cases = [*option_values(), *input_files(), *experiment_files(), *special_paths(), *output_paths(), *command_lines(),
-             *large_inputs()]
+    cases = [*option_values(), *input_files(), *special_paths(), *output_paths(), *command_lines(),
+             *large_inputs(), *experiment_files()]
     # An input named in.gg carries the base grammar unless the case writes its own; rules.json
     # cases read in.json.
     support = {"res.json": _results_json(), "exp.toml": EXPERIMENT, "in.gg": BASE_GG.read_bytes()}
