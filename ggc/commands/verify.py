@@ -13,16 +13,17 @@ import argparse
 import json
 import os
 import sys
-import time
 from collections.abc import Sequence
 
 from ggc.commands.argtypes import positive_int
 from ggc.commands.common import Subparsers, add_input_options, read_input_file
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import GgcError, SourceFile, UsageError, render_error
 from ggc.emit.verify_junit import InputError
 from ggc.errorcodes import EXIT_FAIL, EXIT_OK, EXIT_UNDECIDED, EXIT_USAGE
 from ggc.output import make_folder, write_output
 from ggc.pipeline import rule_set_names
+from ggc.progress import ProgressFactory
 from ggc.verify.report import Report
 from ggc.verify.run import DEFAULT_MAX_STATES, parse_modules, verify_input
 
@@ -77,13 +78,12 @@ def register(sub: Subparsers) -> None:
                    help="with --modules, also prove what holds for every N (without --modules, the "
                         "default)")
     p.add_argument("--timing", action="store_true", help="add seconds and states/s to the text report")
-    p.add_argument("--progress", choices=("auto", "always", "never"), default="auto",
-                   help="progress on stderr: auto (a terminal, after 1 s), always (after 1 s), never")
+    add_progress_option(p)
     p.set_defaults(func=run)
 
 
 def verify_targets(source: SourceFile, sources: dict[str, SourceFile], args: argparse.Namespace,
-                   progress: str = "never") -> list[Report | InputError]:
+                   progress: ProgressFactory | None = None) -> list[Report | InputError]:
     """Verify every target of ``source`` (a rules.json: its one rule set) with the options of
     ``args``, in the file's order: each target's report, or the input error that stopped it
     (a mistake in one target does not stop the others). GgcError when the file itself cannot
@@ -100,6 +100,11 @@ def verify_targets(source: SourceFile, sources: dict[str, SourceFile], args: arg
     return out
 
 
+def _display(args: argparse.Namespace) -> ProgressDisplay:
+    """The progress of each explicit run, in states expanded of those discovered."""
+    return ProgressDisplay(args.progress, unit="state", prefix="ggc verify: ")
+
+
 def _status(res: Report | InputError) -> int:
     return EXIT_FAIL if isinstance(res, InputError) else res.exit_code
 
@@ -113,7 +118,8 @@ def _all_targets(args: argparse.Namespace, sources: dict[str, SourceFile]) -> in
     if args.trace_dot is not None:
         raise UsageError("--trace-dot draws the traces of one target: use --target instead of --all-targets")
     source = read_input_file(args, sources)
-    results = verify_targets(source, sources, args, args.progress)
+    with _display(args) as display:
+        results = verify_targets(source, sources, args, display)
     code = worst_status([_status(r) for r in results])
     if args.format == "junit":
         text = verify_junit.convert_all(results)
@@ -143,11 +149,11 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         return _all_targets(args, sources)
     if args.trace_dot is not None and os.path.exists(args.trace_dot) and not os.path.isdir(args.trace_dot):
         raise UsageError(f"--trace-dot {args.trace_dot}: not a directory")
-    t0 = time.perf_counter()
     try:
         source = read_input_file(args, sources)
-        rep = verify_input(source, args.target, args.frr, args.start, args.forward_only, args.modules,
-                           args.max_states, args.strict, args.all_n, args.progress)
+        with _display(args) as display:
+            rep = verify_input(source, args.target, args.frr, args.start, args.forward_only, args.modules,
+                               args.max_states, args.strict, args.all_n, display)
     except GgcError as exc:
         if args.format == "junit" and exc.exit_code == EXIT_FAIL:
             # CI records an input that cannot be verified as an error, not as a missing report.
@@ -168,6 +174,4 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if args.format != "text" and args.output == "-" and rep.exit_code == EXIT_UNDECIDED:
         sys.stderr.write("ggc verify: the state limit stopped exploration before a verdict; rerun with a "
                          "larger --max-states\n")
-    if args.progress != "never" and time.perf_counter() - t0 > 1.0 and sys.stderr.isatty():
-        sys.stderr.write(f"ggc verify: {time.perf_counter() - t0:.1f} s\n")
     return rep.exit_code

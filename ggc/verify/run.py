@@ -8,11 +8,12 @@ rule sets the explorer can take.
 from __future__ import annotations
 
 import argparse
-import sys
+from collections.abc import Callable
 
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile, UsageError
 from ggc.errorcodes import LABELS, RULE_IDS, WEIGHT
 from ggc.pipeline import load
+from ggc.progress import Progress, ProgressFactory
 from ggc.rules.check import check
 from ggc.rules.ir import RuleSet
 from ggc.verify.report import Report
@@ -49,41 +50,25 @@ def check_verifiable(rs: RuleSet, path: str) -> None:
         raise GgcError([Diagnostic(f"{v.message}", v.code, path=path) for v in bad])
 
 
-class _Progress:
-    """A one-line progress bar on stderr, shown once a run takes longer than a second."""
-
-    def __init__(self, mode: str, label: str) -> None:
-        self.enabled = mode == "always" or (mode == "auto" and sys.stderr.isatty())
-        self.label = label
-        self.shown = False
-
-    def __call__(self, expanded: int, discovered: int, seconds: float) -> None:
-        if not self.enabled or seconds < 1.0:
-            return
-        rate = discovered / seconds if seconds > 0 else 0.0
-        sys.stderr.write(f"\r{self.label}: {discovered:,} states, {rate:,.0f} states/s, "
-                         f"frontier {discovered - expanded:,} ")
-        sys.stderr.flush()
-        self.shown = True
-
-    def done(self) -> None:
-        if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+def _states(line: Progress) -> Callable[[int, int, float], None]:
+    """The explorer's callback (expanded, discovered, seconds) as a stage's progress."""
+    def report(expanded: int, discovered: int, _seconds: float) -> None:
+        line(expanded, discovered)
+    return report
 
 
 def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | None = DEFAULT_MAX_STATES,
         strict: bool = False, all_n: bool = False, input_name: str = "<rules>",
-        progress: str = "never") -> Report:
+        progress: ProgressFactory | None = None) -> Report:
     """Verify a rule set; a :class:`~ggc.verify.report.Report`.
 
     Without ``modules``: prove every property for every N from the fewest modules that form a
     complete target (:func:`ggc.verify.alln.prove_all_n`); where the proof does not go through,
     also explore explicitly at the rule set's ``modules`` setting, else the target's size. With
     ``modules``: explore each N of that range, and with ``all_n`` also prove for every N
-    (the verdict then counts the proof's failures only). ``progress`` (auto: when stderr is a
-    terminal, always, never) shows a progress line on stderr once a run takes more than a
-    second."""
+    (the verdict then counts the proof's failures only). ``progress`` gives each explicit run
+    a stage ``N = n`` whose callback gets (states expanded, states discovered) as the
+    exploration goes (:mod:`ggc.progress`)."""
     from ggc.verify.alln import COUNTEREXAMPLE_STATES, prove_all_n
     from ggc.verify.geometry import verifier_types
     from ggc.verify.properties import verify_run
@@ -109,16 +94,16 @@ def run(rs: RuleSet, modules: tuple[int, int] | None = None, max_states: int | N
         lo, hi = modules
     runs = []
     for n in range(lo, hi + 1):
-        bar = _Progress(progress, f"ggc verify: N = {n}")
-        runs.append(verify_run(model, n, max_states, strict, bar))
-        bar.done()
+        runs.append(verify_run(model, n, max_states, strict,
+                               None if progress is None else _states(progress(f"N = {n}"))))
     return Report(input_name, rs, model, runs, proof, strict, max_states, every_n)
 
 
 def verify_input(source: SourceFile, target: str | None = None, frr: float | int | None = None,
                  start: str | None = None, forward_only: bool = False,
                  modules: tuple[int, int] | None = None, max_states: int | None = DEFAULT_MAX_STATES,
-                 strict: bool = False, all_n: bool = False, progress: str = "never") -> Report:
+                 strict: bool = False, all_n: bool = False,
+                 progress: ProgressFactory | None = None) -> Report:
     """Load ``source`` (:func:`ggc.pipeline.load` with ``target``, ``frr``, ``start``), check
     that it can be verified, drop the reversals with ``forward_only``, and :func:`run` it; the
     report names the file. GgcError for a mistake in the input."""

@@ -180,21 +180,17 @@ def test_no_progress_output_when_stderr_is_not_a_terminal(capsys: pytest.Capture
     assert code == 0 and err == ""
 
 
-def test_the_progress_line_appears_only_after_a_second(capsys: pytest.CaptureFixture[str]) -> None:
-    from ggc.verify.run import _Progress
-
-    quiet = _Progress("auto", "x")  # stderr is not a terminal under pytest
-    quiet(10, 20, 5.0)
-    forced = _Progress("always", "ggc verify: N = 9")
-    forced(4096, 5000, 0.5)
-    assert capsys.readouterr().err == ""
-    forced(4096, 5000, 2.0)
-    forced.done()
-    err = capsys.readouterr().err
-    assert "5,000 states" in err and "2,500 states/s" in err and "frontier 904" in err
-    never = _Progress("never", "x")
-    never(1, 2, 9.0)
-    assert capsys.readouterr().err == ""
+def test_progress_always_reports_each_run_in_states_and_leaves_the_report_alone(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    code, quiet, err = run(capsys, "verify", HEXAPOD, "--modules", "23..24", "--progress", "never")
+    assert code == 0 and err == ""
+    code, out, err = run(capsys, "verify", HEXAPOD, "--modules", "23..24", "--progress", "always")
+    assert code == 0 and out == quiet
+    lines = err.splitlines()
+    # Off a terminal: the last line of each run, in states expanded of those discovered.
+    assert [ln.split(":")[1].strip() for ln in lines] == ["N = 23", "N = 24"], err
+    assert all("state" in ln and "100%" in ln for ln in lines), err
+    assert "2,445" not in err and "2445/2445" in lines[0], err
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot is not installed")
