@@ -35,7 +35,8 @@ HAL_H = r"""#ifndef GGC_HAL_H
 #define GGC_DRIVE_WANDER 1u  /* drive forward with a heading random walk; turn away after a bump */
 #define GGC_DRIVE_HOLD 2u    /* turn in place to orientation goal_o and stand still, squared up */
 #define GGC_DRIVE_GOTO 3u    /* go round obstacles to (goal_x, goal_y), arrive squared up facing goal_o,
-                              * the last stretch straight along the axis of own port `port` */
+                              * the last stretch slid straight, along the axis of own port `port`
+                              * or, where that is blocked, across it; FAILED when neither is free */
 #define GGC_DRIVE_LEAVE 4u   /* back away from own port `port` until clear of the structure */
 
 /* Progress of the running drive command. */

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import NO_PROVENANCE, UNSUPPORTED_RULE
 from ggc.sim.kernel.native import (
     CompilerError,
     _cache_dir,
@@ -37,7 +39,7 @@ from ggc.sim.kernel.native import (
 )
 
 __all__ = ["MSG", "SIGHTING", "HAL_IN", "HAL_OUT", "Config", "Controller", "ControllerError",
-           "load_controller", "RADIO", "BROADCAST", "SEEN_MAX", "INBOX_MAX",
+           "load_controller", "check_assemblable", "RADIO", "BROADCAST", "SEEN_MAX", "INBOX_MAX",
            "OUTBOX_MAX", "DRIVE_STOP", "DRIVE_WANDER", "DRIVE_HOLD", "DRIVE_GOTO", "DRIVE_LEAVE",
            "STATUS_BUSY", "STATUS_DONE", "STATUS_FAILED", "MODE_NAMES"]
 
@@ -161,6 +163,37 @@ class Controller:
     def step_all(self, modules: npt.NDArray[np.uint8], hal_in: npt.NDArray[Any], hal_out: npt.NDArray[Any]) -> None:
         """One ``ggc_step_all`` call: every module reads ``hal_in`` and writes ``hal_out``."""
         self.lib.ggc_step_all(len(hal_in), modules.ctypes.data, hal_in.ctypes.data, hal_out.ctypes.data)
+
+
+def check_assemblable(tables: dict[str, Any]) -> None:
+    """Raise a :class:`~ggc.diagnostics.GgcError` naming the first construction rule of
+    ``tables`` (firmware.json's document) that the protocol cannot carry out, rather than let a
+    world stall on it:
+
+    * ``unsupported-rule``: a construction whose two sides are both in structures (a join, as
+      in grammars/klavins.gg). Only a free module asks to dock and drives to the offered pose;
+      a structure would have to drive as a whole, keeping every latch, and the HAL's drive
+      primitives move one module (structures stay where they are, as in the Python world);
+    * ``no-provenance``: a construction without ports (a hand-written rule that does not say
+      which target edge it builds): the growth point cannot compute a docking pose."""
+    free = int(tables["free_state"])
+    labels = {int(s["code"]): str(s["label"]) for s in tables.get("states", [])}
+    built = [e for e in tables["entries"] if e["action"] == "connect" and not e["connected"] and e["role"] == 0]
+
+    def names(e: dict[str, Any]) -> str:
+        return f"{labels.get(int(e['own']), e['own'])} and {labels.get(int(e['partner']), e['partner'])}"
+
+    for e in built:
+        if int(e["own"]) != free and int(e["partner"]) != free:
+            raise GgcError(Diagnostic(
+                f"rule r{e['rule']} joins two structures ({names(e)}); the module controller docks "
+                "only free modules (a structure cannot drive to a docking pose), so it would "
+                "never fire", UNSUPPORTED_RULE))
+    for e in built:
+        if e["own_port"] is None or e["partner_port"] is None:
+            raise GgcError(Diagnostic(
+                f"rule r{e['rule']} ({names(e)}) has no docking ports: it does not say which target "
+                "edge it builds, so the growth point cannot offer a docking pose", NO_PROVENANCE))
 
 
 _LOADED: dict[str, Controller] = {}

@@ -8,17 +8,23 @@ generator seeded with ``seed`` drives everything. Time is in seconds of simulate
 from __future__ import annotations
 
 import math
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
 
 from ggc.rules.ir import RuleKind, RuleSet
+from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller, load_controller
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
+from ggc.sim.kinematic.swarm import SwarmWorld
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import SimParams, check_memory
 
-__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world"]
+__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm", "ruleset_controller"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +44,22 @@ class KinematicTrialResult(TrialResult):
         return d
 
 
+class _Sampled(Protocol):
+    """What the sampler reads of a world."""
+
+    @property
+    def steps(self) -> int: ...
+
+    @property
+    def time(self) -> float: ...
+
+    def largest(self) -> int: ...
+
+    def live_seeds(self) -> int: ...
+
+    def histogram(self) -> dict[int, int]: ...
+
+
 class _Sampler:
     """Evenly spaced samples, at most ``cap`` (the spacing doubles when the buffer fills)."""
 
@@ -49,7 +71,7 @@ class _Sampler:
         self.seeds: list[int] = []
         self.hist: list[tuple[tuple[int, int], ...]] = []
 
-    def take(self, w: World) -> None:
+    def take(self, w: _Sampled) -> None:
         if w.steps % self.every:
             return
         if len(self.time) >= self.cap:
@@ -63,7 +85,7 @@ class _Sampler:
         self.seeds.append(w.live_seeds())
         self.hist.append(tuple(sorted(w.histogram().items())))
 
-    def series(self, w: World) -> Series:
+    def series(self, w: _Sampled) -> Series:
         if not self.time or self.time[-1] < round(w.time, 9):
             self.time.append(round(w.time, 9))
             self.largest.append(w.largest())
@@ -72,12 +94,13 @@ class _Sampler:
         return Series(tuple(self.time), tuple(self.largest), tuple(self.seeds), tuple(self.hist))
 
 
-def _kinds(w: World) -> dict[str, int]:
+def _kinds(rs: RuleSet, applied: Callable[[int], int]) -> dict[str, int]:
+    """Applications by rule kind and by direction; ``applied(i)``: of the i-th rule (0-based)."""
     out = {k.value: 0 for k in RuleKind}
     out["forward"] = 0
     out["reversal"] = 0
-    for i, r in enumerate(w.rs.rules):
-        c = int(w.applied[i])
+    for i, r in enumerate(rs.rules):
+        c = applied(i)
         out[r.kind.value] += c
         out["reversal" if r.reverse_of is not None else "forward"] += c
     return out
@@ -113,10 +136,110 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
     end = round(w.time, 9)
     res = KinematicTrialResult(
         seed=seed, completed=w.completed, time=end if w.completed else None, end_time=end,
-        steps=w.steps, applications=_kinds(w), messages_sent=w.messages_sent,
+        steps=w.steps, applications=_kinds(w.rs, lambda i: int(w.applied[i])), messages_sent=w.messages_sent,
         messages_received=w.messages_received, series=sampler.series(w),
         distance=float(w.distance.sum()), failed_dockings=w.failed_dockings, dockings=w.dockings,
         arena=w.side, embedding=w.emb.source)
+    return res, w
+
+
+class _SwarmView:
+    """A firmware world as the sampler reads it: its structures found once per step."""
+
+    def __init__(self, w: SwarmWorld) -> None:
+        self.w = w
+        self._at = -1
+        self._sizes: list[int] = []
+
+    @property
+    def steps(self) -> int:
+        return self.w.steps
+
+    @property
+    def time(self) -> float:
+        return self.w.time
+
+    def _structure_sizes(self) -> list[int]:
+        if self._at != self.w.steps:
+            self._sizes = [len(s) for s in self.w.structures()]
+            self._at = self.w.steps
+        return self._sizes
+
+    def largest(self) -> int:
+        sizes = self._structure_sizes()
+        return sizes[0] if sizes else 1
+
+    def live_seeds(self) -> int:
+        return len(self._structure_sizes())
+
+    def histogram(self) -> dict[int, int]:
+        sizes = self._structure_sizes()
+        out: dict[int, int] = {}
+        free = int(self.w.alive.sum()) - sum(sizes)
+        if free:
+            out[1] = free
+        for k in sizes:
+            out[k] = out.get(k, 0) + 1
+        return out
+
+
+def ruleset_controller(ruleset: RuleSet, source: str | None = None) -> Controller:
+    """The module controller ``ggc firmware`` writes for ``ruleset`` (ports from the target's
+    layout, as the command's defaults), built and loaded (:func:`load_controller`: cached by the
+    files' contents)."""
+    from ggc.emit import firmware
+    from ggc.layout import problem_from_target, solve
+
+    files = firmware.convert(firmware.build_tables(ruleset, solve(problem_from_target(ruleset.target)), source))
+    with tempfile.TemporaryDirectory(prefix="ggc-fw-") as tmp:
+        for name, text in files.items():
+            (Path(tmp) / name).write_text(text, encoding="utf-8")
+        return load_controller(tmp)
+
+
+def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
+              kparams: KinematicParams | None = None, controller: Controller | None = None,
+              loss: float = 0.0, latency: float = 0.0,
+              on_step: Callable[[SwarmWorld], None] | None = None) -> tuple[KinematicTrialResult, SwarmWorld]:
+    """One trial in which the compiled module controller takes every decision
+    (:class:`~ggc.sim.kinematic.swarm.SwarmWorld`, invariants checked every step), with the
+    result in the format of :func:`run_world`'s. ASA's MSI, MPP and Psplit come from
+    ``params.asa``; ``loss`` and ``latency`` are the radio's. ``failed_dockings`` counts
+    approaches given up, ``dockings`` construction rules applied."""
+    if n_modules < 2:
+        raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
+    if not ruleset.rules:
+        raise ValueError("the rule set has no rules")
+    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
+    kp = kparams if kparams is not None else KinematicParams()
+    ctl = controller if controller is not None else ruleset_controller(ruleset)
+    asa = params.asa
+    cfg = Config(msi=asa.msi, mpp=asa.mpp, psplit=asa.psplit) if asa is not None else Config()
+    w = SwarmWorld(ctl, n_modules, kp, seed, cfg, loss=loss, latency=latency)
+    view = _SwarmView(w)
+    max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
+    max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
+    sampler = _Sampler(params.sample_cap)
+    sampler.take(view)
+    if on_step is not None:
+        on_step(w)
+    approach = MODE_NAMES.index("approach")
+    failed = 0
+    while w.steps < max_steps and not w.completed:
+        was = w.mode == approach
+        w.step()
+        failed += int((was & (w.mode != approach) & ~(w.link >= 0).any(axis=1)).sum())
+        sampler.take(view)
+        if on_step is not None:
+            on_step(w)
+    end = round(w.time, 9)
+    connects = {e["rule"] for e in ctl.tables["entries"] if e["action"] == "connect"}
+    res = KinematicTrialResult(
+        seed=seed, completed=w.completed, time=end if w.completed else None, end_time=end,
+        steps=w.steps, applications=_kinds(ruleset, lambda i: int(w.applied.get(ruleset.rules[i].id, 0))),
+        messages_sent=w.sent, messages_received=w.delivered, series=sampler.series(view),
+        distance=float(np.asarray(w.distance).sum()), failed_dockings=failed,
+        dockings=sum(c for r, c in w.applied.items() if r in connects), arena=w.side, embedding="layout")
     return res, w
 
 

@@ -60,23 +60,31 @@ from ggc.sim.kinematic.controller import (
     STATUS_FAILED,
     Config,
     Controller,
+    check_assemblable,
 )
 from ggc.sim.kinematic.params import KinematicParams
-from ggc.sim.kinematic.planning import PathField, plan_path
+from ggc.sim.kinematic.planning import PLAN_CLEAR, PathField, plan_path
 
 __all__ = ["SwarmWorld", "InvariantError", "Breach", "APPROACH_OFFSET"]
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 
-#: The approach point lies this far beyond the docking cell, on the port's axis (units).
+#: The approach point lies at least this far from the docking cell (units); where a disc does
+#: not fit there, it moves out in steps of APPROACH_STEP, to at most APPROACH_FAR (the last
+#: stretch is slid as a square, which fits beside structure modules where a turning disc does
+#: not; :meth:`SwarmWorld._line_up`).
 APPROACH_OFFSET = 1.25
+APPROACH_STEP = 0.25
+APPROACH_FAR = 4.0
 #: How close to the approach point counts as there (units).
 APPROACH_TOL = 0.2
 #: Faces this close count as touching (units).
 TOUCH_TOL = 0.02
 #: Steps a GOTO may be blocked before it plans again; seconds it may be blocked in all.
 REPLAN_BLOCKED = 15
+#: A path plan's window covers the square modules this close to the goal (units, per axis).
+PLAN_AROUND = 6.0
 GOTO_STUCK = 20.0
 #: A LEAVE slides this far (units) and gives up after this long blocked (s).
 LEAVE_DIST = 1.0
@@ -117,7 +125,8 @@ class SwarmWorld:
     ``loss`` (probability) and ``latency`` (s) apply to radio messages; ``radio_range`` (units,
     None: the whole arena) bounds broadcasts. ``check`` runs the invariant checks every step:
     ``"raise"`` stops at the first violation (:class:`InvariantError`), ``"record"`` collects
-    them in ``violations``, ``"off"`` skips them.
+    them in ``violations``, ``"off"`` skips them. A rule set whose constructions the protocol
+    cannot carry out is a :class:`~ggc.diagnostics.GgcError` (:func:`check_assemblable`).
     """
 
     def __init__(self, controller: Controller, n: int, params: KinematicParams, seed: int,
@@ -127,6 +136,7 @@ class SwarmWorld:
             raise ValueError(f"loss is a probability in [0, 1], not {loss}")
         if check not in ("raise", "record", "off"):
             raise ValueError(f"check is 'raise', 'record' or 'off', not {check!r}")
+        check_assemblable(controller.tables)
         self.ctl = controller
         self.n = n
         self.p = params
@@ -161,6 +171,10 @@ class SwarmWorld:
         self.d_blocked = np.zeros(n, dtype=np.int64)
         self.d_stuck = np.zeros(n)
         self.d_slid = np.zeros(n)
+        #: GOTO: the approach point lies d_reach (units) from the docking cell in world
+        #: direction d_from.
+        self.d_reach = np.full(n, APPROACH_OFFSET)
+        self.d_from = np.zeros(n, dtype=np.int64)
         self.d_dir = np.zeros(n, dtype=np.int64)
         self.d_port = np.zeros(n, dtype=np.int64)
         self.bounced = np.zeros(n, dtype=bool)
@@ -466,8 +480,11 @@ class SwarmWorld:
             if mode == DRIVE_GOTO:
                 goal = np.array([out["goal_x"][i], out["goal_y"][i]], dtype=np.float64) / 1000.0
                 self.d_goal[i] = goal
-                if not self._inside(goal, 0.5) or not self._inside(self._approach_point(i), R_DISC):
+                line = self._line_up(i) if self._inside(goal, 0.5) else None
+                if line is None:
                     self.d_status[i] = STATUS_FAILED
+                else:
+                    self.d_from[i], self.d_reach[i] = line
             elif mode == DRIVE_LEAVE:
                 self.d_dir[i] = (int((self.d_port[i] + _orientation(self.th[i:i + 1])[0]) % 4) + 2) % 4
 
@@ -475,10 +492,43 @@ class SwarmWorld:
         return bool(np.all(pt >= half) and np.all(pt <= self.side - half))
 
     def _approach_point(self, i: int) -> F64:
-        """Where module i lines up for its docking cell: APPROACH_OFFSET beyond it, on the axis
-        of its docking port, away from the module it docks with."""
+        """Where module i lines up for its docking cell (:meth:`_line_up`)."""
+        return np.asarray(self.d_goal[i] + self.d_reach[i] * _STEP[self.d_from[i]], dtype=np.float64)
+
+    def _line_up(self, i: int) -> tuple[int, float] | None:
+        """Where module i lines up for its docking cell: the world direction (0-3) from the cell
+        and the distance (None: nowhere). First on the docking port's axis, away from the
+        partner; where that is blocked (a docking cell in a pocket of the target, which a
+        compact layout makes), across the axis, the nearer side first: the last stretch is slid
+        as a square, so that the module arrives facing its partner either way (the connector
+        closes on touching faces). Along each direction the nearest point from APPROACH_OFFSET
+        out to APPROACH_FAR where a disc (with the path plans' clearance) is inside the arena
+        and clear of every square module, the corridor from there to the cell being clear for
+        a sliding square. The growth point cannot see this, so the drive reports FAILED at once
+        rather than after GOTO_STUCK."""
         axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
-        return np.asarray(self.d_goal[i] - APPROACH_OFFSET * _STEP[axis], dtype=np.float64)
+        goal = self.d_goal[i]
+        side = [(axis + 1) % 4, (axis + 3) % 4]
+        side.sort(key=lambda d: -float(_STEP[d] @ (self.pos[i] - goal)))
+        still = self.box & self.alive & (np.arange(self.n) != i)
+        sq = self.pos[still]
+        rel = sq - goal
+        for d in [(axis + 2) % 4, *side]:
+            out = _STEP[d]
+            along = rel @ out
+            across = np.abs(rel @ np.array([out[1], -out[0]]))
+            beside = across < 1.0 - TOUCH_TOL  # the goal is given to the HAL's resolution
+            reach = APPROACH_OFFSET
+            while reach <= APPROACH_FAR + 1e-9:
+                if np.any(beside & (along > -1.0 + TOUCH_TOL) & (along < reach + 1.0 - TOUCH_TOL)):
+                    break
+                pt = goal + reach * out
+                if self._inside(pt, R_DISC + PLAN_CLEAR):
+                    gap = np.maximum(np.abs(sq - pt) - 0.5, 0.0)
+                    if not np.any((gap ** 2).sum(axis=1) < (R_DISC + PLAN_CLEAR) ** 2):
+                        return d, reach
+                reach += APPROACH_STEP
+        return None
 
     def _align(self, i: int) -> None:
         """The connectors' guides: the goal, given to the HAL's resolution, becomes exactly the
@@ -506,6 +556,9 @@ class SwarmWorld:
             box[wand] = False
             pos[wand, 0] += p.speed * dt * np.cos(th[wand])
             pos[wand, 1] += p.speed * dt * np.sin(th[wand])
+            for i in np.nonzero(wand & self.box)[0].tolist():
+                if not footprint_clear(self.pos, self.box, self.side, i, self.pos[i], False):
+                    self._slide_clear(i, pos, th, box)
         for i in np.nonzero(busy & (self.d_mode == DRIVE_HOLD))[0].tolist():
             target = float(_heading_of(np.array(self.d_o[i])))
             err = float(_wrap(np.array(target - self.th[i])))
@@ -532,6 +585,21 @@ class SwarmWorld:
         self.pos, self.th, self.box = pos, th, box
         self._progress(moved, busy)
 
+    def _slide_clear(self, i: int, pos: F64, th: F64, box: npt.NDArray[np.bool_]) -> None:
+        """A wandering square that cannot turn into a disc where it is (a failed approach or
+        leave left it beside a structure) slides as a square along an axis, away from the
+        squares round it (a random axis after a rejected move), until the disc fits: else it
+        would stay there, in the way of the docking cells it touches, for good."""
+        near = np.nonzero(self.box & self.alive & (np.abs(self.pos - self.pos[i]).max(axis=1) < 1.5))[0]
+        near = near[near != i]
+        if self.bounced[i] or not len(near):
+            d = int(self.rng.integers(0, 4))
+        else:
+            d = int(np.argmax(_STEP @ (self.pos[i] - self.pos[near].mean(axis=0))))
+        pos[i] = self.pos[i] + self.p.speed * self.p.dt * _STEP[d]
+        th[i] = self.th[i]
+        box[i] = True
+
     def _goto(self, i: int, pos: F64, th: F64, box: npt.NDArray[np.bool_]) -> None:
         p = self.p
         dt = p.dt
@@ -545,8 +613,11 @@ class SwarmWorld:
                 return
             if i not in self.plans or self.d_blocked[i] >= REPLAN_BLOCKED:
                 still = self.box | (self.d_mode == DRIVE_STOP) | (self.d_status != STATUS_BUSY)
-                obstacles = self.pos[still & self.alive & (np.arange(self.n) != i)]
-                self.plans[i] = plan_path(ap, here[None, :], obstacles.reshape(-1, 2), self.side)
+                obstacles = self.pos[still & self.alive & (np.arange(self.n) != i)].reshape(-1, 2)
+                # The window covers the obstacles round the goal as well: a structure wider than
+                # the margin round the module and the goal could not be planned round.
+                near = obstacles[np.abs(obstacles - ap).max(axis=1) <= PLAN_AROUND]
+                self.plans[i] = plan_path(ap, np.vstack([here[None, :], near]), obstacles, self.side)
                 self.d_blocked[i] = 0
             wp = self.plans[i].waypoint(here)
             if wp is None:

@@ -1,0 +1,149 @@
+"""From ``.gg`` to assembled robot: ``ggc firmware`` writes the controller, gcc compiles it with
+-std=c99 -Wall -Wextra -Werror -pedantic -Wconversion, the kinematic world runs it (invariants
+checked every step) and the target assembles with exactly |V| modules — also with 10% radio
+loss and with ASA. The hexapod, the larger grammars and random trees are in the slow tier.
+Rule sets the protocol cannot carry out are a located error, not a stall."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from scipy.stats import mannwhitneyu  # type: ignore[import-untyped]
+
+from ggc.commands.main import main
+from ggc.diagnostics import GgcError
+from ggc.pipeline import compile_source
+from ggc.randtree import random_tree, tree_to_gg
+from ggc.sim.kinematic.controller import Config, Controller, load_controller
+from ggc.sim.kinematic.engine import run_swarm, run_world
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.swarm import SwarmWorld
+from ggc.sim.params import SimParams
+from tests.conftest import GRAMMARS
+from tests.emit.cbuild import compile_c
+
+LIMIT = 3600.0  # s of simulated time, the kinematic engine's default limit
+
+
+def build(source: Path, out: Path, target: str | None = None) -> tuple[Controller, int]:
+    """``ggc firmware`` on ``source`` into ``out``, compiled strictly, loaded; and |V|."""
+    args = ["firmware", str(source), "-o", str(out), "-q"] + (["--target", target] if target else [])
+    assert main(args) == 0
+    for c in ("ggc_controller.c", "ggc_rules.c"):
+        compile_c(out / (c + ".o"), [out / c], ["-Wconversion", "-c"])
+    return load_controller(out), len(compile_source(str(source), target).ruleset.target.nodes)
+
+
+def assemble(ctl: Controller, n: int, seed: int, loss: float = 0.0, msi: float | None = None,
+             limit: float = LIMIT) -> SwarmWorld:
+    w = SwarmWorld(ctl, n, KinematicParams(), seed, Config(msi=msi), loss=loss, check="raise")
+    while w.time < limit and not w.completed:
+        w.step()
+    return w
+
+
+def assert_assembled(w: SwarmWorld, n: int) -> None:
+    assert w.completed, f"not complete by {w.time:.0f} s: structures {[len(s) for s in w.structures()]}"
+    assert w.completed_size == n and w.structures()[0] == list(range(n)) and w.violations == []
+
+
+@pytest.fixture(scope="module")
+def snake5(tmp_path_factory) -> tuple[Controller, int]:
+    return build(GRAMMARS / "snake5.gg", tmp_path_factory.mktemp("snake5"))
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_snake5_assembles(snake5, seed):
+    ctl, n = snake5
+    assert_assembled(assemble(ctl, n, seed), n)
+
+
+def test_snake5_assembles_with_message_loss(snake5):
+    ctl, n = snake5
+    w = assemble(ctl, n, 3, loss=0.1)
+    assert_assembled(w, n)
+    assert w.lost > 0
+
+
+def test_snake5_assembles_with_asa(snake5):
+    ctl, n = snake5
+    assert_assembled(assemble(ctl, n, 4, msi=60.0), n)
+
+
+def test_a_join_of_two_structures_is_a_located_error(tmp_path):
+    ctl, n = build(GRAMMARS / "klavins.gg", tmp_path)
+    with pytest.raises(GgcError, match=r"rule r3 joins two structures \(q and q\)") as err:
+        SwarmWorld(ctl, n, KinematicParams(), 1)
+    assert [d.code for d in err.value.diagnostics] == ["unsupported-rule"]
+    # r3 is the join (q q => r - r); r1 and r2 are the pair and its reversal.
+    rules = {e["rule"]: (e["own"], e["partner"]) for e in ctl.tables["entries"] if e["action"] == "connect"}
+    assert sorted(rules) == [1, 3]
+
+
+@pytest.fixture(scope="module")
+def hexapod(tmp_path_factory) -> tuple[Controller, int]:
+    return build(GRAMMARS / "hexapod.gg", tmp_path_factory.mktemp("hexapod"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("loss", "msi", "seed"), [(0.0, None, 4), (0.1, None, 4), (0.0, 60.0, 4),
+                                                   (0.1, 60.0, 3)])
+def test_hexapod_assembles(hexapod, loss, msi, seed):
+    ctl, n = hexapod
+    assert n == 23
+    assert_assembled(assemble(ctl, n, seed, loss=loss, msi=msi), n)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("grammar", "target"), [("comb", None), ("deeptree", None), ("snakes", "snake10"),
+                                                 ("snakes", "snake20"), ("star", None)])
+def test_every_grammar_assembles(grammar, target, tmp_path):
+    ctl, n = build(GRAMMARS / f"{grammar}.gg", tmp_path, target)
+    assert_assembled(assemble(ctl, n, 1, msi=60.0), n)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("size", "seed"), [(3, 1), (6, 2), (9, 3), (12, 4), (15, 5)])
+def test_random_trees_assemble(size, seed, tmp_path):
+    _, edges = random_tree(size, seed)
+    src = tmp_path / f"r{size}.gg"
+    src.write_text(tree_to_gg(f"r{size}", edges), encoding="utf-8")
+    ctl, n = build(src, tmp_path / "fw")
+    assert n == size
+    assert_assembled(assemble(ctl, n, seed, msi=60.0), n)
+
+
+def test_run_swarm_results_have_the_engines_format(snake5):
+    ctl, n = snake5
+    rs = compile_source(str(GRAMMARS / "snake5.gg")).ruleset
+    res, w = run_swarm(rs, n, SimParams(max_time=LIMIT), 1, controller=ctl)
+    assert res.completed and res.time == round(w.time, 9) and res.steps == w.steps
+    assert res.applications["construct"] == res.dockings >= n - 1
+    assert sum(res.applications[k] for k in ("construct", "destroy", "communicate")) == sum(w.applied.values())
+    assert res.series.largest[-1] == n and res.series.histogram[-1] == ((n, 1),)
+    ref = run_world(rs, n, SimParams(max_time=10.0), 1)[0].to_json()
+    got = res.to_json()
+    assert sorted(got) == sorted(ref) and sorted(got["kinematic"]) == sorted(ref["kinematic"])
+    assert sorted(got["series"]) == sorted(ref["series"])
+
+
+def _times(run, seeds: range) -> list[float]:
+    """Completion times, unfinished trials as the limit (they count as slowest)."""
+    return [r.time if r.time is not None else LIMIT for r in (run(s) for s in seeds)]
+
+
+@pytest.mark.slow
+def test_controller_and_python_engine_agree_on_snake5_times(snake5):
+    """The firmware world against the Python decision logic (the differential reference): the
+    same grammar, 5 modules, 24 seeds each. A two-sided Mann-Whitney U test at alpha = 0.01
+    must not reject equal distributions; with 24 + 24 trials it has power 0.8 against a shift
+    of about 1 standard deviation (0.95 against 1.2), so this catches a protocol that is
+    several times slower, not a 20% difference."""
+    ctl, n = snake5
+    rs = compile_source(str(GRAMMARS / "snake5.gg")).ruleset
+    p = SimParams(max_time=LIMIT)
+    seeds = range(1, 25)
+    fw = _times(lambda s: run_swarm(rs, n, p, s, controller=ctl)[0], seeds)
+    py = _times(lambda s: run_world(rs, n, p, s)[0], seeds)
+    assert mannwhitneyu(fw, py, alternative="two-sided").pvalue > 0.01, (fw, py)
