@@ -522,20 +522,24 @@ static int offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, ui
     unsigned o, partner_o = 0u;
     uint8_t *d;
     ggc_entry_t x;
-    if (m->state >= GGC_NUM_STATES || busy(m) || m->complete || m->mode == GGC_MODE_DECOMPOSING) {
+    if (m->res_port != NO_PORT && m->res_for == who && m->pend == GGC_PEND_NONE) {
+        /* The requester asks again: its offer was lost (or is late). Offer
+         * the port it holds again rather than leave it reserved for nobody until res_until. */
+        chosen = (int)m->res_entry;
+    } else if (m->state >= GGC_NUM_STATES || busy(m) || m->complete || m->mode == GGC_MODE_DECOMPOSING) {
         return 0;
     }
-    for (i = b; i < end; i++) {
+    for (i = b; i < end && chosen < 0; i++) {
         x = ggc_entry(i);
         if (!x.connected && x.action == GGC_ACTION_CONNECT && x.partner == their && x.own_port < 4u
             && x.partner_port < 4u && !(m->latched & BIT(x.own_port))) {
             total += (double)x.weight;
         }
     }
-    if (total <= 0.0) {
+    if (total <= 0.0 && chosen < 0) {
         return 0;
     }
-    u = uniform(m) * total;
+    u = chosen < 0 ? uniform(m) * total : 0.0;
     for (i = b; i < end && chosen < 0; i++) {
         x = ggc_entry(i);
         if (!x.connected && x.action == GGC_ACTION_CONNECT && x.partner == their && x.own_port < 4u
@@ -612,6 +616,9 @@ static void on_offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in
     uint16_t rule = get16(msg->data + 8), their = get16(msg->data + 10);
     int e;
     ggc_entry_t x;
+    if (m->pend == GGC_PEND_JOIN && m->pend_partner == msg->src) {
+        return;   /* a second offer for the approach under way (it asked twice) */
+    }
     if (m->mode != GGC_MODE_WANDER || m->pend != GGC_PEND_NONE || m->latched != 0u) {
         cancel(m, out, msg->src);
         return;

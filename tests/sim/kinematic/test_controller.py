@@ -92,3 +92,28 @@ def test_unagreed_latch_is_opened_and_nothing_applied(snake):
     hin["latched"] = 0b0100
     snake.step_all(mods, hin, hout)
     assert hout["unlatch"][0] == 0b0100 and hout["applied_rule"][0] == 0 and hout["state"][0] == 0
+
+
+def _ask(ctl: Controller, mods: np.ndarray, now: int, who: int, seq: int) -> list:
+    """A DOCK_REQ from ``who`` (free state, sequence ``seq``) at ``now``: the offers it gets."""
+    hin, hout = np.zeros(1, HAL_IN), np.zeros(1, HAL_OUT)
+    hin["now"] = now
+    hin["x"], hin["y"] = 5000, 5000
+    hin["n_in"] = 1
+    req = hin["inbox"][0, 0]
+    req["src"], req["dst"], req["port"], req["type"] = who, 0, RADIO, DOCK_REQ
+    req["data"][:7] = [who, 0, seq, 0, 0, 0, 0]
+    hin["inbox"][0, 0] = req
+    ctl.step_all(mods, hin, hout)
+    out = hout[0]
+    return [m.copy() for m in out["outbox"][:out["n_out"]] if m["type"] == DOCK_OFFER]
+
+
+def test_a_lost_offer_is_offered_again_to_the_same_requester_only(snake):
+    mods, _ = _stationary_module(snake)
+    first = _ask(snake, mods, 200, 9, 1)
+    assert len(first) == 1
+    assert _ask(snake, mods, 2300, 10, 1) == []  # reserved for 9: another requester gets nothing
+    again = _ask(snake, mods, 2400, 9, 2)  # 9 asks again: its offer was lost
+    assert len(again) == 1 and again[0]["dst"] == 9
+    assert bytes(again[0]["data"]) == bytes(first[0]["data"])  # the same port, pose and rule
