@@ -8,23 +8,21 @@ generator seeded with ``seed`` drives everything. Time is in seconds of simulate
 from __future__ import annotations
 
 import math
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller, load_controller
+from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
 from ggc.sim.kinematic.swarm import SwarmWorld
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import SimParams, check_memory
 
-__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm", "ruleset_controller"]
+__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -183,36 +181,23 @@ class _SwarmView:
         return out
 
 
-def ruleset_controller(ruleset: RuleSet, source: str | None = None) -> Controller:
-    """The module controller ``ggc firmware`` writes for ``ruleset`` (ports from the target's
-    layout, as the command's defaults), built and loaded (:func:`load_controller`: cached by the
-    files' contents)."""
-    from ggc.emit import firmware
-    from ggc.layout import problem_from_target, solve
-
-    files = firmware.convert(firmware.build_tables(ruleset, solve(problem_from_target(ruleset.target)), source))
-    with tempfile.TemporaryDirectory(prefix="ggc-fw-") as tmp:
-        for name, text in files.items():
-            (Path(tmp) / name).write_text(text, encoding="utf-8")
-        return load_controller(tmp)
-
-
-def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
-              kparams: KinematicParams | None = None, controller: Controller | None = None,
-              loss: float = 0.0, latency: float = 0.0,
+def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, controller: Controller,
+              kparams: KinematicParams | None = None, loss: float = 0.0, latency: float = 0.0,
               on_step: Callable[[SwarmWorld], None] | None = None) -> tuple[KinematicTrialResult, SwarmWorld]:
     """One trial in which the compiled module controller takes every decision
     (:class:`~ggc.sim.kinematic.swarm.SwarmWorld`, invariants checked every step), with the
     result in the format of :func:`run_world`'s. ASA's MSI, MPP and Psplit come from
     ``params.asa``; ``loss`` and ``latency`` are the radio's. ``failed_dockings`` counts
-    approaches given up, ``dockings`` construction rules applied."""
+    approaches given up, ``dockings`` construction rules applied. ``controller``: the
+    controller built from ``ruleset``'s firmware files (:func:`load_controller`; the simulator
+    does not write firmware itself, the emitters are a layer above it)."""
     if n_modules < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
         raise ValueError("the rule set has no rules")
     check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
     kp = kparams if kparams is not None else KinematicParams()
-    ctl = controller if controller is not None else ruleset_controller(ruleset)
+    ctl = controller
     asa = params.asa
     cfg = Config(msi=asa.msi, mpp=asa.mpp, psplit=asa.psplit) if asa is not None else Config()
     w = SwarmWorld(ctl, n_modules, kp, seed, cfg, loss=loss, latency=latency)
