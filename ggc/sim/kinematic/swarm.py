@@ -62,6 +62,7 @@ from ggc.sim.kinematic.controller import (
     Controller,
     check_assemblable,
 )
+from ggc.sim.kinematic.neighbours import CellIndex, align_target
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.planning import PLAN_CLEAR, PathField, plan_path
 
@@ -179,6 +180,8 @@ class SwarmWorld:
         self.d_port = np.zeros(n, dtype=np.int64)
         self.bounced = np.zeros(n, dtype=bool)
         self.plans: dict[int, PathField] = {}
+        #: The cell list of this step's positions, for motion's neighbour queries.
+        self._near = CellIndex(self.pos)
         self.modules = np.zeros(n * controller.module_size, dtype=np.uint8)
         seeds = self.rng.integers(1, 2 ** 32, n, dtype=np.uint64).astype(np.uint32)
         self.config = config if config is not None else Config()
@@ -553,16 +556,18 @@ class SwarmWorld:
         cell beside the square module it docks with (when that one is square already)."""
         axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
         c = self.d_goal[i] + _STEP[axis]
-        near = np.nonzero(self.box & self.alive & (np.abs(self.pos - c).max(axis=1) < 0.01))[0]
-        near = near[near != i]
-        if len(near):
-            self.d_goal[i] = self.pos[near[0]] - _STEP[axis]
+        j = align_target(self._near, self.pos, self.box, self.alive, i, c)
+        if j >= 0:
+            self.d_goal[i] = self.pos[j] - _STEP[axis]
 
     def _move(self) -> None:
         p = self.p
         dt = p.dt
         old_pos, old_th, old_box = self.pos.copy(), self.th.copy(), self.box.copy()
         pos, th, box = self.pos.copy(), self.th.copy(), self.box.copy()
+        # Motion's neighbour queries (the guides, the slide test) from one cell list: self.pos
+        # stays as it is until the step's moves are accepted below.
+        self._near = CellIndex(self.pos)
         docked = (self.link >= 0).any(axis=1) | ~self.alive
         busy = (self.d_status == STATUS_BUSY) & ~docked
         wand = busy & (self.d_mode == DRIVE_WANDER)
@@ -575,7 +580,7 @@ class SwarmWorld:
             pos[wand, 0] += p.speed * dt * np.cos(th[wand])
             pos[wand, 1] += p.speed * dt * np.sin(th[wand])
             for i in np.nonzero(wand & self.box)[0].tolist():
-                if not footprint_clear(self.pos, self.box, self.side, i, self.pos[i], False):
+                if not footprint_clear(self.pos, self.box, self.side, i, self.pos[i], False, self._near):
                     self._slide_clear(i, pos, th, box)
         for i in np.nonzero(busy & (self.d_mode == DRIVE_HOLD))[0].tolist():
             target = float(_heading_of(np.array(self.d_o[i])))
@@ -643,7 +648,7 @@ class SwarmWorld:
                 # (rejected moves count towards giving up).
                 wp = ap
             v = wp - here
-            if self.box[i] and not footprint_clear(self.pos, self.box, self.side, i, here, False):
+            if self.box[i] and not footprint_clear(self.pos, self.box, self.side, i, here, False, self._near):
                 # A square too close to others to turn: it slides towards its way first.
                 step = min(p.speed * dt, float(np.hypot(*v)))
                 pos[i] = here + step * v / max(float(np.hypot(*v)), 1e-12)

@@ -164,9 +164,11 @@ def checked(monkeypatch) -> Checks:
         seen.plans += 1
         return new
 
-    def clear(pos, box, side, k, at, as_box):
+    def clear(pos, box, side, k, at, as_box, index=None):
         scan = footprint_clear(pos, box, side, k, at, as_box)
         assert footprint_clear(pos, box, side, k, at, as_box, CellIndex(pos)) == scan
+        if index is not None:
+            assert footprint_clear(pos, box, side, k, at, as_box, index) == scan
         seen.clear_calls += 1
         return scan
 
@@ -232,31 +234,34 @@ def test_delivery_and_broadcasts_equal_the_reference_on_crowded_queues(hexapod, 
     assert ref.dropped > 0 and ref.delivered > 0
 
 
-class Indexed(SwarmWorld):
-    """The firmware world with motion's neighbour queries from one cell list per step: the
-    connectors' guides (``_align``) and the slide test of a square that cannot turn."""
-
-    def _move(self) -> None:
-        self.index = CellIndex(self.pos)
-        super()._move()
+class Scanning(SwarmWorld):
+    """The firmware world with motion's neighbour queries as they were: the connectors' guides
+    (``_align``) and the slide test of a square that cannot turn scan every module."""
 
     def _align(self, i: int) -> None:
         axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
         c = self.d_goal[i] + swarm._STEP[axis]
-        j = align_target(self.index, self.pos, self.box, self.alive, i, c)
-        if j >= 0:
-            self.d_goal[i] = self.pos[j] - swarm._STEP[axis]
+        near = np.nonzero(self.box & self.alive & (np.abs(self.pos - c).max(axis=1) < 0.01))[0]
+        near = near[near != i]
+        if len(near):
+            self.d_goal[i] = self.pos[near[0]] - swarm._STEP[axis]
 
 
-def test_motion_with_the_cell_list_is_the_same_trajectory(hexapod) -> None:
+def _scan_clear(pos, box, side, k, at, as_box, index=None):  # type: ignore[no-untyped-def]
+    return footprint_clear(pos, box, side, k, at, as_box)
+
+
+def test_motion_with_the_cell_list_is_the_same_trajectory(hexapod, monkeypatch) -> None:
     params = KinematicParams(arena=24.0)
-    new = Indexed(hexapod, 120, params, 7, CONFIG)
-    ref = SwarmWorld(hexapod, 120, params, 7, CONFIG)
+    new = SwarmWorld(hexapod, 120, params, 7, CONFIG)
+    ref = Scanning(hexapod, 120, params, 7, CONFIG)
     aligned = 0
     for _ in range(STEPS):
         goal = ref.d_goal.copy()
         new.step()
-        ref.step()
+        with monkeypatch.context() as m:
+            m.setattr(swarm, "footprint_clear", _scan_clear)
+            ref.step()
         aligned += int(np.count_nonzero(np.any(ref.d_goal != goal, axis=1)))
         assert new.hal_in.tobytes() == ref.hal_in.tobytes(), f"step {new.steps}"
     _same_state(new, ref)
