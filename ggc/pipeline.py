@@ -24,6 +24,7 @@ from ggc.rules.ir import RuleSet, Target
 
 if TYPE_CHECKING:
     from ggc.layout.model import Layout, LayoutProblem
+    from ggc.progress import Progress
 
 __all__ = ["Compiled", "Loaded", "LayoutSettings", "compile_source", "compile_text", "is_rules_file",
            "load", "load_ruleset", "read_input", "rule_set_names", "layout_problem", "lay_out"]
@@ -153,13 +154,14 @@ def layout_problem(path: str, read: Target | RuleSet, settings: LayoutSettings) 
     return problem_from_target(target, settings.rotate, dict(settings.orient), path)
 
 
-def lay_out(problem: LayoutProblem, settings: LayoutSettings) -> Layout:
+def lay_out(problem: LayoutProblem, settings: LayoutSettings, progress: Progress | None = None) -> Layout:
     """Solve ``problem`` within the settings' limits, and check the answer independently: a
-    layout that fails the validator is a bug in ggc (``RuntimeError``), never returned."""
+    layout that fails the validator is a bug in ggc (``RuntimeError``), never returned.
+    ``progress`` follows the tightening of the box (:func:`ggc.layout.solver.solve`)."""
     from ggc.layout.solver import solve
     from ggc.layout.validate import validate
 
-    layout = solve(problem, timeout=settings.timeout, optimise_time=settings.optimise_time)
+    layout = solve(problem, timeout=settings.timeout, optimise_time=settings.optimise_time, progress=progress)
     errors = validate(problem, layout)
     if errors:
         raise RuntimeError("the layout solver produced an invalid layout: " + "; ".join(errors[:5]))

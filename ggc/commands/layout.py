@@ -12,6 +12,7 @@ from ggc.commands.common import (
     layout_settings,
     read_input_file,
 )
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output
@@ -32,6 +33,7 @@ def register(sub: Subparsers) -> None:
     add_input_options(p, frr=False, start=False)
     add_layout_options(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -44,7 +46,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         raise UsageError(f"--draw {args.draw}: the drawing is SVG; name it OUT.svg")
     settings = layout_settings(args)
     read = read_input(read_input_file(args, sources), args.target)
-    layout = lay_out(layout_problem(args.file, read, settings), settings)
+    with ProgressDisplay(args.progress, prefix="ggc layout: ") as display:
+        layout = lay_out(layout_problem(args.file, read, settings), settings, display("layout search"))
     write_output(args.output, layout_json.convert(layout))
     if args.draw is not None:
         write_output(args.draw, layout_svg.convert(layout))

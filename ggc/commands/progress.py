@@ -23,7 +23,7 @@ MODES = ("auto", "always", "never")
 LOG_INTERVAL = 30.0
 #: The units of the library's stages that do not count trials, by the end of their labels
 #: (ggc.analyze.solve, ggc.analyze.optimise, ggc.layout.solver).
-STAGE_UNITS = {"FRR scan": "FRR", "completion curve": "step", "layout search": "round"}
+STAGE_UNITS = {"FRR scan": "FRR", "completion curve": "step", "layout search": "bound"}
 
 
 def add_progress_option(p: argparse.ArgumentParser) -> None:

@@ -53,6 +53,7 @@ from ggc.layout.model import (
 )
 from ggc.layout.search import greedy_layout
 from ggc.ports import PORTS
+from ggc.progress import Progress
 
 __all__ = ["LayoutError", "MAX_LAYOUT_MODULES", "PackingWitness", "packing_witness", "solve", "DEFAULT_TIMEOUT", "DEFAULT_OPTIMISE_TIME"]
 
@@ -346,7 +347,7 @@ def _timeout(problem: LayoutProblem, seconds: float) -> LayoutError:
 
 def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
           optimise_time: float | None = DEFAULT_OPTIMISE_TIME, precheck: bool = True,
-          search: bool = True) -> Layout:
+          search: bool = True, progress: Progress | None = None) -> Layout:
     """A layout of ``problem`` with a compact bounding box.
 
     Parameters
@@ -362,6 +363,10 @@ def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
     search:
         Try the depth-first placement of :mod:`ggc.layout.search` for the first layout before
         z3 (off: z3 alone; for tests and benchmarks).
+    progress:
+        Called as the box is tightened: ``progress(done, total)`` with ``total`` the gap
+        between the first layout's semi-perimeter and the lower bound, plus one for the
+        tie-break, and ``done`` how much of it is closed (:mod:`ggc.progress`).
 
     Returns
     -------
@@ -417,6 +422,13 @@ def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
             raise _explain(tracked, problem, t0, timeout)
         best = enc.extract(enc.solver.model(), False)
     lo, hi = _lower_bound(n), _semi(best)
+    gap = hi - lo + 1
+
+    def report(closed: int) -> None:
+        if progress is not None:
+            progress(closed, gap)
+
+    report(0)
     t1 = time.monotonic()
     while lo < hi:
         left = remaining(optimise_time, t1)
@@ -436,12 +448,14 @@ def solve(problem: LayoutProblem, timeout: float | None = DEFAULT_TIMEOUT,
             lo = mid + 1
         else:
             break
+        report(gap - 1 - (hi - lo))
     if lo >= hi:
         best = dataclasses.replace(best, optimal=True)
         # The tie-break among the smallest boxes gets a budget of its own, as long as the
         # tightening's; kept to the proved optimum, where the set it chooses from is exact.
         if optimise_time is None or optimise_time > 0:
             best = _canonical(problem, tree, best, _semi(best), optimise_time) or best
+    report(gap)
     return best
 
 

@@ -126,3 +126,24 @@ def test_analyze_reports_its_stages_in_a_log_and_nothing_else_changes(
         assert len(curve) >= 5 and "100%" in curve[-1] and "step/s" in curve[-1]
         assert len(scan) + len(curve) == len(lines)
     assert outputs["always"] == outputs["never"]
+
+
+def test_layout_reports_the_tightening_of_its_box_and_nothing_else_changes(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import ggc.commands.progress
+
+    monkeypatch.setattr(ggc.commands.progress, "LOG_INTERVAL", 0.0)
+    outputs = {}
+    for mode in ("always", "never"):
+        out, svg = tmp_path / f"{mode}.json", tmp_path / f"{mode}.svg"
+        assert main(["layout", str(GRAMMARS / "hexapod.gg"), "-o", str(out), "--draw", str(svg), "-q",
+                     "--progress", mode]) == 0
+        outputs[mode] = (out.read_bytes(), svg.read_bytes())
+        lines = capsys.readouterr().err.splitlines()
+        if mode == "never":
+            assert lines == []
+            continue
+        # The first layout's box, each probe's tightening, the tie-break: a line at each.
+        assert lines and all(x.startswith("ggc layout: layout search: ") for x in lines), lines
+        assert "100%" in lines[-1] and "bound/s" in lines[-1]
+    assert outputs["always"] == outputs["never"]
