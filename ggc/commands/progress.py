@@ -22,8 +22,8 @@ MODES = ("auto", "always", "never")
 #: Seconds between two progress lines off a terminal.
 LOG_INTERVAL = 30.0
 #: The units of the library's stages that do not count trials, by the end of their labels
-#: (ggc.analyze.solve, ggc.analyze.optimise, ggc.layout.solver).
-STAGE_UNITS = {"FRR scan": "FRR", "completion curve": "step", "layout search": "bound"}
+#: (ggc.analyze.solve, ggc.analyze.optimise, ggc.layout.solver, ggc.sim.kinematic.engine).
+STAGE_UNITS = {"FRR scan": "FRR", "completion curve": "step", "layout search": "bound", "world time": "s"}
 
 
 def add_progress_option(p: argparse.ArgumentParser) -> None:

@@ -129,7 +129,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
 
         check_animation_path(args.animate)
     with ProgressDisplay(args.progress) as display:
-        results = run_trials(spec, args.jobs, display("ggc simulate"))
+        results = run_trials(spec, args.jobs, display("ggc simulate"),
+                             lambda label: display("ggc simulate: " + label))
     if args.out is not None:
         how = {"command": {"name": "simulate", "arguments": command_arguments(args)}}
         record = reproducibility(args.file, sources[args.file].text, how,

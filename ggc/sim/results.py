@@ -17,7 +17,7 @@ from typing import Any
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
-from ggc.progress import Progress
+from ggc.progress import Progress, ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
 from ggc.sim.kinematic.params import KinematicParams
@@ -75,29 +75,35 @@ def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
         load()
 
 
-def run_trial(trial: Trial) -> TrialResult:
+def run_trial(trial: Trial, progress: Progress | None = None) -> TrialResult:
     """The result of ``trial``, a pure function of it. (A module-level function, so that worker
-    processes and Dask can unpickle it.)"""
+    processes and Dask can unpickle it.) ``progress`` follows the trial itself where its
+    engine reports it (the kinematic worlds' time); it never changes the result."""
     if trial.kinematic is not None:
         from ggc.sim.kinematic.engine import KinematicEngine
 
         engine: Any = KinematicEngine(trial.kinematic, trial.engine)
     else:
         engine = get_engine(trial.engine)
+    if progress is not None and getattr(engine, "reports_world_time", False):
+        return engine.run(trial.ruleset, trial.n_modules, trial.params, trial.seed,  # type: ignore[no-any-return]
+                          progress=progress)
     return engine.run(trial.ruleset, trial.n_modules, trial.params, trial.seed)  # type: ignore[no-any-return]
 
 
-def run_trials(spec: RunSpec, jobs: int = 1, progress: Progress | None = None) -> list[TrialResult]:
+def run_trials(spec: RunSpec, jobs: int = 1, progress: Progress | None = None,
+               each: ProgressFactory | None = None) -> list[TrialResult]:
     """The trials of ``spec`` in seed order; ``jobs`` > 1 runs them in worker processes
     (the results do not depend on ``jobs``). ``progress(done, total)`` is called as each trial
-    finishes, in the order they finish."""
+    finishes, in the order they finish; with one job, ``each`` gives every trial a stage of its
+    own (``seed S: world time``) where the engine reports its progress within a trial."""
     check_trials(spec.trials, spec.n_modules)
     work = [Trial(spec.ruleset, spec.engine, spec.n_modules, spec.params, spec.seed + i, spec.kinematic)
             for i in range(spec.trials)]
     out: list[TrialResult] = []
     if jobs <= 1 or spec.trials <= 1:
         for i, w in enumerate(work):
-            out.append(run_trial(w))
+            out.append(run_trial(w, None if each is None else each(f"seed {w.seed}: world time")))
             if progress is not None:
                 progress(i + 1, spec.trials)
         return out

@@ -147,3 +147,29 @@ def test_layout_reports_the_tightening_of_its_box_and_nothing_else_changes(
         assert lines and all(x.startswith("ggc layout: layout search: ") for x in lines), lines
         assert "100%" in lines[-1] and "bound/s" in lines[-1]
     assert outputs["always"] == outputs["never"]
+
+
+def test_a_kinematic_trial_reports_its_world_time_and_nothing_else_changes(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import ggc.commands.progress
+
+    monkeypatch.setattr(ggc.commands.progress, "LOG_INTERVAL", 0.0)
+    outputs = {}
+    for mode in ("always", "never"):
+        out = tmp_path / f"{mode}.json"
+        assert main(["simulate", SNAKE, "--engine", "kinematic", "--trials", "2", "--seed", "3",
+                     "--max-time", "120", "--out", str(out), "-q", "--progress", mode]) == 0
+        data = json.loads(out.read_text())
+        data.pop("reproducibility", None)
+        data.get("command", {}).pop("arguments", None)
+        outputs[mode] = json.dumps(data["trials"], sort_keys=True)
+        lines = capsys.readouterr().err.splitlines()
+        if mode == "never":
+            assert lines == []
+            continue
+        for seed in (3, 4):
+            mine = [x for x in lines if x.startswith(f"ggc simulate: seed {seed}: world time: ")]
+            # A line at every 10 s of world time, the last one at the horizon.
+            assert len(mine) >= 2 and mine[-1].split(": ")[3].startswith("100% 120/120"), lines
+        assert lines[-1].startswith("ggc simulate: 100% 2/2"), lines
+    assert outputs["always"] == outputs["never"]

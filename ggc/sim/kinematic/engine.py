@@ -14,6 +14,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ggc.progress import Progress
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller
 from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
@@ -109,10 +110,17 @@ def _kinds(rs: RuleSet, applied: Callable[[int], int]) -> dict[str, int]:
 BYTES_PER_MODULE = 1024
 
 
+#: Steps between two reports of a trial's progress (10 s of world time at dt 0.1 s).
+PROGRESS_STEPS = 100
+
+
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
-              on_step: Callable[[World], None] | None = None) -> tuple[KinematicTrialResult, World]:
-    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step."""
+              on_step: Callable[[World], None] | None = None,
+              progress: Progress | None = None) -> tuple[KinematicTrialResult, World]:
+    """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step;
+    ``progress(seconds, max_seconds)`` follows the world's time every :data:`PROGRESS_STEPS`
+    steps (and reaches ``max_seconds`` when the trial ends, complete or not)."""
     if n_modules < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
@@ -126,11 +134,16 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
     sampler.take(w)
     if on_step is not None:
         on_step(w)
+    horizon = int(math.ceil(max_time))
     while w.steps < max_steps and not w.completed:
         w.step()
         sampler.take(w)
         if on_step is not None:
             on_step(w)
+        if progress is not None and w.steps % PROGRESS_STEPS == 0:
+            progress(min(int(w.time), horizon - 1), horizon)
+    if progress is not None:
+        progress(horizon, horizon)
     end = round(w.time, 9)
     res = KinematicTrialResult(
         seed=seed, completed=w.completed, time=end if w.completed else None, end_time=end,
@@ -237,5 +250,9 @@ class KinematicEngine:
         self.kparams = kparams if kparams is not None else KinematicParams()
         self.name = name
 
-    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int) -> TrialResult:
-        return run_world(ruleset, n_modules, params, seed, self.kparams)[0]
+    #: ``run`` takes a ``progress`` callback for the world's time (:func:`run_world`).
+    reports_world_time = True
+
+    def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
+            progress: Progress | None = None) -> TrialResult:
+        return run_world(ruleset, n_modules, params, seed, self.kparams, progress=progress)[0]
