@@ -32,3 +32,11 @@ def check_golden(path: Path, actual: str, update: bool) -> None:
         return
     expected = path.read_text(encoding="utf-8")
     assert actual == expected, f"output differs from {path} (run pytest --update-golden if intended)"
+
+
+def default_sigint() -> None:
+    """A child's Ctrl-C as on a terminal (``Popen(preexec_fn=…)``): a shell starts background
+    jobs with SIGINT ignored, and a test of ggc's interrupt handling must not inherit that."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from ggc.randtree import tree_to_gg
+from tests.conftest import default_sigint
 from tests.layout.helpers import grid_grown_tree
 
 
@@ -22,7 +23,8 @@ def test_ctrl_c_during_the_layout_search_writes_nothing(tmp_path: Path) -> None:
     src.write_text(tree_to_gg("big", edges), encoding="utf-8")
     out = tmp_path / "big.json"
     proc = subprocess.Popen([sys.executable, "-m", "ggc", "layout", str(src), "-o", str(out),
-                             "--timeout", "0"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+                             "--timeout", "0"], cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)
     time.sleep(6.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)

@@ -15,7 +15,7 @@ import pytest
 
 from ggc.commands.main import main
 from ggc.experiments.files import read_experiment
-from tests.conftest import GRAMMARS
+from tests.conftest import GRAMMARS, default_sigint
 
 ROOT = GRAMMARS.parent
 SHIPPED = sorted((ROOT / "experiments").glob("*.toml"))
@@ -131,7 +131,8 @@ def test_an_interrupted_sweep_resumes_without_losing_or_repeating_trials(sig: in
     assert main(["run", str(exp), "--out-dir", str(whole)]) == 0
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=default_sigint)
     journal = cut / "s.csv.partial"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
@@ -189,7 +190,8 @@ def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path:
     assert not (whole / "r.json.partial").exists()
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=default_sigint)
     journal = cut / "r.json.partial"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:

@@ -12,7 +12,8 @@ from tests.hostile.cases import all_cases
 from tests.hostile.runner import ACCEPTABLE, Outcome, run
 from tests.hostile.table import documented, table
 
-#: The default tier runs every SAMPLE-th case (a fixed sample that reaches every class).
+#: The default tier runs every SAMPLE-th case of each class (a fixed sample that reaches
+#: every class, however many cases a new option adds to another).
 SAMPLE = 16
 
 
@@ -23,8 +24,9 @@ def _failures(outcomes: list[Outcome]) -> str:
 
 def test_the_sample_ends_acceptably() -> None:
     cases = all_cases()
-    sample = cases[::SAMPLE]
-    assert {c.klass for c in sample} == {c.klass for c in cases}
+    classes = dict.fromkeys(c.klass for c in cases)
+    sample = [c for k in classes for c in [c for c in cases if c.klass == k][::SAMPLE]]
+    assert {c.klass for c in sample} == set(classes)
     outcomes = list(run(sample))
     assert all(o.ok for o in outcomes), _failures(outcomes)
 
