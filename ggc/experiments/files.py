@@ -439,13 +439,11 @@ RUN_JOURNAL_FORMAT = "ggc-run-journal/1"
 
 
 def _run_key(spec: Any) -> str:
-    """What a run journal's trials depend on (the rules without their provenance, whose spans
-    name the input's path), so that only the same run resumes it."""
-    rs = spec.ruleset
-    rules = tuple((r.id, r.kind.value, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible, r.ports)
-                  for r in rs.rules)
-    what = repr((rs.target, rules, rs.free_label, spec.engine, spec.n_modules, spec.params, spec.seed,
-                 spec.trials, spec.kinematic))
+    """What a run journal's trials depend on, so that only the same run resumes it."""
+    from ggc.sim.sweep import rules_identity
+
+    what = repr(rules_identity(spec.ruleset) + (spec.engine, spec.n_modules, spec.params, spec.seed,
+                                                 spec.trials, spec.kinematic))
     return hashlib.sha256(what.encode("utf-8")).hexdigest()
 
 
@@ -461,36 +459,6 @@ def _trial_from_journal(d: dict[str, Any]) -> Any:
     fields = {f.name: getattr(t, f.name) for f in dataclasses.fields(t)}
     return KinematicTrialResult(**fields, distance=float(k["distance"]), failed_dockings=int(k["failed_dockings"]),
                                 dockings=int(k["dockings"]), arena=float(k["arena"]), embedding=str(k["embedding"]))
-
-
-def _read_run_journal(path: str, key: str, total: int) -> dict[int, Any]:
-    """The finished trials of the run journal at ``path`` (GgcError if it is another run's)."""
-    from ggc.errorcodes import SWEEP_JOURNAL
-
-    done: dict[int, Any] = {}
-    try:
-        with open(path, encoding="utf-8") as fh:
-            lines = fh.read().splitlines()
-        head = json.loads(lines[0]) if lines else {}
-        if not isinstance(head, dict) or head.get("format") != RUN_JOURNAL_FORMAT or head.get("run") != key:
-            raise GgcError(Diagnostic(
-                f"'{path}' holds the trials of another run (other input, trials, seed or parameters)",
-                SWEEP_JOURNAL, path=path, hint="rerun exactly the experiment that was interrupted, or delete the file"))
-        for line in lines[1:]:
-            try:
-                entry = json.loads(line)
-                i = int(entry["i"])
-                if 0 <= i < total:
-                    done[i] = _trial_from_journal(entry["trial"])
-            except (ValueError, KeyError, TypeError, AttributeError):
-                break  # a line cut short by the interruption: everything before it is whole
-    except OSError as exc:
-        raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror or exc}", SWEEP_JOURNAL,
-                                  path=path)) from None
-    except (ValueError, AttributeError):
-        raise GgcError(Diagnostic(f"'{path}' is not a run journal", SWEEP_JOURNAL, path=path,
-                                  hint="delete it to start the run afresh")) from None
-    return done
 
 
 def _journaled_trials(spec: Any, jobs: int, progress: Any, journal: str, resume: bool) -> list[Any]:
@@ -516,7 +484,9 @@ def _journaled_trials(spec: Any, jobs: int, progress: Any, journal: str, resume:
             raise GgcError(Diagnostic(f"'{journal}' holds the finished trials of an interrupted run", SWEEP_JOURNAL,
                                       path=journal, hint="add --resume to finish that run, or delete the file "
                                                          "to start afresh"))
-        done = _read_run_journal(journal, key, len(work))
+        from ggc.sim.sweep import read_journal
+
+        done = read_journal(journal, RUN_JOURNAL_FORMAT, "run", key, len(work), _trial_from_journal, "run")
 
     def fail(exc: OSError) -> GgcError:
         return GgcError(Diagnostic(f"cannot write '{journal}': {exc.strerror or exc}", OUTPUT_UNWRITABLE,

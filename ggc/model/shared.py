@@ -38,7 +38,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ggc.model.tables import NO_PORT
-from ggc.model.types import FREE, Application, ComponentTypes, EdgeRule, Ports, Transition, Witness
+from ggc.model.types import (
+    FREE,
+    Application,
+    ComponentTypes,
+    EdgeRule,
+    Ports,
+    Transition,
+    Witness,
+    split_at_edge,
+)
 from ggc.ports import PORTS
 
 __all__ = ["SharedTypes", "Tree"]
@@ -446,7 +455,7 @@ class SharedTypes:
             n = self.size[t]
             u, v = n - 1 - x, n - 1 - y
             new[u], new[v] = nx, ny
-            parts = [self._add_explicit(sub) for sub in _split(new, adj, ports, u, v)]
+            parts = [self._add_explicit(sub) for sub in split_at_edge(new, adj, ports, u, v)]
         return parts.count(FREE), tuple(sorted(p for p in parts if p != FREE))
 
     def unary_of(self, t: int) -> list[Transition]:
@@ -582,23 +591,4 @@ class SharedTypes:
 def _port_code(port: str | None) -> int:
     return PORTS.index(port) if port in PORTS else NO_PORT
 
-
-def _split(labels: list[int], adj: tuple[tuple[int, ...], ...], ports: Ports, u: int,
-           v: int) -> list[Tree]:
-    """The two trees left when the edge u–v is removed, each renumbered from 0 breadth-first
-    from its end of the edge, with their ports (as :class:`ComponentTypes` numbers them)."""
-    out = []
-    for root, other in ((u, v), (v, u)):
-        order = [root]
-        seen = {root, other}
-        for x in order:
-            for y in adj[x]:
-                if y not in seen:
-                    seen.add(y)
-                    order.append(y)
-        pos = {x: i for i, x in enumerate(order)}
-        sub_adj = tuple(tuple(pos[y] for y in adj[x] if y in pos) for x in order)
-        sub_ports = tuple(tuple(p for y, p in zip(adj[x], ports[x]) if y in pos) for x in order)
-        out.append((tuple(labels[x] for x in order), sub_adj, sub_ports))
-    return out
 

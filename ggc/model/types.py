@@ -35,7 +35,7 @@ from ggc.ports import PORTS
 from ggc.rules.ir import RuleSet
 
 __all__ = ["ComponentTypes", "Transition", "Witness", "Application", "FREE", "EdgeRule", "ConstructRule", "Ports", "rule_index",
-           "is_ported"]
+           "is_ported", "split_at_edge"]
 
 #: The type id of a free module.
 FREE = 0
@@ -271,7 +271,7 @@ class ComponentTypes:
         new[u], new[v] = nu, nv
         if keep:
             return 0, (self.intern(tuple(new), adj, ports),)
-        parts = [self.intern(*sub) for sub in _split(new, adj, ports, u, v)]
+        parts = [self.intern(*sub) for sub in split_at_edge(new, adj, ports, u, v)]
         return parts.count(FREE), tuple(sorted(p for p in parts if p != FREE))
 
     def joined(self, t: int, u: int, a: int, b: int, na: int, nb: int,
@@ -409,10 +409,10 @@ class ComponentTypes:
         return len(sites)
 
 
-def _split(labels: list[int], adj: tuple[tuple[int, ...], ...], ports: Ports, u: int,
-           v: int) -> list[tuple[tuple[int, ...], tuple[tuple[int, ...], ...], Ports]]:
-    """The two trees left when the edge u–v is removed, each renumbered from 0, with their
-    ports."""
+def split_at_edge(labels: list[int], adj: tuple[tuple[int, ...], ...], ports: Ports, u: int,
+                  v: int) -> list[tuple[tuple[int, ...], tuple[tuple[int, ...], ...], Ports]]:
+    """The two trees left when the edge u–v is removed, each renumbered from 0 breadth-first
+    from its end of the edge, with their ports."""
     out = []
     for root, other in ((u, v), (v, u)):
         order = [root]

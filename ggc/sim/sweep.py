@@ -15,7 +15,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -108,45 +108,59 @@ def journal_path(out: str) -> str:
     return out + ".partial"
 
 
-def _sweep_key(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int,
-               max_time: float | None, kinematic: KinematicParams | None = None) -> str:
-    """What a journal's trials depend on: a journal is resumed only by the same sweep. The
-    rules enter without their provenance, whose source spans name the input's path: the same
-    rules read from a moved or renamed file are the same sweep."""
+def rules_identity(rs: RuleSet) -> tuple[Any, ...]:
+    """What trials of ``rs`` depend on: the target, the free label and the rules without their
+    provenance, whose source spans name the input's path (the same rules read from a moved or
+    renamed file give the same trials)."""
     rules = tuple((r.id, r.kind.value, r.lhs, r.rhs, r.weight, r.reverse_of, r.irreversible, r.ports)
                   for r in rs.rules)
-    what = repr((rs.target, rules, rs.free_label, engine, grid, trials, seed, max_time)
+    return (rs.target, rules, rs.free_label)
+
+
+def _sweep_key(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int,
+               max_time: float | None, kinematic: KinematicParams | None = None) -> str:
+    """What a journal's trials depend on: a journal is resumed only by the same sweep."""
+    what = repr(rules_identity(rs) + (engine, grid, trials, seed, max_time)
                 + (() if kinematic is None else (kinematic,)))
     return hashlib.sha256(what.encode("utf-8")).hexdigest()
 
 
-def _read_journal(path: str, key: str, total: int) -> dict[int, TrialResult]:
-    """The finished trials of the journal at ``path`` (GgcError if it is another sweep's)."""
+def read_journal(path: str, fmt: str, field: str, key: str, total: int,
+                 decode: Callable[[Any], TrialResult], what: str = "sweep") -> dict[int, TrialResult]:
+    """The finished trials (by index below ``total``, each ``decode``d) of the journal at
+    ``path`` whose header has format ``fmt`` and ``key`` in ``field``; GgcError if it is another
+    ``what``'s (a sweep's, a run's) or not a journal. A last line cut short by an interruption
+    ends the reading: everything before it is whole."""
     done: dict[int, TrialResult] = {}
     try:
         with open(path, encoding="utf-8") as fh:
             lines = fh.read().splitlines()
         head = json.loads(lines[0]) if lines else {}
-        if head.get("format") != JOURNAL_FORMAT or head.get("sweep") != key:
+        if not isinstance(head, dict) or head.get("format") != fmt or head.get(field) != key:
             raise GgcError(Diagnostic(
-                f"'{path}' holds the trials of another sweep (other input, grid, trials, seed or "
-                "limits)", SWEEP_JOURNAL, path=path,
-                hint="rerun exactly the command that was interrupted, or delete the file"))
+                f"'{path}' holds the trials of another {what} ({JOURNAL_DIFFERS[what]})", SWEEP_JOURNAL,
+                path=path, hint=f"rerun exactly the {'command' if what == 'sweep' else 'experiment'} that "
+                                "was interrupted, or delete the file"))
         for line in lines[1:]:
             try:
                 entry = json.loads(line)
                 i = int(entry["i"])
                 if 0 <= i < total:
-                    done[i] = trial_from_json(entry["trial"])
-            except (ValueError, KeyError, TypeError):
-                break  # a line cut short by the interruption: everything before it is whole
+                    done[i] = decode(entry["trial"])
+            except (ValueError, KeyError, TypeError, AttributeError):
+                break
     except OSError as exc:
         raise GgcError(Diagnostic(f"cannot read '{path}': {exc.strerror or exc}", SWEEP_JOURNAL,
                                   path=path)) from None
     except (ValueError, AttributeError):
-        raise GgcError(Diagnostic(f"'{path}' is not a sweep journal", SWEEP_JOURNAL, path=path,
-                                  hint="delete it to start the sweep afresh")) from None
+        raise GgcError(Diagnostic(f"'{path}' is not a {what} journal", SWEEP_JOURNAL, path=path,
+                                  hint=f"delete it to start the {what} afresh")) from None
     return done
+
+
+#: What differs when a journal is another sweep's or run's (the diagnostic's words).
+JOURNAL_DIFFERS = {"sweep": "other input, grid, trials, seed or limits",
+                   "run": "other input, trials, seed or parameters"}
 
 
 def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_time: float | None,
@@ -180,7 +194,7 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
                 path=journal, hint="add --resume to finish that sweep, or delete the file to start "
                                    "afresh"))
         if exists:
-            done = _read_journal(journal, key, total)
+            done = read_journal(journal, JOURNAL_FORMAT, "sweep", key, total, trial_from_json)
         try:
             log = open(journal, "w", encoding="utf-8")  # closed in the finally below
             log.write(json.dumps({"format": JOURNAL_FORMAT, "sweep": key}) + "\n")
