@@ -121,6 +121,24 @@ results = "s.csv"
 """
 
 
+def _interrupted(exp: Path, cut: Path, journal: Path, sig: int) -> tuple[int, str]:
+    """``ggc run EXP --out-dir CUT`` in a child process, sent ``sig`` once ``journal`` holds
+    three finished trials: its exit status and stderr (skipped if it finishes first)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
+                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=default_sigint)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 3:
+            break
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the run finished before it could be interrupted (a very fast machine)")
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    return proc.returncode, err
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_sweep_resumes_without_losing_or_repeating_trials(sig: int, tmp_path: Path) -> None:
     exp = tmp_path / "e.toml"
@@ -129,21 +147,9 @@ def test_an_interrupted_sweep_resumes_without_losing_or_repeating_trials(sig: in
     whole.mkdir()
     cut.mkdir()
     assert main(["run", str(exp), "--out-dir", str(whole)]) == 0
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
-                            stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=default_sigint)
     journal = cut / "s.csv.partial"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 3:
-            break
-        time.sleep(0.05)
-    if proc.poll() is not None:
-        pytest.skip("the sweep finished before it could be interrupted (a very fast machine)")
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode in (130, 128 + signal.SIGTERM), err
+    code, err = _interrupted(exp, cut, journal, sig)
+    assert code in (130, 128 + signal.SIGTERM), err
     assert "with --resume" in err and not (cut / "s.csv").exists()
     kept = len(journal.read_text().splitlines()) - 1
     assert 3 <= kept < 24
@@ -188,21 +194,9 @@ def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path:
     cut.mkdir()
     assert main(["run", str(exp), "--out-dir", str(whole)]) == 0
     assert not (whole / "r.json.partial").exists()
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "ggc", "run", str(exp), "--out-dir", str(cut)],
-                            stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=default_sigint)
     journal = cut / "r.json.partial"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 3:
-            break
-        time.sleep(0.05)
-    if proc.poll() is not None:
-        pytest.skip("the run finished before it could be interrupted (a very fast machine)")
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    code, err = _interrupted(exp, cut, journal, signal.SIGINT)
+    assert code == 130, err
     assert "with --resume to finish the run" in err and not (cut / "r.json").exists()
     kept = len(journal.read_text().splitlines()) - 1
     assert 3 <= kept < 24
