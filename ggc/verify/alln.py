@@ -303,8 +303,10 @@ def prove_all_n(types: ComponentTypes, timeout_ms: int = 20000, max_types: int |
     elif not closed:
         res.claims.append(Claim("safety", "unproved", limit))
     else:
+        what = ("port-respecting subtrees of the target that use no port twice and do not overlap on "
+                "the lattice" if store.ported else "subtrees of the target")
         res.claims.append(Claim("safety", "proved", f"for every N, the {len(places)} component types any "
-                                f"number of modules can form are subtrees of the target"))
+                                f"number of modules can form are {what}"))
     proper = [(c, tr) for c, tr in arcs if sorted(c) != _produced(tr)]
     # stability
     changes = [(c, tr) for c, tr in arcs if any(store.complete[t] for t in c)

@@ -14,6 +14,7 @@ from typing import Any
 from ggc.model.canon import centres
 from ggc.model.explore import Exploration, State, successors
 from ggc.model.types import FREE, ComponentTypes, Witness
+from ggc.verify.geometry import component_fault
 
 __all__ = ["Step", "Trace", "trace_to", "render_state", "state_json", "tree_text"]
 
@@ -94,6 +95,20 @@ def _components(s: State) -> list[tuple[int, int]]:
     return sorted(counts.items())
 
 
+def _malformed_tag(types: ComponentTypes, t: int) -> str:
+    """The short tag of a malformed component: what is wrong with it, in the reading the
+    verification used (for a ported rule set: a port used twice, a collision on the lattice,
+    or no port-respecting subtree)."""
+    if not types.ported:
+        return "not a subtree of the target"
+    fault = component_fault(types, t) or ""
+    if fault.startswith("uses port"):
+        return "a port used twice"
+    if fault.startswith("overlaps"):
+        return "a collision on the lattice"
+    return "not a port-respecting subtree of the target"
+
+
 def render_state(types: ComponentTypes, s: State) -> list[str]:
     """One line per component type of a state (free modules last)."""
     out = []
@@ -102,7 +117,7 @@ def render_state(types: ComponentTypes, s: State) -> list[str]:
         if types.complete[t]:
             flags.append("complete")
         if not types.safe[t]:
-            flags.append("not a subtree of the target")
+            flags.append(_malformed_tag(types, t))
         note = f"  [{', '.join(flags)}]" if flags else ""
         out.append(f"{c} x ({types.size[t]} modules) {tree_text(types, t)}{note}")
     if s[0]:

@@ -58,6 +58,8 @@ def test_layout_output_of_every_target_passes_with_ports_checked(
     assert doc["verdict"] == "pass" and doc["checks"] == CHECKED
     claims = {c["name"]: c["verdict"] for c in doc["all_n"]["claims"]}
     assert all(claims[k] == "proved" for k in ("safety", "completion", "reversibility", "stability"))
+    assert doc["all_n"]["claims"][0]["text"].endswith(
+        "are port-respecting subtrees of the target that use no port twice and do not overlap on the lattice")
     if doc["target"]["modules"] <= 10:
         n = str(doc["target"]["modules"])
         assert ggc(["verify", str(rules), "--modules", n]) == 0
@@ -72,7 +74,7 @@ def test_the_collision_grammar_fails_safety_naming_the_rule_and_the_structure(
     assert text.splitlines()[1].startswith("ports and geometry: checked")
     assert ("the component (made by rule r7) overlaps itself on the lattice: modules e1 and a1 land on one "
             "cell (a collision)") in text
-    assert "malformed: 1 x (5 modules) c2(b2(a1), d2(e1))" in text
+    assert "malformed: 1 x (5 modules) c2(b2(a1), d2(e1))  [a collision on the lattice]" in text
     rep = run(load(read_source(str(COLLISION))).ruleset, modules=(5, 5))
     safety = rep.runs[0].findings[0]
     assert safety.verdict == "fail" and safety.trace is not None
