@@ -22,7 +22,7 @@ from ggc.errorcodes import EXIT_USAGE, USAGE
 from ggc.inputs import read_source
 from ggc.layout.model import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
 from ggc.pipeline import LayoutSettings, Loaded, load
-from ggc.plotting import DEFAULT_DPI
+from ggc.plotting import DEFAULT_DPI, MAX_DPI
 from ggc.rules.ir import RuleSet
 
 __all__ = [
@@ -132,10 +132,6 @@ def add_dpi_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dpi", type=_dpi, default=DEFAULT_DPI, metavar="D",
                    help=f"dots per inch of a PNG figure (default {DEFAULT_DPI}, at most {MAX_DPI}; "
                         "PDF and SVG are vector graphics)")
-
-
-#: The largest --dpi: a 7 x 11 inch figure at 1,200 dpi is already a 110-megapixel image.
-MAX_DPI = 1200
 
 
 def _dpi(text: str) -> float | int:
