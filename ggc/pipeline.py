@@ -110,13 +110,15 @@ def rule_set_names(source: SourceFile) -> list[str | None]:
 
 
 def load(source: SourceFile, target: str | None = None, frr: float | int | None = None,
-         start: str | None = None, layout: LayoutSettings | None = None) -> Loaded:
+         start: str | None = None, layout: LayoutSettings | None = None,
+         progress: Progress | None = None) -> Loaded:
     """The rule set of a .gg file (compiled) or of a ggc-rules/1 file (read as it is).
 
     ``target`` picks the target of a .gg file and ``start`` its start leaf; ``frr`` weighs the
     forward rules (for a rules.json as the compiler would: forward rules ``frr``, reversals 1).
     With ``layout`` the target is also laid out on the grid (:func:`lay_out`); the rule set is
-    returned as read, the layout beside it.
+    returned as read, the layout beside it; ``progress`` follows the layout search
+    (:func:`lay_out`).
     """
     if is_rules_file(source.path):
         from ggc.rules.serial import from_json
@@ -136,7 +138,7 @@ def load(source: SourceFile, target: str | None = None, frr: float | int | None 
             rs = _compile(source, lower(file, chosen), frr, start).ruleset
     if layout is None:
         return Loaded(source, rs)
-    return Loaded(source, rs, lay_out(layout_problem(source.path, rs, layout), layout))
+    return Loaded(source, rs, lay_out(layout_problem(source.path, rs, layout), layout, progress))
 
 
 def load_ruleset(path: str, target: str | None = None, frr: float | int | None = None,

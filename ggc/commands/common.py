@@ -23,6 +23,7 @@ from ggc.inputs import read_source
 from ggc.layout.model import DEFAULT_OPTIMISE_TIME, DEFAULT_TIMEOUT
 from ggc.pipeline import LayoutSettings, Loaded, load
 from ggc.plotting import DEFAULT_DPI, MAX_DPI
+from ggc.progress import Progress
 from ggc.rules.ir import RuleSet
 
 __all__ = [
@@ -105,11 +106,11 @@ def read_input_file(args: argparse.Namespace, sources: dict[str, SourceFile]) ->
 
 
 def load_input(args: argparse.Namespace, sources: dict[str, SourceFile],
-               layout: LayoutSettings | None = None) -> Loaded:
+               layout: LayoutSettings | None = None, progress: Progress | None = None) -> Loaded:
     """``args.file`` loaded with the parser's --target, --frr and --start (those it has), and
-    laid out with ``layout`` (see :func:`ggc.pipeline.load`)."""
+    laid out with ``layout``, its search followed by ``progress`` (see :func:`ggc.pipeline.load`)."""
     return load(read_input_file(args, sources), getattr(args, "target", None), getattr(args, "frr", None),
-                getattr(args, "start", None), layout)
+                getattr(args, "start", None), layout, progress)
 
 
 def check_directory(option: str, path: str) -> None:

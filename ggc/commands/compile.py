@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from ggc.commands.common import Subparsers, add_input_options, layout_settings, load_input
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import SourceFile, UsageError
 from ggc.errorcodes import EXIT_OK
 from ggc.output import write_output
@@ -31,6 +32,7 @@ def register(sub: Subparsers) -> None:
                    help="fill in the docking ports the target leaves open from a grid layout "
                         "(ggc layout, z3), so that every rule carries both modules' ports")
     c.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    add_progress_option(c)
     c.set_defaults(func=run)
 
 
@@ -40,7 +42,10 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
 
     if is_rules_file(args.file):
         raise UsageError(f"{args.file}: compile reads a .gg target, not a rules file")
-    loaded = load_input(args, sources, layout_settings() if args.layout else None)
+    with ProgressDisplay(args.progress, prefix="ggc compile: ") as display:
+        # Only the layout search is long enough to follow.
+        loaded = load_input(args, sources, layout_settings(), display("layout search")) if args.layout \
+            else load_input(args, sources)
     rs = loaded.ruleset
     if loaded.layout is not None:
         rs = rs.with_edge_ports(loaded.layout.edge_ports())

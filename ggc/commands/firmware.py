@@ -13,6 +13,7 @@ from ggc.commands.common import (
     layout_settings,
     load_input,
 )
+from ggc.commands.progress import ProgressDisplay, add_progress_option
 from ggc.diagnostics import Diagnostic, GgcError, SourceFile
 from ggc.errorcodes import EXIT_OK, OUTPUT_UNWRITABLE
 from ggc.output import make_folder, write_outputs
@@ -34,6 +35,7 @@ def register(sub: Subparsers) -> None:
                    help="do not lay the target out: only the annotated ports appear in the tables")
     add_layout_options(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no size report on stderr")
+    add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -50,7 +52,10 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if not os.path.isdir(parent):
         raise GgcError(Diagnostic(f"cannot create '{out}': no such directory '{parent}'",
                                   OUTPUT_UNWRITABLE, path=out))
-    loaded = load_input(args, sources, None if args.no_layout else settings)
+    with ProgressDisplay(args.progress, prefix="ggc firmware: ") as display:
+        # Only the layout search is long enough to follow.
+        loaded = load_input(args, sources) if args.no_layout \
+            else load_input(args, sources, settings, display("layout search"))
     tables = firmware.build_tables(loaded.ruleset, loaded.layout, args.file)
     make_folder(out)
     files = firmware.convert(tables)
