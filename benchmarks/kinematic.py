@@ -5,7 +5,9 @@
 
 ``World`` is the engine whose decisions are Python (ASA on, MSI 60 s); ``SwarmWorld`` runs the
 grammar's compiled controller (``ggc firmware``'s files built with the system C compiler) for
-every module in one call per step, with its invariant checks on (``check="raise"``) and off.
+every module in one call per step, with its invariant checks on (``check="raise"``) and off;
+``swarm-python`` is the same world with its per-step work in its Python methods (``native`` None)
+rather than in the native world (``ggc/sim/kinematic/_world.c``), checks on.
 Each case runs in a fresh process (so that its peak RSS is its own) R times: a warm-up of W
 steps (so that seeds, structures and docking attempts are under way), then S timed steps; the
 steps, warm-ups and repeats shrink at the big sizes (see ``_plan``). Reported: the median
@@ -31,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-ENGINES = ("world", "swarm", "swarm-nocheck")
+ENGINES = ("world", "swarm-python", "swarm", "swarm-nocheck")
 
 
 def _plan(n: int, steps: int, warmup: int, repeats: int) -> tuple[int, int, int]:
@@ -69,8 +71,11 @@ def _world(engine: str, grammar: str, n: int, seed: int) -> Any:
     from ggc.sim.kinematic.controller import Config
     from ggc.sim.kinematic.swarm import SwarmWorld
 
-    return SwarmWorld(_controller(grammar), n, KinematicParams(), seed, Config(msi=60.0),
-                      check="raise" if engine == "swarm" else "off")
+    w = SwarmWorld(_controller(grammar), n, KinematicParams(), seed, Config(msi=60.0),
+                   check="off" if engine == "swarm-nocheck" else "raise")
+    if engine == "swarm-python":
+        w.native = None
+    return w
 
 
 def run_case(engine: str, grammar: str, n: int, steps: int, warmup: int, repeats: int,

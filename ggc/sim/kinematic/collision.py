@@ -46,13 +46,14 @@ def footprints_overlap(pa: F64, ba: B, pb: F64, bb: B) -> B:
 
 
 def overlapping_pairs(pos: F64, box: B) -> list[tuple[int, int]]:
-    """Every pair (i < j) of modules whose footprints overlap (empty: the invariant holds)."""
+    """Every pair (i < j) of modules whose footprints overlap, ascending (empty: the invariant
+    holds)."""
     pairs = cKDTree(pos).query_pairs(NEAR, output_type="ndarray")
     if not len(pairs):
         return []
     i, j = pairs[:, 0], pairs[:, 1]
     hit = footprints_overlap(pos[i], box[i], pos[j], box[j])
-    return [(int(a), int(b)) for a, b in zip(i[hit], j[hit])]
+    return sorted((int(a), int(b)) for a, b in zip(i[hit], j[hit]))
 
 
 def conflicts(pos: F64, box: B, movers: B, side: float) -> B:

@@ -36,6 +36,10 @@ class KinematicParams:
     sensor_range: float = 1.2
     #: Camera field of view (rad), centred on the heading.
     fov: float = math.pi / 3
+    #: (choice) The camera does not see a module hidden behind another: one whose sight line
+    #: from the camera passes within 0.5 (a module's inscribed disc) of a nearer module's centre.
+    #: The firmware world's native camera only (docs/kinematic.md, "The firmware world").
+    occlusion: bool = False
     #: Free modules alternate wandering (W) and stationary (X) for durations drawn uniformly
     #: from these ranges (s).
     wander_time: tuple[float, float] = (5.0, 20.0)

@@ -25,6 +25,7 @@ randomness; each module's controller has its own, seeded from it.
 from __future__ import annotations
 
 import math
+import os
 from collections import defaultdict
 from dataclasses import dataclass, replace
 from typing import Any
@@ -62,6 +63,19 @@ from ggc.sim.kinematic.controller import (
     Controller,
     check_assemblable,
 )
+from ggc.sim.kinematic.drive import (
+    APPROACH_FAR,
+    APPROACH_OFFSET,
+    APPROACH_STEP,
+    APPROACH_TOL,
+    GOTO_STUCK,
+    LEAVE_DIST,
+    LEAVE_STUCK,
+    PLAN_AROUND,
+    REPLAN_BLOCKED,
+    TOUCH_TOL,
+)
+from ggc.sim.kinematic.native_world import NativeWorld
 from ggc.sim.kinematic.neighbours import CellIndex, align_target
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.planning import PLAN_CLEAR, PathField, plan_path
@@ -70,26 +84,6 @@ __all__ = ["SwarmWorld", "InvariantError", "Breach", "APPROACH_OFFSET"]
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
-
-#: The approach point lies at least this far from the docking cell (units); where a disc does
-#: not fit there, it moves out in steps of APPROACH_STEP, to at most APPROACH_FAR (the last
-#: stretch is slid as a square, which fits beside structure modules where a turning disc does
-#: not; :meth:`SwarmWorld._line_up`).
-APPROACH_OFFSET = 1.25
-APPROACH_STEP = 0.25
-APPROACH_FAR = 4.0
-#: How close to the approach point counts as there (units).
-APPROACH_TOL = 0.2
-#: Faces this close count as touching (units).
-TOUCH_TOL = 0.02
-#: Steps a GOTO may be blocked before it plans again; seconds it may be blocked in all.
-REPLAN_BLOCKED = 15
-#: A path plan's window covers the square modules this close to the goal (units, per axis).
-PLAN_AROUND = 6.0
-GOTO_STUCK = 20.0
-#: A LEAVE slides this far (units) and gives up after this long blocked (s).
-LEAVE_DIST = 1.0
-LEAVE_STUCK = 3.0
 
 _STEP = np.array(STEP, dtype=np.float64)
 
@@ -203,6 +197,12 @@ class SwarmWorld:
         self.sent = self.lost = self.delivered = self.dropped = 0
         self.completed = False
         self.completed_size = 0
+        # -- the native world's state (native_world.py) --
+        #: The world's per-step work in C; None (GGC_SIM_PYTHON=1, or set by a caller): the
+        #: Python methods below, which give the same results.
+        self.native: NativeWorld | None = None if os.environ.get("GGC_SIM_PYTHON") == "1" else NativeWorld(self)
+        if params.occlusion and self.native is None:
+            raise ValueError("camera occlusion needs the native world (GGC_SIM_PYTHON=1 is set)")
 
     # -- the step ---------------------------------------------------------------------------
     def step(self) -> None:
@@ -242,6 +242,8 @@ class SwarmWorld:
 
     def _contacts(self) -> npt.NDArray[np.uint8]:
         """Bit p of module i: i's own port p touches a square module's face."""
+        if self.native is not None:
+            return self.native.contacts(self)
         n = self.n
         contact = np.zeros(n, dtype=np.uint8)
         sq = np.nonzero(self.box & self.alive)[0]
@@ -283,13 +285,18 @@ class SwarmWorld:
         fwd = np.stack([np.cos(self.th[looking]), np.sin(self.th[looking])], axis=1)
         cam = self.pos[looking] + 0.5 * fwd
         k = min(SEEN_MAX + 2, len(others))
-        dist, idx = cKDTree(self.pos[others]).query(cam, k=k, distance_upper_bound=self.p.sensor_range)
-        dist = dist.reshape(len(looking), k)
-        idx = np.minimum(idx.reshape(len(looking), k), len(others) - 1)
-        j = others[idx]
+        if self.native is not None:
+            # The same k nearest from the grid (and, with occlusion, none hidden behind another).
+            near = self.native.nearest_seen(self, looking, cam, k)
+            found = near >= 0
+            j = np.where(found, near, looking[:, None])
+        else:
+            dist, idx = cKDTree(self.pos[others]).query(cam, k=k, distance_upper_bound=self.p.sensor_range)
+            found = np.isfinite(dist.reshape(len(looking), k))
+            j = others[np.minimum(idx.reshape(len(looking), k), len(others) - 1)]
         v = self.pos[j] - self.pos[looking][:, None, :]
         bearing = _wrap(np.arctan2(v[..., 1], v[..., 0]) - self.th[looking][:, None])
-        ok = np.isfinite(dist) & (j != looking[:, None]) & (np.abs(bearing) <= self.p.fov / 2)
+        ok = found & (j != looking[:, None]) & (np.abs(bearing) <= self.p.fov / 2)
         rank = np.cumsum(ok, axis=1) - 1
         ok &= rank < SEEN_MAX
         rows, cols = np.nonzero(ok)
@@ -310,6 +317,9 @@ class SwarmWorld:
         hin["n_in"] = 0
         due = self._queue.pop(self.steps, [])
         if not due:
+            return
+        if self.native is not None:
+            self.native.deliver(self, due)
             return
         msgs = np.concatenate(due)
         dst = msgs["dst"]
@@ -461,6 +471,8 @@ class SwarmWorld:
         if not bcast.any():
             return uni
         b = radio[bcast]
+        if self.native is not None:
+            return np.concatenate([uni, self.native.expand(self, b)])
         src = b["src"].astype(np.int64)
         to = np.nonzero(self.alive)[0]
         if self.radio_range is None:
@@ -484,6 +496,9 @@ class SwarmWorld:
 
     # -- 6. motion --------------------------------------------------------------------------
     def _drive_commands(self) -> None:
+        if self.native is not None:
+            self.native.drive_commands(self)
+            return
         out = self.hal_out
         new = np.nonzero((out["drive_new"] == 1) & self.alive)[0]
         for i in new.tolist():
@@ -561,6 +576,9 @@ class SwarmWorld:
             self.d_goal[i] = self.pos[j] - _STEP[axis]
 
     def _move(self) -> None:
+        if self.native is not None:
+            self.native.move(self)
+            return
         p = self.p
         dt = p.dt
         old_pos, old_th, old_box = self.pos.copy(), self.th.copy(), self.box.copy()
@@ -706,9 +724,13 @@ class SwarmWorld:
         pair's new states only at the next)."""
         if self.check == "off":
             return
-        live = np.nonzero(self.alive)[0]
-        for a, b in overlapping_pairs(self.pos[live], self.box[live]):
-            self._violation("overlap", (int(live[a]), int(live[b])))
+        if self.native is not None:
+            for a, b in self.native.overlapping_pairs(self):
+                self._violation("overlap", (a, b))
+        else:
+            live = np.nonzero(self.alive)[0]
+            for a, b in overlapping_pairs(self.pos[live], self.box[live]):
+                self._violation("overlap", (int(live[a]), int(live[b])))
         i, p = np.nonzero(self.link >= 0)
         j = self.link[i, p]
         back = (self.link[j] == i[:, None]).sum(axis=1)

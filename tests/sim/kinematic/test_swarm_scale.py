@@ -1,5 +1,6 @@
-"""The linear-cost parts of the firmware world give exactly what the implementations before them
-gave: a seeded world run side by side with one that uses the earlier methods (copied here as
+"""The linear-cost parts of the firmware world's Python methods (the reference the native world,
+test_native_world.py, is compared with; these tests run them with ``native`` None) give exactly
+what the implementations before them gave: a seeded world run side by side with one that uses the earlier methods (copied here as
 the reference) has byte-identical HAL inputs and outputs at every step and the same final state;
 path plans equal the per-obstacle loop's on every plan a run makes; and the cell-list queries
 that motion can use equal the scans of all modules."""
@@ -192,6 +193,7 @@ def test_the_world_is_byte_identical_to_the_reference(hexapod, checked, kw) -> N
     params = KinematicParams(arena=24.0)
     new = SwarmWorld(hexapod, 120, params, 5, CONFIG, **kw)
     ref = Reference(hexapod, 120, params, 5, CONFIG, **kw)
+    new.native = ref.native = None
     for _ in range(STEPS):
         new.step()
         ref.step()
@@ -255,6 +257,7 @@ def test_motion_with_the_cell_list_is_the_same_trajectory(hexapod, monkeypatch) 
     params = KinematicParams(arena=24.0)
     new = SwarmWorld(hexapod, 120, params, 7, CONFIG)
     ref = Scanning(hexapod, 120, params, 7, CONFIG)
+    new.native = ref.native = None
     aligned = 0
     for _ in range(STEPS):
         goal = ref.d_goal.copy()

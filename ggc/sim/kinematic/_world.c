@@ -1,0 +1,948 @@
+/* The firmware world's per-step work in C (ggc.sim.kinematic.native_world): motion (drive
+ * commands, goto with its path plan, align, line-up, slide-clear, progress), move rejection,
+ * contacts and the camera, for every module in a few calls per step.
+ *
+ * Every function does what the Python methods of ggc/sim/kinematic/swarm.py do, with the same
+ * IEEE double operations in the same order, so that the two give identical results: the
+ * constants come from Python (gw_params), neighbour queries go through a uniform grid (whose
+ * candidates every caller filters with the exact test of the scan it replaces), and where a
+ * result depends on the order of candidates the grid's order (ascending module) is the scan's.
+ * Transcendental functions that numpy computes with its own vector code (arctan2) stay in
+ * numpy; the ones Python takes from libm (math.atan2, math.cos, math.sin) and numpy's hypot
+ * (libm's) are libm's here too.
+ *
+ * Nothing here knows the controller's HAL layout: the caller passes plain arrays.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.141592653589793
+
+/* Drive modes and statuses (the HAL's numbers, passed in gw_params). */
+typedef struct {
+    double side, dt, speed, turn_rate;
+    /* collision.py */
+    double r_disc, near, eps, disc_disc, disc_box, box_box;
+    /* planning.py */
+    double plan_h, plan_margin, plan_reach, plan_clear2, lookahead;
+    /* swarm.py */
+    double plan_around, approach_tol, touch_tol, align_tol, approach_offset, approach_step,
+        approach_far_tol, line_half, line_beside, goto_stuck, leave_dist, leave_stuck;
+    int64_t replan_blocked, patch;
+    int64_t stop, wander, hold, go, leave, busy, done, failed;
+    /* the camera */
+    double sensor_range, fov_half;
+    int64_t seen_max, occlusion;
+} gw_params;
+
+/* The world's arrays (numpy's, owned by Python; bool arrays are bytes). */
+typedef struct {
+    int64_t n;
+    double *pos, *th;
+    uint8_t *box, *alive;
+    int64_t *link;
+    double *npos, *nth;
+    uint8_t *nbox;
+    int64_t *d_mode, *d_status, *d_o, *d_phase, *d_blocked, *d_from, *d_dir, *d_port;
+    double *d_goal, *d_stuck, *d_slid, *d_reach;
+    uint8_t *bounced;
+} gw_arrays;
+
+typedef struct {
+    double *dist; /* nx * ny, row-major (x major), NULL: no plan */
+    int64_t nx, ny;
+    double base[2], goal[2];
+} gw_plan;
+
+/* A uniform grid of cell side h over [0, side]^2 (points outside fall in the border cells). */
+typedef struct {
+    double h;
+    int64_t g, cap, cells_cap;
+    int64_t *start, *items, *cell;
+} gw_grid;
+
+typedef struct {
+    int64_t n;
+    gw_plan *plans;
+    gw_grid old, moved;
+    int64_t *buf, buf_cap;
+    uint8_t *flag;
+} gw_ctx;
+
+static int64_t clampi(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* numpy's float remainder (npy_divmod): the sign of the divisor. */
+static double pymod(double a, double b) {
+    double m = fmod(a, b);
+    if (m != 0.0) {
+        if ((b < 0) != (m < 0)) m += b;
+    } else {
+        m = copysign(0.0, b);
+    }
+    return m;
+}
+
+static int64_t imod4(int64_t a) { return ((a % 4) + 4) % 4; }
+
+static double wrap(double a) { return pymod(a + PI, 2 * PI) - PI; }
+
+static double heading_of(int64_t o) { return PI / 2 - (double)imod4(o) * (PI / 2); }
+
+static int64_t orientation(double th) { return imod4((int64_t)nearbyint((PI / 2 - th) / (PI / 2))); }
+
+static const double STEP[4][2] = {{0.0, 1.0}, {1.0, 0.0}, {0.0, -1.0}, {-1.0, 0.0}};
+
+gw_ctx *gw_new(int64_t n) {
+    gw_ctx *c = calloc(1, sizeof(gw_ctx));
+    if (!c) return NULL;
+    c->n = n;
+    c->plans = calloc((size_t)(n > 0 ? n : 1), sizeof(gw_plan));
+    c->flag = calloc((size_t)(n > 0 ? n : 1), 1);
+    if (!c->plans || !c->flag) {
+        free(c->plans);
+        free(c->flag);
+        free(c);
+        return NULL;
+    }
+    return c;
+}
+
+static void grid_free(gw_grid *g) {
+    free(g->start);
+    free(g->items);
+    free(g->cell);
+}
+
+void gw_free(gw_ctx *c) {
+    if (!c) return;
+    for (int64_t i = 0; i < c->n; i++) free(c->plans[i].dist);
+    free(c->plans);
+    grid_free(&c->old);
+    grid_free(&c->moved);
+    free(c->buf);
+    free(c->flag);
+    free(c);
+}
+
+void gw_drop_plan(gw_ctx *c, int64_t i) {
+    free(c->plans[i].dist);
+    c->plans[i].dist = NULL;
+}
+
+static int64_t gcell(const gw_grid *g, double x) {
+    double f = floor(x / g->h);
+    if (!(f >= 0.0)) return 0;
+    if (f >= (double)(g->g - 1)) return g->g - 1;
+    return (int64_t)f;
+}
+
+/* Bin the n points (all of them) by cell; ascending module order within a cell. */
+static int grid_build(gw_grid *g, double h, double side, const double *pos, int64_t n) {
+    g->h = h;
+    int64_t gg = (int64_t)floor(side / h) + 1;
+    if (gg < 1) gg = 1;
+    g->g = gg;
+    int64_t cells = gg * gg;
+    if (cells + 1 > g->cells_cap) {
+        free(g->start);
+        g->start = malloc((size_t)(cells + 1) * sizeof(int64_t));
+        if (!g->start) return -1;
+        g->cells_cap = cells + 1;
+    }
+    if (n > g->cap) {
+        free(g->items);
+        free(g->cell);
+        g->items = malloc((size_t)n * sizeof(int64_t));
+        g->cell = malloc((size_t)n * sizeof(int64_t));
+        if (!g->items || !g->cell) return -1;
+        g->cap = n;
+    }
+    memset(g->start, 0, (size_t)(cells + 1) * sizeof(int64_t));
+    for (int64_t i = 0; i < n; i++) {
+        int64_t k = gcell(g, pos[2 * i]) * gg + gcell(g, pos[2 * i + 1]);
+        g->cell[i] = k;
+        g->start[k + 1]++;
+    }
+    for (int64_t k = 0; k < cells; k++) g->start[k + 1] += g->start[k];
+    /* fill with a running cursor per cell (start[k] moves on; restored below) */
+    for (int64_t i = 0; i < n; i++) g->items[g->start[g->cell[i]]++] = i;
+    for (int64_t k = cells; k > 0; k--) g->start[k] = g->start[k - 1];
+    g->start[0] = 0;
+    return 0;
+}
+
+static int ensure_buf(gw_ctx *c, int64_t need) {
+    if (need <= c->buf_cap) return 0;
+    int64_t cap = need > 2 * c->buf_cap ? need : 2 * c->buf_cap;
+    int64_t *b = realloc(c->buf, (size_t)cap * sizeof(int64_t));
+    if (!b) return -1;
+    c->buf = b;
+    c->buf_cap = cap;
+    return 0;
+}
+
+static int cmp_i64(const void *a, const void *b) {
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* The modules of the cells meeting [x0, x1] x [y0, y1] into c->buf (unsorted); how many. */
+static int64_t grid_box(gw_ctx *c, const gw_grid *g, double x0, double y0, double x1, double y1) {
+    int64_t cx0 = gcell(g, x0), cx1 = gcell(g, x1), cy0 = gcell(g, y0), cy1 = gcell(g, y1);
+    int64_t m = 0;
+    for (int64_t x = cx0; x <= cx1; x++) {
+        int64_t a = g->start[x * g->g + cy0], b = g->start[x * g->g + cy1 + 1];
+        if (ensure_buf(c, m + (b - a)) != 0) return -1;
+        for (int64_t k = a; k < b; k++) c->buf[m++] = g->items[k];
+    }
+    return m;
+}
+
+/* -- footprints (collision.py) ------------------------------------------------------------ */
+static int overlap(const gw_params *p, double ax, double ay, int ba, double bx, double by, int bb) {
+    double d0 = fabs(ax - bx), d1 = fabs(ay - by);
+    if (ba && bb) return d0 < p->box_box && d1 < p->box_box;
+    if (!ba && !bb) return d0 * d0 + d1 * d1 < p->disc_disc;
+    double gx = fmax(d0 - 0.5, 0.0), gy = fmax(d1 - 0.5, 0.0);
+    return gx * gx + gy * gy < p->disc_box;
+}
+
+/* footprint_clear(pos, box, side, k, at, as_box) over every module, dead ones too. */
+static int footprint_clear(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t k, double x,
+                           double y, int as_box) {
+    double half = as_box ? 0.5 : p->r_disc;
+    if (!(half - p->eps <= x && x <= p->side - half + p->eps && half - p->eps <= y
+          && y <= p->side - half + p->eps))
+        return 0;
+    int64_t m = grid_box(c, &c->old, x - p->near, y - p->near, x + p->near, y + p->near);
+    for (int64_t t = 0; t < m; t++) {
+        int64_t j = c->buf[t];
+        if (j == k) continue;
+        double d0 = fabs(a->pos[2 * j] - x), d1 = fabs(a->pos[2 * j + 1] - y);
+        if (!(d0 < p->near && d1 < p->near)) continue;
+        if (overlap(p, x, y, as_box, a->pos[2 * j], a->pos[2 * j + 1], a->box[j])) return 0;
+    }
+    return 1;
+}
+
+/* -- path plans (planning.py) ------------------------------------------------------------- */
+static int plan_path(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *still,
+                     int64_t i, const double ap[2], gw_plan *out) {
+    const double *here = a->pos + 2 * i;
+    double mn[2] = {fmin(here[0], ap[0]), fmin(here[1], ap[1])};
+    double mx[2] = {fmax(here[0], ap[0]), fmax(here[1], ap[1])};
+    int64_t m = grid_box(c, &c->old, ap[0] - p->plan_around, ap[1] - p->plan_around,
+                         ap[0] + p->plan_around, ap[1] + p->plan_around);
+    if (m < 0) return -1;
+    for (int64_t t = 0; t < m; t++) {
+        int64_t j = c->buf[t];
+        if (!still[j] || j == i) continue;
+        double ox = a->pos[2 * j], oy = a->pos[2 * j + 1];
+        if (fmax(fabs(ox - ap[0]), fabs(oy - ap[1])) <= p->plan_around) {
+            mn[0] = fmin(mn[0], ox), mn[1] = fmin(mn[1], oy);
+            mx[0] = fmax(mx[0], ox), mx[1] = fmax(mx[1], oy);
+        }
+    }
+    double lo[2], hi[2], base[2];
+    int64_t klo[2], nxy[2];
+    for (int d = 0; d < 2; d++) {
+        lo[d] = fmax(mn[d] - p->plan_margin, p->r_disc);
+        hi[d] = fmin(mx[d] + p->plan_margin, p->side - p->r_disc);
+        klo[d] = (int64_t)ceil((lo[d] - ap[d]) / p->plan_h - 1e-9);
+        int64_t khi = (int64_t)floor((hi[d] - ap[d]) / p->plan_h + 1e-9);
+        base[d] = ap[d] + (double)klo[d] * p->plan_h;
+        nxy[d] = khi - klo[d] + 1;
+        if (nxy[d] < 1) nxy[d] = 1;
+    }
+    int64_t nx = nxy[0], ny = nxy[1];
+    double *dist = malloc((size_t)(nx * ny) * sizeof(double));
+    uint8_t *free_ = malloc((size_t)(nx * ny));
+    int64_t *queue = malloc((size_t)(nx * ny) * sizeof(int64_t));
+    if (!dist || !free_ || !queue) {
+        free(dist), free(free_), free(queue);
+        return -1;
+    }
+    memset(free_, 1, (size_t)(nx * ny));
+    double r = p->plan_reach;
+    m = grid_box(c, &c->old, lo[0] - r, lo[1] - r, hi[0] + r, hi[1] + r);
+    if (m < 0) {
+        free(dist), free(free_), free(queue);
+        return -1;
+    }
+    for (int64_t t = 0; t < m; t++) {
+        int64_t j = c->buf[t];
+        if (!still[j] || j == i) continue;
+        double ox = a->pos[2 * j], oy = a->pos[2 * j + 1];
+        if (!(ox >= lo[0] - r && oy >= lo[1] - r && ox <= hi[0] + r && oy <= hi[1] + r)) continue;
+        int64_t ci = (int64_t)nearbyint((ox - base[0]) / p->plan_h);
+        int64_t cj = (int64_t)nearbyint((oy - base[1]) / p->plan_h);
+        for (int64_t u = ci - p->patch; u <= ci + p->patch; u++) {
+            if (u < 0 || u >= nx) continue;
+            double dx = fmax(fabs((base[0] + p->plan_h * (double)u) - ox) - 0.5, 0.0);
+            for (int64_t v = cj - p->patch; v <= cj + p->patch; v++) {
+                if (v < 0 || v >= ny) continue;
+                double dy = fmax(fabs((base[1] + p->plan_h * (double)v) - oy) - 0.5, 0.0);
+                if (dx * dx + dy * dy < p->plan_clear2) free_[u * ny + v] = 0;
+            }
+        }
+    }
+    int64_t gi = -klo[0], gj = -klo[1];
+    for (int64_t k = 0; k < nx * ny; k++) dist[k] = INFINITY;
+    int64_t qh = 0, qt = 0;
+    if (gi >= 0 && gi < nx && gj >= 0 && gj < ny) {
+        free_[gi * ny + gj] = 1;
+        dist[gi * ny + gj] = 0.0;
+        queue[qt++] = gi * ny + gj;
+    }
+    static const int DX[8] = {1, -1, 0, 0, 1, 1, -1, -1}, DY[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+    while (qh < qt) {
+        int64_t k = queue[qh++];
+        int64_t u = k / ny, v = k % ny;
+        double next = dist[k] + 1.0;
+        for (int e = 0; e < 8; e++) {
+            int64_t uu = u + DX[e], vv = v + DY[e];
+            if (uu < 0 || uu >= nx || vv < 0 || vv >= ny) continue;
+            int64_t kk = uu * ny + vv;
+            if (!free_[kk] || dist[kk] != INFINITY) continue;
+            /* a diagonal step only where it cuts no blocked corner */
+            if (e >= 4 && !(free_[uu * ny + v] && free_[u * ny + vv])) continue;
+            dist[kk] = next;
+            queue[qt++] = kk;
+        }
+    }
+    free(free_);
+    free(queue);
+    free(out->dist);
+    out->dist = dist;
+    out->nx = nx, out->ny = ny;
+    out->base[0] = base[0], out->base[1] = base[1];
+    out->goal[0] = ap[0], out->goal[1] = ap[1];
+    return 0;
+}
+
+/* PathField.waypoint: 1 and the point in wp, or 0 (nothing of the plan within reach). */
+static int waypoint(const gw_params *p, const gw_plan *pl, const double at[2], double wp[2]) {
+    if (hypot(at[0] - pl->goal[0], at[1] - pl->goal[1]) <= p->lookahead) {
+        wp[0] = pl->goal[0], wp[1] = pl->goal[1];
+        return 1;
+    }
+    double rel[2] = {(at[0] - pl->base[0]) / p->plan_h, (at[1] - pl->base[1]) / p->plan_h};
+    double r = p->lookahead / p->plan_h;
+    int64_t lo[2], hi[2], lim[2] = {pl->nx, pl->ny};
+    for (int d = 0; d < 2; d++) {
+        lo[d] = (int64_t)floor(rel[d] - r);
+        if (lo[d] < 0) lo[d] = 0;
+        hi[d] = (int64_t)ceil(rel[d] + r) + 1;
+        if (hi[d] > lim[d]) hi[d] = lim[d];
+        if (lo[d] >= hi[d]) return 0;
+    }
+    double best = INFINITY;
+    int64_t bu = -1, bv = -1;
+    for (int64_t u = lo[0]; u < hi[0]; u++) {
+        double ii = (double)u - rel[0];
+        for (int64_t v = lo[1]; v < hi[1]; v++) {
+            double jj = (double)v - rel[1];
+            double d2 = ii * ii + jj * jj;
+            double s = d2 <= r * r ? pl->dist[u * pl->ny + v] : INFINITY;
+            if (s == INFINITY) continue;
+            s = s + 1e-3 * d2;
+            if (s < best) best = s, bu = u, bv = v;
+        }
+    }
+    if (bu < 0) return 0;
+    wp[0] = pl->base[0] + p->plan_h * (double)bu;
+    wp[1] = pl->base[1] + p->plan_h * (double)bv;
+    return 1;
+}
+
+/* -- drive commands ----------------------------------------------------------------------- */
+static int inside(const gw_params *p, double x, double y, double half) {
+    return x >= half && y >= half && x <= p->side - half && y <= p->side - half;
+}
+
+/* SwarmWorld._line_up: 1 with the direction and the reach, or 0. */
+static int line_up(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i, int64_t *dir,
+                   double *reach_out) {
+    int64_t axis = imod4(a->d_port[i] + a->d_o[i]);
+    const double *goal = a->d_goal + 2 * i;
+    int64_t side[2] = {(axis + 1) % 4, (axis + 3) % 4};
+    double rx = a->pos[2 * i] - goal[0], ry = a->pos[2 * i + 1] - goal[1];
+    double k0 = -(STEP[side[0]][0] * rx + STEP[side[0]][1] * ry);
+    double k1 = -(STEP[side[1]][0] * rx + STEP[side[1]][1] * ry);
+    if (k1 < k0) {
+        int64_t t = side[0];
+        side[0] = side[1], side[1] = t;
+    }
+    int64_t dirs[3] = {(axis + 2) % 4, side[0], side[1]};
+    /* the squares the tests below can meet: within far + 1 of the goal on both axes */
+    double w = p->approach_far_tol + 1.0 + p->line_half + 1.0;
+    int64_t m = grid_box(c, &c->old, goal[0] - w, goal[1] - w, goal[0] + w, goal[1] + w);
+    if (m < 0) return -1;
+    int64_t k = 0;
+    for (int64_t t = 0; t < m; t++) {
+        int64_t j = c->buf[t];
+        if (a->box[j] && a->alive[j] && j != i) c->buf[k++] = j;
+    }
+    m = k;
+    for (int e = 0; e < 3; e++) {
+        int64_t d = dirs[e];
+        double ox = STEP[d][0], oy = STEP[d][1];
+        double reach = p->approach_offset;
+        while (reach <= p->approach_far_tol) {
+            int blocked = 0;
+            for (int64_t t = 0; t < m && !blocked; t++) {
+                int64_t j = c->buf[t];
+                double qx = a->pos[2 * j] - goal[0], qy = a->pos[2 * j + 1] - goal[1];
+                double along = qx * ox + qy * oy;
+                double across = fabs(qx * oy + qy * -ox);
+                blocked = across < p->line_beside && along > -1.0 + p->touch_tol
+                          && along < reach + 1.0 - p->touch_tol;
+            }
+            if (blocked) break;
+            double px = goal[0] + reach * ox, py = goal[1] + reach * oy;
+            if (inside(p, px, py, p->line_half)) {
+                int hit = 0;
+                for (int64_t t = 0; t < m && !hit; t++) {
+                    int64_t j = c->buf[t];
+                    double gx = fmax(fabs(a->pos[2 * j] - px) - 0.5, 0.0);
+                    double gy = fmax(fabs(a->pos[2 * j + 1] - py) - 0.5, 0.0);
+                    hit = gx * gx + gy * gy < p->plan_clear2;
+                }
+                if (!hit) {
+                    *dir = d;
+                    *reach_out = reach;
+                    return 1;
+                }
+            }
+            reach += p->approach_step;
+        }
+    }
+    return 0;
+}
+
+/* Build the grid of this step's positions (every module): motion's neighbour queries. */
+int gw_begin(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
+    return grid_build(&c->old, 1.5, p->side, a->pos, a->n);
+}
+
+/* SwarmWorld._drive_commands for the modules new[0..k): their HAL outputs in the arrays. */
+int gw_drive(gw_ctx *c, const gw_params *p, gw_arrays *a, int64_t k, const int64_t *idx,
+             const int64_t *drive, const int64_t *goal_o, const int64_t *port, const int64_t *gx,
+             const int64_t *gy) {
+    for (int64_t t = 0; t < k; t++) {
+        int64_t i = idx[t], mode = drive[t];
+        a->d_mode[i] = mode;
+        a->d_status[i] = p->busy;
+        a->d_phase[i] = 0;
+        a->d_blocked[i] = 0;
+        a->d_stuck[i] = 0.0;
+        a->d_slid[i] = 0.0;
+        gw_drop_plan(c, i);
+        if (mode == p->hold || mode == p->go) a->d_o[i] = imod4(goal_o[t]);
+        a->d_port[i] = imod4(port[t]);
+        if (mode == p->go) {
+            double x = (double)gx[t] / 1000.0, y = (double)gy[t] / 1000.0;
+            a->d_goal[2 * i] = x, a->d_goal[2 * i + 1] = y;
+            int64_t dir = 0;
+            double reach = 0.0;
+            int got = inside(p, x, y, 0.5) ? line_up(c, p, a, i, &dir, &reach) : 0;
+            if (got < 0) return -1;
+            if (!got) {
+                a->d_status[i] = p->failed;
+            } else {
+                a->d_from[i] = dir;
+                a->d_reach[i] = reach;
+            }
+        } else if (mode == p->leave) {
+            a->d_dir[i] = (imod4(a->d_port[i] + orientation(a->th[i])) + 2) % 4;
+        }
+    }
+    return 0;
+}
+
+/* -- motion ------------------------------------------------------------------------------- */
+/* Wandering squares that cannot turn into a disc where they are (SwarmWorld._slide_clear):
+ * dir[t] for wand[t] = -2 (its disc fits: no slide), -1 (a random axis: the caller draws it)
+ * or the axis away from the squares round it. */
+int gw_slide_dirs(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t k, const int64_t *wand,
+                  int64_t *dir) {
+    for (int64_t t = 0; t < k; t++) {
+        int64_t i = wand[t];
+        dir[t] = -2;
+        if (!a->box[i]) continue;
+        double x = a->pos[2 * i], y = a->pos[2 * i + 1];
+        if (footprint_clear(c, p, a, i, x, y, 0)) continue;
+        int64_t m = grid_box(c, &c->old, x - 1.5, y - 1.5, x + 1.5, y + 1.5);
+        if (m < 0) return -1;
+        int64_t q = 0;
+        for (int64_t s = 0; s < m; s++) {
+            int64_t j = c->buf[s];
+            if (j != i && a->box[j] && a->alive[j]
+                && fmax(fabs(a->pos[2 * j] - x), fabs(a->pos[2 * j + 1] - y)) < 1.5)
+                c->buf[q++] = j;
+        }
+        if (a->bounced[i] || q == 0) {
+            dir[t] = -1;
+            continue;
+        }
+        qsort(c->buf, (size_t)q, sizeof(int64_t), cmp_i64);
+        double sx = 0.0, sy = 0.0;
+        for (int64_t s = 0; s < q; s++) sx += a->pos[2 * c->buf[s]], sy += a->pos[2 * c->buf[s] + 1];
+        double vx = x - sx / (double)q, vy = y - sy / (double)q;
+        int64_t best = 0;
+        double bv = STEP[0][0] * vx + STEP[0][1] * vy;
+        for (int64_t d = 1; d < 4; d++) {
+            double s = STEP[d][0] * vx + STEP[d][1] * vy;
+            if (s > bv) bv = s, best = d;
+        }
+        dir[t] = best;
+    }
+    return 0;
+}
+
+/* SwarmWorld._align. */
+static void align(gw_ctx *c, const gw_params *p, gw_arrays *a, int64_t i) {
+    int64_t axis = imod4(a->d_port[i] + a->d_o[i]);
+    double cx = a->d_goal[2 * i] + STEP[axis][0], cy = a->d_goal[2 * i + 1] + STEP[axis][1];
+    double t = p->align_tol;
+    int64_t m = grid_box(c, &c->old, cx - t, cy - t, cx + t, cy + t);
+    int64_t best = -1;
+    for (int64_t s = 0; s < m; s++) {
+        int64_t j = c->buf[s];
+        if (j == i || !a->box[j] || !a->alive[j]) continue;
+        if (!(fmax(fabs(a->pos[2 * j] - cx), fabs(a->pos[2 * j + 1] - cy)) < t)) continue;
+        if (best < 0 || j < best) best = j;
+    }
+    if (best >= 0) {
+        a->d_goal[2 * i] = a->pos[2 * best] - STEP[axis][0];
+        a->d_goal[2 * i + 1] = a->pos[2 * best + 1] - STEP[axis][1];
+    }
+}
+
+/* SwarmWorld._goto for module i; -1 when memory runs out. */
+static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *still, int64_t i) {
+    double dt = p->dt;
+    double hx = a->pos[2 * i], hy = a->pos[2 * i + 1];
+    double target_th = heading_of(a->d_o[i]);
+    if (a->d_phase[i] == 0) {
+        int64_t f = a->d_from[i];
+        double ap[2] = {a->d_goal[2 * i] + a->d_reach[i] * STEP[f][0],
+                        a->d_goal[2 * i + 1] + a->d_reach[i] * STEP[f][1]};
+        if (hypot(hx - ap[0], hy - ap[1]) <= p->approach_tol) {
+            a->d_phase[i] = 1;
+            gw_drop_plan(c, i);
+            return 0;
+        }
+        gw_plan *pl = &c->plans[i];
+        if (pl->dist == NULL || a->d_blocked[i] >= p->replan_blocked) {
+            if (plan_path(c, p, a, still, i, ap, pl) != 0) return -1;
+            a->d_blocked[i] = 0;
+        }
+        double here[2] = {hx, hy}, wp[2];
+        if (!waypoint(p, pl, here, wp)) wp[0] = ap[0], wp[1] = ap[1];
+        double vx = wp[0] - hx, vy = wp[1] - hy;
+        if (a->box[i] && !footprint_clear(c, p, a, i, hx, hy, 0)) {
+            double len = hypot(vx, vy);
+            /* Python's min(a, b): a unless b < a */
+            double step = len < p->speed * dt ? len : p->speed * dt;
+            double m = len > 1e-12 ? len : 1e-12;
+            a->npos[2 * i] = hx + step * vx / m;
+            a->npos[2 * i + 1] = hy + step * vy / m;
+            return 0;
+        }
+        double want = atan2(vy, vx);
+        double err = wrap(want - a->th[i]);
+        double rate = p->turn_rate * dt;
+        double turn = err < rate ? err : rate;
+        turn = -p->turn_rate * dt > turn ? -p->turn_rate * dt : turn;
+        a->nth[i] = a->th[i] + turn;
+        a->nbox[i] = 0;
+        if (fabs(err) < PI / 4) {
+            double len = hypot(vx, vy);
+            double step = len < p->speed * dt ? len : p->speed * dt;
+            a->npos[2 * i] = hx + step * cos(a->nth[i]);
+            a->npos[2 * i + 1] = hy + step * sin(a->nth[i]);
+        }
+    } else if (a->d_phase[i] == 1) {
+        align(c, p, a, i);
+        double err = wrap(target_th - a->th[i]);
+        if (fabs(err) <= p->turn_rate * dt) {
+            a->nth[i] = target_th;
+            a->nbox[i] = 1;
+            a->d_phase[i] = 2;
+        } else {
+            a->nth[i] = a->th[i] + copysign(p->turn_rate * dt, err);
+        }
+    } else {
+        align(c, p, a, i);
+        double vx = a->d_goal[2 * i] - hx, vy = a->d_goal[2 * i + 1] - hy;
+        double dist = hypot(vx, vy);
+        a->nth[i] = target_th;
+        a->nbox[i] = 1;
+        if (dist <= p->speed * dt) {
+            a->npos[2 * i] = a->d_goal[2 * i];
+            a->npos[2 * i + 1] = a->d_goal[2 * i + 1];
+        } else {
+            a->npos[2 * i] = hx + p->speed * dt * vx / dist;
+            a->npos[2 * i + 1] = hy + p->speed * dt * vy / dist;
+        }
+    }
+    return 0;
+}
+
+/* Modules among the live ones whose move (new vs old) conflicts (collision.conflicts). */
+static int conflicts(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *movers,
+                     uint8_t *bad, int64_t *any) {
+    int64_t n = a->n;
+    if (grid_build(&c->moved, 1.5, p->side, a->npos, n) != 0) return -1;
+    *any = 0;
+    for (int64_t i = 0; i < n; i++) {
+        bad[i] = 0;
+        if (!movers[i]) continue;
+        double x = a->npos[2 * i], y = a->npos[2 * i + 1];
+        double half = a->nbox[i] ? 0.5 : p->r_disc;
+        if (x < half - p->eps || x > p->side - half + p->eps || y < half - p->eps
+            || y > p->side - half + p->eps) {
+            bad[i] = 1;
+            *any = 1;
+            continue;
+        }
+        const gw_grid *g = &c->moved;
+        int64_t cx = gcell(g, x), cy = gcell(g, y);
+        for (int64_t u = cx - 1; u <= cx + 1 && !bad[i]; u++) {
+            if (u < 0 || u >= g->g) continue;
+            int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
+            for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) {
+                int64_t j = g->items[k];
+                if (j == i || !a->alive[j]) continue;
+                if (overlap(p, x, y, a->nbox[i], a->npos[2 * j], a->npos[2 * j + 1], a->nbox[j])) {
+                    bad[i] = 1;
+                    *any = 1;
+                    break;
+                }
+            }
+        }
+    }
+    return 0;
+}
+
+/* SwarmWorld._move's per-module part and the rejection of moves that overlap or leave the arena:
+ * npos/nth/nbox hold the proposals of every module (wanderers' already; slide[t] the axis of
+ * wanderer wand[t] from gw_slide_dirs, the random ones drawn). bounced: the rejected ones. */
+int gw_move(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *busy, int64_t k,
+            const int64_t *wand, const int64_t *slide, uint8_t *still) {
+    int64_t n = a->n;
+    double dt = p->dt;
+    for (int64_t t = 0; t < k; t++) {
+        int64_t i = wand[t], d = slide[t];
+        if (d < 0) continue;
+        a->npos[2 * i] = a->pos[2 * i] + p->speed * p->dt * STEP[d][0];
+        a->npos[2 * i + 1] = a->pos[2 * i + 1] + p->speed * p->dt * STEP[d][1];
+        a->nth[i] = a->th[i];
+        a->nbox[i] = 1;
+    }
+    for (int64_t j = 0; j < n; j++)
+        still[j] = a->alive[j] && (a->box[j] || a->d_mode[j] == p->stop || a->d_status[j] != p->busy);
+    for (int64_t i = 0; i < n; i++) {
+        if (!busy[i] || a->d_mode[i] != p->hold) continue;
+        double target = heading_of(a->d_o[i]);
+        double err = wrap(target - a->th[i]);
+        if (fabs(err) <= p->turn_rate * dt) {
+            a->nth[i] = target;
+            a->nbox[i] = 1;
+        } else {
+            a->nth[i] = a->th[i] + copysign(p->turn_rate * dt, err);
+        }
+    }
+    for (int64_t i = 0; i < n; i++)
+        if (busy[i] && a->d_mode[i] == p->go && go_to(c, p, a, still, i) != 0) return -1;
+    for (int64_t i = 0; i < n; i++) {
+        if (!busy[i] || a->d_mode[i] != p->leave) continue;
+        if (a->d_slid[i] >= p->leave_dist) {
+            a->nbox[i] = 0;
+        } else {
+            int64_t d = a->d_dir[i];
+            a->npos[2 * i] = a->pos[2 * i] + p->speed * dt * STEP[d][0];
+            a->npos[2 * i + 1] = a->pos[2 * i + 1] + p->speed * dt * STEP[d][1];
+        }
+    }
+    /* reject_overlapping_moves over the live modules, round after round */
+    uint8_t *movers = c->flag;
+    uint8_t *bad = still; /* still is not needed any more */
+    for (int64_t i = 0; i < n; i++) {
+        movers[i] = a->alive[i] && (a->npos[2 * i] != a->pos[2 * i] || a->npos[2 * i + 1] != a->pos[2 * i + 1]
+                                    || a->nbox[i] != a->box[i]);
+        a->bounced[i] = 0;
+    }
+    for (int round = 0; round < 64; round++) {
+        int64_t any = 0;
+        if (conflicts(c, p, a, movers, bad, &any) != 0) return -1;
+        if (!any) break;
+        for (int64_t i = 0; i < n; i++) {
+            if (!bad[i]) continue;
+            a->npos[2 * i] = a->pos[2 * i];
+            a->npos[2 * i + 1] = a->pos[2 * i + 1];
+            a->nbox[i] = a->box[i];
+            if (a->box[i]) a->nth[i] = a->th[i];
+            movers[i] = 0;
+            a->bounced[i] = 1;
+        }
+    }
+    return 0;
+}
+
+/* SwarmWorld._progress, on the accepted positions (pos, th, box: the new ones). */
+void gw_progress(const gw_params *p, gw_arrays *a, const uint8_t *busy, const double *moved) {
+    double dt = p->dt;
+    for (int64_t i = 0; i < a->n; i++) {
+        if (!busy[i]) continue;
+        int64_t mode = a->d_mode[i];
+        if (mode == p->hold) {
+            if (a->box[i] && fabs(wrap(heading_of(a->d_o[i]) - a->th[i])) < 1e-9) a->d_status[i] = p->done;
+        } else if (mode == p->go) {
+            if (a->bounced[i]) {
+                a->d_blocked[i] += 1;
+                a->d_stuck[i] += dt;
+                if (a->d_stuck[i] >= p->goto_stuck) a->d_status[i] = p->failed;
+            }
+            if (a->d_phase[i] == 2
+                && fmax(fabs(a->pos[2 * i] - a->d_goal[2 * i]), fabs(a->pos[2 * i + 1] - a->d_goal[2 * i + 1])) < 1e-9
+                && a->box[i])
+                a->d_status[i] = p->done;
+        } else if (mode == p->leave) {
+            a->d_slid[i] += moved[i];
+            if (a->bounced[i]) a->d_stuck[i] += dt;
+            if (a->d_slid[i] >= p->leave_dist && !a->box[i])
+                a->d_status[i] = p->done;
+            else if (a->d_stuck[i] >= p->leave_stuck)
+                a->d_status[i] = p->failed;
+        }
+    }
+}
+
+/* -- sensing ------------------------------------------------------------------------------ */
+/* SwarmWorld._contacts: bit p of contact[i] when live square i's own port p touches a live
+ * square's face (a square centre closer than touch_tol to the cell beyond the port). */
+int gw_contacts(gw_ctx *c, const gw_params *p, const gw_arrays *a, uint8_t *contact) {
+    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
+    for (int64_t i = 0; i < a->n; i++) {
+        contact[i] = 0;
+        if (!(a->box[i] && a->alive[i])) continue;
+        int64_t o = orientation(a->th[i]);
+        for (int64_t q = 0; q < 4; q++) {
+            int64_t d = (q + o) % 4;
+            double x = a->pos[2 * i] + STEP[d][0], y = a->pos[2 * i + 1] + STEP[d][1];
+            int64_t m = grid_box(c, &c->old, x - tol, y - tol, x + tol, y + tol);
+            if (m < 0) return -1;
+            for (int64_t s = 0; s < m; s++) {
+                int64_t j = c->buf[s];
+                if (!(a->box[j] && a->alive[j])) continue;
+                double dx = a->pos[2 * j] - x, dy = a->pos[2 * j + 1] - y;
+                if (dx * dx + dy * dy < tol2) {
+                    contact[i] |= (uint8_t)(1u << q);
+                    break;
+                }
+            }
+        }
+    }
+    return 0;
+}
+
+/* Whether live module k (not a nor b) lies on the sight line from (x, y) to module b's centre:
+ * the segment passes within 0.5 (a module's inscribed disc) of k's centre. */
+static int hides(const gw_params *p, const gw_arrays *a, int64_t k, double x, double y, int64_t b) {
+    double ex = a->pos[2 * b] - x, ey = a->pos[2 * b + 1] - y;
+    double kx = a->pos[2 * k] - x, ky = a->pos[2 * k + 1] - y;
+    double len2 = ex * ex + ey * ey;
+    double t = len2 > 0.0 ? (kx * ex + ky * ey) / len2 : 0.0;
+    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+    double dx = kx - t * ex, dy = ky - t * ey;
+    (void)p;
+    return dx * dx + dy * dy < 0.25;
+}
+
+typedef struct {
+    double d2;
+    int64_t j;
+} gw_cand;
+
+static int cmp_cand(const void *x, const void *y) {
+    const gw_cand *a = x, *b = y;
+    if (a->d2 != b->d2) return a->d2 < b->d2 ? -1 : 1;
+    return (a->j > b->j) - (a->j < b->j);
+}
+
+/* The camera's k nearest live modules (the looking one among them, as the KD-tree query of
+ * SwarmWorld._camera has it) to each camera point cam[t] within sensor_range: idx[t * k + s]
+ * in order of distance (ties: ascending module), -1 past the last. With occlusion, a module
+ * hidden behind another live module (hides) is not among them. */
+int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t nl, const int64_t *looking,
+              const double *cam, int64_t k, int64_t *idx) {
+    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    double r = p->sensor_range, r2 = p->sensor_range * p->sensor_range;
+    gw_cand *cand = NULL;
+    int64_t cap = 0;
+    for (int64_t t = 0; t < nl; t++) {
+        int64_t l = looking[t];
+        double x = cam[2 * t], y = cam[2 * t + 1];
+        int64_t m = grid_box(c, &c->old, x - r, y - r, x + r, y + r);
+        if (m < 0) {
+            free(cand);
+            return -1;
+        }
+        if (m > cap) {
+            gw_cand *nc = realloc(cand, (size_t)m * sizeof(gw_cand));
+            if (!nc) {
+                free(cand);
+                return -1;
+            }
+            cand = nc;
+            cap = m;
+        }
+        int64_t q = 0;
+        for (int64_t s = 0; s < m; s++) {
+            int64_t j = c->buf[s];
+            if (!a->alive[j]) continue;
+            double dx = a->pos[2 * j] - x, dy = a->pos[2 * j + 1] - y;
+            double d2 = dx * dx + dy * dy;
+            if (d2 < r2) cand[q].d2 = d2, cand[q].j = j, q++;
+        }
+        qsort(cand, (size_t)q, sizeof(gw_cand), cmp_cand);
+        int64_t got = 0;
+        for (int64_t s = 0; s < q && got < k; s++) {
+            int64_t j = cand[s].j;
+            if (p->occlusion && j != l) {
+                int hidden = 0;
+                /* only nearer candidates can stand in the way */
+                for (int64_t u = 0; u < s && !hidden; u++) {
+                    int64_t h = cand[u].j;
+                    hidden = h != l && hides(p, a, h, x, y, j);
+                }
+                if (hidden) continue;
+            }
+            idx[t * k + got++] = j;
+        }
+        for (; got < k; got++) idx[t * k + got] = -1;
+    }
+    free(cand);
+    return 0;
+}
+
+/* collision.overlapping_pairs over the live modules: up to cap pairs (i < j, ascending) into
+ * pairs[2 * t]; how many there are (more than cap: call again with room for them all). */
+int64_t gw_overlaps(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t cap, int64_t *pairs) {
+    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    const gw_grid *g = &c->old;
+    int64_t found = 0;
+    for (int64_t i = 0; i < a->n; i++) {
+        if (!a->alive[i]) continue;
+        double x = a->pos[2 * i], y = a->pos[2 * i + 1];
+        int64_t m = grid_box(c, g, x - p->near, y - p->near, x + p->near, y + p->near);
+        if (m < 0) return -1;
+        qsort(c->buf, (size_t)m, sizeof(int64_t), cmp_i64);
+        for (int64_t s = 0; s < m; s++) {
+            int64_t j = c->buf[s];
+            if (j <= i || !a->alive[j]) continue;
+            if (overlap(p, x, y, a->box[i], a->pos[2 * j], a->pos[2 * j + 1], a->box[j])) {
+                if (found < cap) pairs[2 * found] = i, pairs[2 * found + 1] = j;
+                found++;
+            }
+        }
+    }
+    return found;
+}
+
+/* -- messages ----------------------------------------------------------------------------- */
+/* Where a message record's fields lie (byte offsets and widths, from numpy's dtype by name). */
+typedef struct {
+    int64_t size, src_off, src_w, dst_off, dst_w, port_off;
+} gw_msg_layout;
+
+static int64_t rd(const uint8_t *p, int64_t w) {
+    if (w == 1) return p[0];
+    if (w == 2) {
+        uint16_t v;
+        memcpy(&v, p, 2);
+        return v;
+    }
+    uint32_t v;
+    memcpy(&v, p, 4);
+    return v;
+}
+
+static void wr(uint8_t *p, int64_t w, int64_t v) {
+    if (w == 2) {
+        uint16_t x = (uint16_t)v;
+        memcpy(p, &x, 2);
+    } else {
+        uint32_t x = (uint32_t)v;
+        memcpy(p, &x, 4);
+    }
+}
+
+/* SwarmWorld._deliver for one part of the step's queue (m records, in queue order): a message
+ * to a dead module, or a wired one whose latch no longer joins its sender to its receiver, is
+ * lost; the others take the next free inbox slot of their receiver, in the inboxes at inbox
+ * (module r's slot s at inbox + r * stride + s * size), and are dropped once inbox_max are
+ * taken. cnt (per module, kept across the parts of a step) counts the messages that arrived;
+ * *dropped counts the dropped ones. */
+void gw_deliver(const gw_msg_layout *L, int64_t m, const uint8_t *msgs, const uint8_t *alive,
+                const int64_t *link, int64_t radio, int64_t inbox_max, uint8_t *inbox, int64_t stride,
+                int64_t *cnt, int64_t *dropped) {
+    for (int64_t t = 0; t < m; t++) {
+        const uint8_t *rec = msgs + t * L->size;
+        int64_t r = rd(rec + L->dst_off, L->dst_w), port = rec[L->port_off];
+        if (!alive[r]) continue;
+        if (port < radio) {
+            int64_t q = port < 3 ? port : 3;
+            if (link[4 * r + q] != rd(rec + L->src_off, L->src_w)) continue;
+        }
+        if (cnt[r] < inbox_max)
+            memcpy(inbox + r * stride + cnt[r] * L->size, rec, (size_t)L->size);
+        else
+            (*dropped)++;
+        cnt[r]++;
+    }
+}
+
+/* SwarmWorld._expand_broadcasts' copies: for each of the nb broadcast records in turn, one copy
+ * (its dst set) to every live module within range of its sender (range < 0: every live
+ * module) but the sender, in module order. With out NULL, only how many; else into out. */
+int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_msg_layout *L, int64_t nb,
+                  const uint8_t *bc, double range, uint8_t *out) {
+    int64_t made = 0;
+    if (range >= 0 && grid_build(&c->old, range > 1.5 ? range : 1.5, p->side, a->pos, a->n) != 0) return -1;
+    for (int64_t b = 0; b < nb; b++) {
+        const uint8_t *rec = bc + b * L->size;
+        int64_t s = rd(rec + L->src_off, L->src_w);
+        if (range < 0) {
+            for (int64_t j = 0; j < a->n; j++) {
+                if (!a->alive[j] || j == s) continue;
+                if (out) {
+                    memcpy(out + made * L->size, rec, (size_t)L->size);
+                    wr(out + made * L->size + L->dst_off, L->dst_w, j);
+                }
+                made++;
+            }
+            continue;
+        }
+        double x = a->pos[2 * s], y = a->pos[2 * s + 1];
+        int64_t m = grid_box(c, &c->old, x - range, y - range, x + range, y + range);
+        if (m < 0) return -1;
+        qsort(c->buf, (size_t)m, sizeof(int64_t), cmp_i64);
+        for (int64_t t = 0; t < m; t++) {
+            int64_t j = c->buf[t];
+            if (!a->alive[j] || j == s) continue;
+            if (!(hypot(a->pos[2 * j] - x, a->pos[2 * j + 1] - y) <= range)) continue;
+            if (out) {
+                memcpy(out + made * L->size, rec, (size_t)L->size);
+                wr(out + made * L->size + L->dst_off, L->dst_w, j);
+            }
+            made++;
+        }
+    }
+    return made;
+}

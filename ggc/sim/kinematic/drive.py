@@ -1,0 +1,28 @@
+"""The drive primitives' constants of the firmware world (docs/kinematic.md, "The firmware
+world"), shared by its Python methods (:mod:`ggc.sim.kinematic.swarm`) and its native step
+(:mod:`ggc.sim.kinematic.native_world`)."""
+
+from __future__ import annotations
+
+__all__ = ["APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
+           "PLAN_AROUND", "GOTO_STUCK", "LEAVE_DIST", "LEAVE_STUCK"]
+
+#: The approach point lies at least this far from the docking cell (units); where a disc does
+#: not fit there, it moves out in steps of APPROACH_STEP, to at most APPROACH_FAR (the last
+#: stretch is slid as a square, which fits beside structure modules where a turning disc does
+#: not; :meth:`SwarmWorld._line_up`).
+APPROACH_OFFSET = 1.25
+APPROACH_STEP = 0.25
+APPROACH_FAR = 4.0
+#: How close to the approach point counts as there (units).
+APPROACH_TOL = 0.2
+#: Faces this close count as touching (units).
+TOUCH_TOL = 0.02
+#: Steps a GOTO may be blocked before it plans again; seconds it may be blocked in all.
+REPLAN_BLOCKED = 15
+#: A path plan's window covers the square modules this close to the goal (units, per axis).
+PLAN_AROUND = 6.0
+GOTO_STUCK = 20.0
+#: A LEAVE slides this far (units) and gives up after this long blocked (s).
+LEAVE_DIST = 1.0
+LEAVE_STUCK = 3.0

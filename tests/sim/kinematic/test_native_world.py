@@ -1,0 +1,118 @@
+"""The native world (ggc/sim/kinematic/_world.c) gives exactly what the firmware world's Python
+methods give: a seeded world run with the native path and one with the Python path (``native``
+None) have byte-identical HAL inputs and outputs at every step and the same final state, with
+whole-arena radio, with loss, latency and range, and in a crowded arena with modules killed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ggc.sim.kinematic.native_world as nw
+from ggc.pipeline import compile_source
+from ggc.sim.kinematic.controller import DRIVE_GOTO, DRIVE_LEAVE, Config, Controller, load_controller
+from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.swarm import SwarmWorld
+from tests.conftest import GRAMMARS
+from tests.sim.kinematic.firmware import firmware_files
+
+#: Frequent broadcasts (ASA every 2 s, seed claims every 0.2 s), so that radio traffic is heavy.
+CONFIG = Config(msi=2.0, claim_period=0.2)
+
+
+@pytest.fixture(scope="module")
+def hexapod(tmp_path_factory) -> Controller:
+    folder = tmp_path_factory.mktemp("fw")
+    rs = compile_source(str(GRAMMARS / "hexapod.gg")).ruleset
+    for name, text in firmware_files(rs, "hexapod.gg").items():
+        (folder / name).write_text(text, encoding="utf-8")
+    return load_controller(folder)
+
+
+class Seen:
+    """What a run exercised, so that a test cannot pass on a run that did nothing."""
+
+    def __init__(self) -> None:
+        self.goto_phases: set[int] = set()
+        self.leaves = self.bounced = self.failed = 0
+
+
+def _same_state(a: SwarmWorld, b: SwarmWorld) -> None:
+    for name in ("pos", "th", "box", "alive", "link", "made", "state", "ledger", "mode", "distance",
+                 "d_mode", "d_status", "d_goal", "d_o", "d_phase", "d_blocked", "d_stuck", "d_slid",
+                 "d_reach", "d_from", "d_dir", "d_port", "bounced", "modules"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert (a.sent, a.lost, a.delivered, a.dropped) == (b.sent, b.lost, b.delivered, b.dropped)
+    assert dict(a.applied) == dict(b.applied)
+    assert a.structures() == b.structures()
+
+
+def _run_both(ctl: Controller, n: int, params: KinematicParams, seed: int, steps: int,
+              kills: dict[int, int] | None = None, **kw: object) -> tuple[SwarmWorld, Seen]:
+    native = SwarmWorld(ctl, n, params, seed, CONFIG, **kw)  # type: ignore[arg-type]
+    python = SwarmWorld(ctl, n, params, seed, CONFIG, **kw)  # type: ignore[arg-type]
+    assert native.native is not None
+    python.native = None
+    seen = Seen()
+    for _ in range(steps):
+        for w in (native, python):
+            if kills and w.steps in kills:
+                w.kill(kills[w.steps])
+            w.step()
+        assert native.hal_in.tobytes() == python.hal_in.tobytes(), f"step {native.steps}"
+        assert native.hal_out.tobytes() == python.hal_out.tobytes(), f"step {native.steps}"
+        go = python.d_mode == DRIVE_GOTO
+        seen.goto_phases |= set(python.d_phase[go].tolist())
+        seen.leaves += int(np.count_nonzero(python.d_mode == DRIVE_LEAVE))
+        seen.bounced += int(np.count_nonzero(python.bounced))
+        seen.failed += int(np.count_nonzero(python.d_status == 2))
+    _same_state(native, python)
+    return python, seen
+
+
+@pytest.mark.parametrize("kw", [{}, {"loss": 0.1, "latency": 0.2, "radio_range": 6.0}],
+                         ids=["whole-arena radio", "loss, latency and range"])
+def test_the_native_world_is_byte_identical_to_the_python_one(hexapod, kw) -> None:
+    w, seen = _run_both(hexapod, 120, KinematicParams(arena=24.0), 5, 500, **kw)
+    assert w.largest() >= 3 and seen.goto_phases == {0, 1, 2} and seen.leaves and seen.bounced
+
+
+def test_crowded_arena_with_kills(hexapod) -> None:
+    """Dense (many rejected moves, squares sliding clear) and modules dying mid-run."""
+    w, seen = _run_both(hexapod, 80, KinematicParams(arena=16.0), 9, 400,
+                        kills={50: 3, 120: 40, 200: 77})
+    assert seen.bounced > 100 and seen.goto_phases == {0, 1, 2} and not w.alive[[3, 40, 77]].any()
+
+
+def test_no_compiler_is_a_clear_error(hexapod, monkeypatch) -> None:
+    monkeypatch.setattr(nw, "_compiler", lambda: None)
+    monkeypatch.setattr(nw, "_LOADED", {})
+    with pytest.raises(nw.NativeWorldError, match="no C compiler"):
+        SwarmWorld(hexapod, 10, KinematicParams(), 1)
+
+
+def test_the_python_path_on_request(hexapod, monkeypatch) -> None:
+    monkeypatch.setenv("GGC_SIM_PYTHON", "1")
+    assert SwarmWorld(hexapod, 10, KinematicParams(), 1).native is None
+
+
+@pytest.mark.parametrize("occlusion", [False, True])
+def test_camera_occlusion(hexapod, occlusion) -> None:
+    """Module 0 looks along +x: 2 is straight ahead, 3 right behind 2 (hidden with occlusion),
+    1 to the left of the sight lines (visible either way)."""
+    params = KinematicParams(arena=12.0, fov=math.pi / 2, occlusion=occlusion)
+    w = SwarmWorld(hexapod, 4, params, 1)
+    w.pos[:] = [(5.0, 5.0), (6.0, 5.7), (6.5, 5.0), (6.65, 5.0)]
+    w.th[:] = 0.0
+    w.hal_out["camera"] = [1, 0, 0, 0]
+    w._camera()
+    seen = w.hal_in["seen"]["id"][0][: w.hal_in["n_seen"][0]].tolist()
+    assert seen == ([1, 2] if occlusion else [1, 2, 3])
+
+
+def test_occlusion_needs_the_native_world(hexapod, monkeypatch) -> None:
+    monkeypatch.setenv("GGC_SIM_PYTHON", "1")
+    with pytest.raises(ValueError, match="occlusion"):
+        SwarmWorld(hexapod, 4, KinematicParams(occlusion=True), 1)
