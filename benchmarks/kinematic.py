@@ -1,13 +1,14 @@
 """Steps per second of the two kinematic worlds, side by side, at 10^2 ... 10^5 modules.
 
     python benchmarks/kinematic.py [--modules 100,1000,10000,100000] [--repeats R]
-                                   [--grammar hexapod] [--profile]
+                                   [--grammar hexapod] [--radio-range R] [--profile]
 
 ``World`` is the engine whose decisions are Python (ASA on, MSI 60 s); ``SwarmWorld`` runs the
 grammar's compiled controller (``ggc firmware``'s files built with the system C compiler) for
 every module in one call per step, with its invariant checks on (``check="raise"``) and off;
 ``swarm-python`` is the same world with its per-step work in its Python methods (``native`` None)
-rather than in the native world (``ggc/sim/kinematic/_world.c``), checks on.
+rather than in the native world (``ggc/sim/kinematic/_world.c``), checks on. ``--radio-range``
+bounds the firmware world's broadcasts (default: the whole arena, whose copies grow with n²).
 Each case runs in a fresh process (so that its peak RSS is its own) R times: a warm-up of W
 steps (so that seeds, structures and docking attempts are under way), then S timed steps; the
 steps, warm-ups and repeats shrink at the big sizes (see ``_plan``). Reported: the median
@@ -59,7 +60,7 @@ def _controller(grammar: str) -> Any:
     return load_controller(folder)
 
 
-def _world(engine: str, grammar: str, n: int, seed: int) -> Any:
+def _world(engine: str, grammar: str, n: int, seed: int, radio_range: float | None = None) -> Any:
     from ggc.sim.engine import ASAParams
     from ggc.sim.kinematic import KinematicParams, World
 
@@ -72,20 +73,20 @@ def _world(engine: str, grammar: str, n: int, seed: int) -> Any:
     from ggc.sim.kinematic.swarm import SwarmWorld
 
     w = SwarmWorld(_controller(grammar), n, KinematicParams(), seed, Config(msi=60.0),
-                   check="off" if engine == "swarm-nocheck" else "raise")
+                   check="off" if engine == "swarm-nocheck" else "raise", radio_range=radio_range)
     if engine == "swarm-python":
         w.native = None
     return w
 
 
 def run_case(engine: str, grammar: str, n: int, steps: int, warmup: int, repeats: int,
-             profile: bool) -> dict[str, Any]:
+             profile: bool, radio_range: float | None = None) -> dict[str, Any]:
     """One case in this process: medians over ``repeats`` seeds."""
     wall, cpu = [], []
     largest = 0
     top = ""
     for r in range(repeats):
-        w = _world(engine, grammar, n, 1 + r)
+        w = _world(engine, grammar, n, 1 + r, radio_range)
         for _ in range(warmup):
             w.step()
         prof = cProfile.Profile() if profile and r == 0 else None
@@ -116,16 +117,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--grammar", default="hexapod")
     ap.add_argument("--modules", default="100,1000,10000,100000")
     ap.add_argument("--engines", default=",".join(ENGINES))
+    ap.add_argument("--radio-range", type=float, default=None)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--case", help=argparse.SUPPRESS)  # one case, run in a child process
     args = ap.parse_args(argv)
     if args.case:
         engine, n, steps, warmup, repeats = args.case.split(":")
         print(json.dumps(run_case(engine, args.grammar, int(n), int(steps), int(warmup), int(repeats),
-                                  args.profile)))
+                                  args.profile, args.radio_range)))
         return 0
     load = os.getloadavg()
-    print(f"kinematic worlds, {args.grammar}, dt 0.1 s, load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    radio = "whole arena" if args.radio_range is None else f"{args.radio_range:g}"
+    print(f"kinematic worlds, {args.grammar}, radio range {radio}, dt 0.1 s, load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"{'engine':>14} {'modules':>8} {'steps':>6} {'warm':>5} {'reps':>4} {'steps/s':>9} "
           f"{'cpu st/s':>9} {'x real':>8} {'largest':>7} {'peak MB':>8}")
     for n in (int(x) for x in args.modules.split(",")):
@@ -135,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
                    "--case", f"{engine}:{n}:{steps}:{warmup}:{repeats}"]
             if args.profile:
                 cmd.append("--profile")
+            if args.radio_range is not None:
+                cmd += ["--radio-range", str(args.radio_range)]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 print(f"{engine:>14} {n:>8} failed: {proc.stderr.strip().splitlines()[-1:]}")
