@@ -119,7 +119,9 @@ def _keys(a: Sequence[Observation], b: Sequence[Observation]) -> tuple[np.ndarra
     if done and stops and min(stops) < max(done):
         raise ValueError(f"a trial was censored at {min(stops)}, before a completion at {max(done)}: "
                          "ranking it as the longest would be a guess")
-    return tuple(np.array([float(t) if c else math.inf for t, c in obs]) for obs in (a, b))  # type: ignore[return-value]
+    ka = np.array([float(t) if c else math.inf for t, c in a])
+    kb = np.array([float(t) if c else math.inf for t, c in b])
+    return ka, kb
 
 
 def _superiority(ka: np.ndarray, sorted_kb: np.ndarray) -> float:

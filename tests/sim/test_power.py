@@ -11,6 +11,7 @@ import scipy.stats  # type: ignore[import-untyped]
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ggc.sim.estimates import estimate
 from ggc.sim.power import (
     compare_times,
     power_for_trials,
@@ -18,6 +19,10 @@ from ggc.sim.power import (
     superiority,
     trials_for_power,
 )
+from ggc.sim.sweep import read_tidy_csv
+from tests.conftest import ROOT
+
+DATA = ROOT / "docs" / "data"
 
 
 def test_superiority_counts_the_pairs_in_which_the_first_set_completes_first() -> None:
@@ -101,3 +106,27 @@ def test_resampling_a_pilot_gives_noethers_power() -> None:
     assert resampled_power(a, b, n, resamples=600) == resampled_power(a, b, n, resamples=600)
     # With no difference the test rejects at about its level.
     assert resampled_power(a, a, n, resamples=600) < 0.08
+
+
+def test_the_figures_docs_kinematic_quotes_for_fig_5_8_are_the_datas() -> None:
+    """docs/kinematic.md ("Fig. 5.8") quotes these from docs/data/'s CSVs."""
+    pilot = {(p["msi"], p["psplit"]): o for p, o in read_tidy_csv(str(DATA / "ps5.8-pilot.csv"))[1]}
+    quoted = {0.0: (0.526, 0.342, 0.718, 0.39, 1496), 1.0: (0.511, 0.328, 0.695, 0.46, 8142)}
+    for psplit, (sup, low, high, p, needed) in quoted.items():
+        c = compare_times(pilot[(30.0, psplit)], pilot[(180.0, psplit)])
+        assert (round(c.superiority, 3), round(c.low, 3), round(c.high, 3), round(c.p, 2)) == (sup, low, high, p)
+        assert trials_for_power(c.superiority) == needed
+    a, b = pilot[(30.0, 0.0)], pilot[(180.0, 0.0)]
+    assert round(power_for_trials(superiority(a, b), 600), 2) == 0.47
+    assert round(resampled_power(a, b, 600), 2) == 0.45
+
+    _, points = read_tidy_csv(str(DATA / "ps5.8-power.csv"))
+    assert [(p["msi"], p["psplit"], len(o)) for p, o in points] == [(30.0, 0.0, 600), (180.0, 0.0, 600)]
+    fast, slow = (o for _, o in points)
+    c = compare_times(fast, slow)
+    assert (round(c.superiority, 3), round(c.low, 3), round(c.high, 3), round(c.p, 3)) == (0.540, 0.507, 0.572, 0.008)
+    assert trials_for_power(c.superiority) == 647 and round(power_for_trials(c.superiority, 600), 2) == 0.77
+    assert [sum(done for _, done in o) for o in (fast, slow)] == [503, 550]
+    differ = [(x, y) for x, y in zip(fast, slow) if x != y]
+    assert len(differ) == 308 and sum(x[1] and (not y[1] or x[0] < y[0]) for x, y in differ) == 193
+    assert [round(estimate(o).value or 0.0) for o in (fast, slow)] == [750, 641]
