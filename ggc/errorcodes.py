@@ -230,6 +230,11 @@ SWEEP_JOURNAL: Final = _code("sweep-journal", "a sweep's journal of finished tri
                              "way without --resume, belongs to another sweep, or cannot be read", _S)
 DASK_MISSING: Final = _code("dask-missing", "--dask needs the 'distributed' package (the dask extra)", _S)
 DASK_UNREACHABLE: Final = _code("dask-unreachable", "no Dask scheduler answers at the --dask address", _S)
+NO_C_COMPILER: Final = _code("no-c-compiler", "the kinematic engine runs the compiled module controller and "
+                             "no C compiler (cc, gcc, clang) is on PATH (install one, or use the engine "
+                             "kinematic-reference)", _S)
+CONTROLLER_BUILD: Final = _code("controller-build", "the module controller of the kinematic engine cannot be "
+                                "compiled or loaded", _S)
 BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "
                             "engines' C kernel is built with (fix or unset CC)", _S, EXIT_USAGE)
 

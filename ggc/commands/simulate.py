@@ -41,8 +41,10 @@ def register(sub: Subparsers) -> None:
     s.add_argument("--engine", default="thesis", metavar="NAME",
                    help="thesis: the Chapter 3 scheduler, time in frames (default); "
                         "ssa: continuous-time Markov chain (Gillespie), time in rate units; "
-                        "kinematic: 2D robots in an arena, time in seconds; kinematic-ps: the same "
-                        "with the thesis's Player/Stage protocol; "
+                        "kinematic: 2D robots in an arena running the module controller ggc firmware "
+                        "generates (needs a C compiler), time in seconds; kinematic-reference: the same "
+                        "world with the decisions taken in Python; kinematic-ps: the Python world with "
+                        "the thesis's Player/Stage protocol; "
                         "or any engine registered with ggc.sim.register_engine")
     s.add_argument("--trials", type=positive_int, default=1, metavar="K")
     s.add_argument("--seed", type=seed_int, default=0, metavar="S")
@@ -107,7 +109,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     from ggc.sim.engine import ASAParams, SimParams, get_engine
     from ggc.sim.metrics import summarize
     from ggc.sim.plots import plot_run
-    from ggc.sim.results import RunSpec, reproducibility, run_trials
+    from ggc.sim.results import RunSpec, controller_record, reproducibility, run_trials
 
     check_engine(args.engine)
     asa = None
@@ -118,7 +120,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
                         mpp=args.mpp if args.mpp is not None else 1.0,
                         psplit=args.psplit if args.psplit is not None else 0.0)
     if args.animate and not args.engine.startswith("kinematic"):
-        raise UsageError("--animate needs --engine kinematic (or kinematic-ps)")
+        raise UsageError("--animate needs --engine kinematic (or kinematic-reference, kinematic-ps)")
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
@@ -128,20 +130,25 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         from ggc.sim.kinematic.animation import check_animation_path
 
         check_animation_path(args.animate)
+    if args.engine.startswith("kinematic"):
+        from ggc.experiments.firmware import install
+
+        install()
     with ProgressDisplay(args.progress) as display:
         results = run_trials(spec, args.jobs, display("ggc simulate"),
                              lambda label: display("ggc simulate: " + label))
     if args.out is not None:
         how = {"command": {"name": "simulate", "arguments": command_arguments(args)}}
         record = reproducibility(args.file, sources[args.file].text, how,
-                                 getattr(get_engine(args.engine), "kparams", None))
+                                 getattr(get_engine(args.engine), "kparams", None),
+                                 controller_record(args.engine, rs))
         write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series,
                                                    record=record))
     if args.animate:
         from ggc.sim.kinematic.animation import write_animation
 
         write_animation(args.animate, rs, n, spec.params, args.seed,
-                        getattr(get_engine(args.engine), "kparams", None))
+                        getattr(get_engine(args.engine), "kparams", None), args.engine)
     if args.plot:
         unit = get_engine(args.engine).time_unit
         title = f"{rs.target.name}: {args.engine}, N = {n}, FRR {rs.frr:g}" + (

@@ -79,10 +79,15 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     journal = journal_path(args.out) if args.out != "-" else None
     if journal is None and args.resume:
         raise UsageError("--resume: a sweep written to stdout (--out -) keeps no journal to resume")
+    if args.engine.startswith("kinematic"):
+        from ggc.experiments.firmware import install
+
+        install()
     try:
         with ProgressDisplay(args.progress) as display:
+            each = (lambda label: display("ggc sweep: " + label)) if args.engine.startswith("kinematic") else None
             points = run_sweep(rs, args.engine, grid, args.trials, args.seed, args.max_time, args.jobs,
-                               args.dask, display("ggc sweep"), journal=journal, resume=args.resume)
+                               args.dask, display("ggc sweep"), journal=journal, resume=args.resume, each=each)
     except KeyboardInterrupt:
         if journal is not None and os.path.exists(journal):
             sys.stderr.write(f"\nggc: the finished trials are kept in {journal}; run the same "

@@ -30,7 +30,7 @@ from ggc.plotting import DEFAULT_DPI, MAX_DPI, plot_format
 from ggc.progress import ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
-from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.params import FIRMWARE_ENGINES, REFERENCE_ONLY, KinematicParams
 from ggc.sim.params import SimParams
 
 __all__ = ["Experiment", "Outputs", "AnalysisSpec", "LayoutSpec", "read_experiment", "execute", "journals",
@@ -238,6 +238,10 @@ def read_experiment(path: str) -> Experiment:
             _Fields._fail(path, f"[kinematic] has no field '{k}' (KinematicParams has {', '.join(sorted(known))})")
     if kin and not engine.startswith("kinematic"):
         _Fields._fail(path, f"[kinematic] is for a kinematic engine, not {engine!r}")
+    reference = [k for k in REFERENCE_ONLY if k in kin]
+    if reference and engine in FIRMWARE_ENGINES:
+        _Fields._fail(path, f"[kinematic] {reference[0]}: the firmware world of engine {engine!r} has no such "
+                            "parameter (it is the Python world's: engine \"kinematic-reference\")")
     grid: dict[str, tuple[Any, ...]] = {}
     if kind == "sweep":
         g = _Fields(path, "grid", top.get("grid", (dict,), required=True))
@@ -404,7 +408,7 @@ def execute(exp: Experiment, out_dir: str, jobs: int = 1, progress: ProgressFact
     experiment file as ``record_path`` (default: its path as given)."""
     from ggc.pipeline import load
     from ggc.sim.engine import engine_names, get_engine
-    from ggc.sim.results import reproducibility
+    from ggc.sim.results import controller_record, reproducibility
 
     if exp.engine not in engine_names():
         raise GgcError(Diagnostic(f"[simulation] engine {exp.engine!r}: no such engine; "
@@ -418,19 +422,34 @@ def execute(exp: Experiment, out_dir: str, jobs: int = 1, progress: ProgressFact
         return _analyze(exp, source, results_path, plot_path, progress)
     rs = load(source, exp.target, exp.frr).ruleset
     kp = _kinematic(exp)
+    if exp.engine.startswith("kinematic"):
+        from ggc.experiments.firmware import install
+
+        install()
     # Paths as written, so that the record does not depend on where the checkout lies.
     record = reproducibility(exp.input_as_written, source.text,
                              {"experiment": {"path": record_path or exp.path, "sha256": exp.sha256,
-                                             "name": exp.name}}, kp)
+                                             "name": exp.name}}, kp, controller_record(exp.engine, rs))
     unit = get_engine(exp.engine).time_unit
     n = exp.modules if exp.modules is not None else (rs.modules or rs.target.size)
     if exp.kind == "run" and exp.panels is not None:
-        return _panels(exp, rs, n, kp, unit, record, results_path, plot_path, jobs, progress, resume)
+        return _panels(exp, rs, n, kp, unit, record, results_path, plot_path, jobs, progress, resume,
+                       _world_time(exp, progress))
     label = progress(exp.name) if progress is not None else None
+    each = _world_time(exp, progress)
     if exp.kind == "run":
         animate = None if exp.outputs.animate is None else os.path.join(out_dir, exp.outputs.animate)
-        return _run(exp, rs, n, kp, unit, record, results_path, plot_path, animate, jobs, label, resume)
-    return _sweep(exp, rs, n, kp, unit, results_path, plot_path, jobs, label, resume)
+        return _run(exp, rs, n, kp, unit, record, results_path, plot_path, animate, jobs, label, resume, each)
+    return _sweep(exp, rs, n, kp, unit, results_path, plot_path, jobs, label, resume, each)
+
+
+def _world_time(exp: Experiment, progress: ProgressFactory | None) -> ProgressFactory | None:
+    """The stages of the kinematic trials' world time (``NAME: seed S: world time``, run one at a
+    time: :func:`ggc.sim.results.run_trial`); None for the other engines."""
+    if progress is None or not exp.engine.startswith("kinematic"):
+        return None
+    factory = progress
+    return lambda label: factory(f"{exp.name}: {label}")
 
 
 #: The format of a run's journal, ``RESULTS.partial``: a header line, then one finished trial a
@@ -461,10 +480,12 @@ def _trial_from_journal(d: dict[str, Any]) -> Any:
                                 dockings=int(k["dockings"]), arena=float(k["arena"]), embedding=str(k["embedding"]))
 
 
-def _journaled_trials(spec: Any, jobs: int, progress: Any, journal: str, resume: bool) -> list[Any]:
+def _journaled_trials(spec: Any, jobs: int, progress: Any, journal: str, resume: bool,
+                      each: ProgressFactory | None = None) -> list[Any]:
     """The trials of ``spec`` as :func:`ggc.sim.results.run_trials` gives them, each appended
     to ``journal`` as it finishes; with ``resume``, the journal's trials are kept and only the
-    missing ones run. Without ``resume`` an existing journal is an error (nothing finished is
+    missing ones run (with one job, ``each`` gives every trial a stage of its own, as
+    :func:`ggc.sim.results.run_trials` does). Without ``resume`` an existing journal is an error (nothing finished is
     thrown away unasked). The caller removes the journal once the results are written."""
     import multiprocessing
     import sys as _sys
@@ -516,11 +537,16 @@ def _journaled_trials(spec: Any, jobs: int, progress: Any, journal: str, resume:
     try:
         if jobs <= 1 or len(todo) <= 1:
             for i in todo:
-                finished(i, sim.run_trial(work[i]))
+                if each is None:
+                    finished(i, sim.run_trial(work[i]))
+                else:
+                    finished(i, sim.run_trial(work[i], each(f"seed {work[i].seed}: world time")))
         else:
             sim.load_kernel_before_workers([work[i] for i in todo])
             ctx = multiprocessing.get_context("fork" if _sys.platform.startswith("linux") else "spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
+            init, initargs = sim.worker_setup()
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx, initializer=init,
+                                     initargs=initargs) as pool:
                 pending = {pool.submit(sim.run_trial, work[i]): i for i in todo}
                 try:
                     for f in as_completed(pending):
@@ -540,7 +566,7 @@ def run_journal(results_path: str) -> str:
 
 def _run(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, unit: str, record: dict[str, Any],
          results_path: str, plot_path: str | None, animate: str | None, jobs: int, progress: Any,
-         resume: bool) -> str:
+         resume: bool, each: ProgressFactory | None = None) -> str:
     from ggc.sim import plots
     from ggc.sim.metrics import summarize
     from ggc.sim.results import RunSpec
@@ -548,7 +574,7 @@ def _run(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, unit:
     spec = RunSpec(rs, exp.engine, n, SimParams(max_time=exp.max_time, asa=exp.asa, sample_cap=exp.sample_cap),
                    exp.seed, exp.trials, kp)
     journal = run_journal(results_path)
-    res = _journaled_trials(spec, jobs, progress, journal, resume)
+    res = _journaled_trials(spec, jobs, progress, journal, resume, each)
     write_output(results_path, sim_results.convert(spec, res, source=os.path.basename(exp.input),
                                                    series=exp.outputs.series, record=record))
     os.unlink(journal)
@@ -568,7 +594,7 @@ def _run(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, unit:
     if animate is not None:
         from ggc.sim.kinematic.animation import write_animation
 
-        write_animation(animate, rs, n, spec.params, exp.seed, kp)
+        write_animation(animate, rs, n, spec.params, exp.seed, kp, exp.engine)
     s = summarize(res)
     mean = "-" if s.mean is None else f"{s.mean:.6g}"
     return f"{exp.name}: {s.completed}/{s.trials} trials completed; mean time {mean} {unit}"
@@ -585,7 +611,7 @@ def _frame(exp: Experiment, spec: Any, kp: KinematicParams | None, plot_path: st
     seeds = range(exp.seed, exp.seed + (exp.trials if exp.outputs.frame == "most-structures" else 1))
     for seed in seeds:
         _, rec = record_trial(spec.ruleset, spec.n_modules, spec.params, seed, cap=exp.outputs.frame_cap,
-                              kparams=kp)
+                              kparams=kp, engine=exp.engine)
         if exp.outputs.frame == "last":
             best = (0, len(rec.frames) - 1, rec)
             break
@@ -609,7 +635,7 @@ def _panel_path(path: str, key: str, value: float) -> str:
 
 def _panels(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, unit: str, record: dict[str, Any],
             results_path: str, plot_path: str | None, jobs: int, progress: ProgressFactory | None,
-            resume: bool) -> str:
+            resume: bool, each: ProgressFactory | None = None) -> str:
     """``[panels]``: the run once per value of one ASA parameter, each into its own results file
     (``RESULTS-KEYVALUE.json``), drawn side by side: every trial's seeds over time, the first
     in colour."""
@@ -628,7 +654,7 @@ def _panels(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, un
                        exp.seed, exp.trials, kp)
         path = _panel_path(results_path, key, v)
         res = _journaled_trials(spec, jobs, progress(f"{exp.name} {key} {v:g}") if progress is not None else None,
-                                run_journal(path), resume)
+                                run_journal(path), resume, each)
         write_output(path, sim_results.convert(spec, res, source=os.path.basename(exp.input),
                                                series=exp.outputs.series, record=record))
         os.unlink(run_journal(path))
@@ -722,7 +748,8 @@ def _analyze(exp: Experiment, source: Any, results_path: str, plot_path: str | N
 
 
 def _sweep(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, unit: str, results_path: str,
-           plot_path: str | None, jobs: int, progress: Any, resume: bool) -> str:
+           plot_path: str | None, jobs: int, progress: Any, resume: bool,
+           each: ProgressFactory | None = None) -> str:
     from ggc.sim.plots import plot_sweep
     from ggc.sim.sweep import Grid, journal_path, observations, run_sweep, tidy_csv
 
@@ -735,7 +762,7 @@ def _sweep(exp: Experiment, rs: RuleSet, n: int, kp: KinematicParams | None, uni
                 psplit=tuple(float(m) for m in g.get("psplit", (exp.asa.psplit if exp.asa else 0.0,))))
     journal = journal_path(results_path)
     points = run_sweep(rs, exp.engine, grid, exp.trials, exp.seed, exp.max_time, jobs, None, progress,
-                       journal=journal, resume=resume, kinematic=kp)
+                       journal=journal, resume=resume, kinematic=kp, each=each)
     write_output(results_path, tidy_csv(points, exp.engine))
     os.unlink(journal)
     o = exp.outputs

@@ -11,9 +11,16 @@ gives the same result. The engines ggc ships:
     The continuous-time Markov chain in which every matching module pair fires a rule at the
     rule's weight as rate constant (mass action), simulated network-free with Gillespie's direct
     method. Time is in the rate constants' time units.
-``kinematic``, ``kinematic-ps``
-    2D robots in an arena (:mod:`ggc.sim.kinematic`), with ggc's protocol or the thesis's
-    Player/Stage one; time in seconds.
+``kinematic``
+    2D robots in an arena (:mod:`ggc.sim.kinematic`) whose every decision comes from the
+    module controller ``ggc firmware`` generates, compiled with the system C compiler (the
+    layer above installs what writes the firmware:
+    :func:`ggc.sim.kinematic.engine.set_firmware_source`); time in seconds.
+``kinematic-reference``
+    The same world with the decisions taken in Python: the differential reference.
+``kinematic-ps``
+    The Python world with the thesis's Player/Stage protocol (``PLAYER_STAGE``), which the
+    controller does not implement.
 
 All apply ASA (:mod:`ggc.sim.asa`) when ``params.asa`` is set. Every engine is listed in one
 table, from which :func:`get_engine` builds it, importing its module only when it is asked for
@@ -69,6 +76,12 @@ def _kinematic() -> Engine:
     return KinematicEngine()
 
 
+def _kinematic_reference() -> Engine:
+    from ggc.sim.kinematic.engine import KinematicEngine
+
+    return KinematicEngine(name="kinematic-reference")
+
+
 def _kinematic_ps() -> Engine:
     from ggc.sim.kinematic.engine import KinematicEngine
 
@@ -82,4 +95,5 @@ _ENGINES: dict[str, Callable[[], Engine]] = {
     "ssa": _ssa,
     "kinematic": _kinematic,
     "kinematic-ps": _kinematic_ps,
+    "kinematic-reference": _kinematic_reference,
 }

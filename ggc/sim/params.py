@@ -2,7 +2,7 @@
 interface an engine offers (:class:`Engine`), and the default time limits by engine name.
 
 The engines themselves live in :mod:`ggc.sim.wellmixed` (``thesis``, ``ssa``) and
-:mod:`ggc.sim.kinematic` (``kinematic``, ``kinematic-ps``); :mod:`ggc.sim.engine` lists them all.
+:mod:`ggc.sim.kinematic` (``kinematic``, ``kinematic-reference``, ``kinematic-ps``); :mod:`ggc.sim.engine` lists them all.
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ __all__ = ["check_memory", "ASAParams", "SimParams", "Engine", "DEFAULT_MAX_TIME
 #: Default time limits: frames for ``thesis``, time units for ``ssa``, seconds for the
 #: kinematic engines.
 DEFAULT_MAX_TIME = {"thesis": 200_000.0, "ssa": 20_000.0,
-                    "kinematic": DEFAULT_MAX_SECONDS, "kinematic-ps": DEFAULT_MAX_SECONDS}
+                    "kinematic": DEFAULT_MAX_SECONDS, "kinematic-ps": DEFAULT_MAX_SECONDS,
+                    "kinematic-reference": DEFAULT_MAX_SECONDS}
 
 
 @dataclass(frozen=True, slots=True)

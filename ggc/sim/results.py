@@ -20,11 +20,11 @@ from ggc.errorcodes import BAD_FORMAT, BAD_JSON, FILE_NOT_FOUND
 from ggc.progress import Progress, ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.engine import get_engine
-from ggc.sim.kinematic.params import KinematicParams
+from ggc.sim.kinematic.params import FIRMWARE_ENGINES, KinematicParams
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import DEFAULT_MAX_TIME, SimParams, check_trials
 
-__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "load_results", "trial_from_json", "reproducibility",
+__all__ = ["FORMAT", "RunSpec", "Trial", "run_trial", "run_trials", "worker_setup", "controller_record", "load_results", "trial_from_json", "reproducibility",
            "KEY_DEPENDENCIES"]
 
 FORMAT = "ggc-sim/1"
@@ -65,14 +65,30 @@ class Trial:
 
 
 def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
-    """Load (or build) the C kernel in this process before worker processes start, when a trial
-    needs it: forked workers inherit it, and a bad ``CC`` or the fallback to the Python kernel
-    is reported once, not once per worker."""
+    """Load (or build) the C kernel and the module controllers of the firmware world in this
+    process before worker processes start, when a trial needs them: forked workers inherit
+    them, and a bad ``CC``, a missing compiler or the fallback to the Python kernel is reported
+    once, not once per worker."""
     engines = {t.engine for t in trials if not t.params.python_kernel}
     if any(getattr(get_engine(name), "uses_kernel", False) for name in engines):
         from ggc.sim.kernel import load
 
         load()
+    firmware = {t.ruleset: None for t in trials if t.engine in FIRMWARE_ENGINES}
+    if firmware:
+        from ggc.sim.kinematic.engine import firmware_controller
+
+        for rs in firmware:
+            firmware_controller(rs)
+
+
+def worker_setup() -> tuple[Any, tuple[Any, ...]]:
+    """The ``initializer`` and ``initargs`` of a pool of trial workers: a spawned worker (macOS,
+    Windows) gets the firmware source of this process (forked ones inherit it anyway)."""
+    kinematic = sys.modules.get("ggc.sim.kinematic.engine")
+    if kinematic is None:
+        return None, ()
+    return kinematic.set_firmware_source, (kinematic.firmware_source(),)
 
 
 def run_trial(trial: Trial, progress: Progress | None = None) -> TrialResult:
@@ -112,7 +128,9 @@ def run_trials(spec: RunSpec, jobs: int = 1, progress: Progress | None = None,
     load_kernel_before_workers(work)
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     results: dict[int, TrialResult] = {}
-    with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
+    init, initargs = worker_setup()
+    with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx, initializer=init,
+                             initargs=initargs) as pool:
         futures = {pool.submit(run_trial, w): i for i, w in enumerate(work)}
         try:
             for f in as_completed(futures):
@@ -129,13 +147,25 @@ def run_trials(spec: RunSpec, jobs: int = 1, progress: Progress | None = None,
 KEY_DEPENDENCIES = ("numpy", "scipy", "matplotlib", "z3-solver", "lark")
 
 
+def controller_record(engine: str, ruleset: RuleSet) -> dict[str, Any] | None:
+    """What a results file records of the controller an engine runs: for the firmware world
+    (``kinematic``) the SHA-256 of the firmware files its modules run (building the controller
+    if this process has not); None for every other engine."""
+    if engine not in FIRMWARE_ENGINES:
+        return None
+    from ggc.sim.kinematic.engine import firmware_controller
+
+    return {"decisions": "firmware", "firmware_sha256": firmware_controller(ruleset).sha256}
+
+
 def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
-                    kinematic: Any = None) -> dict[str, Any]:
+                    kinematic: Any = None, controller: dict[str, Any] | None = None) -> dict[str, Any]:
     """What a results file records to be reproduced: the input's path and SHA-256, ``how`` it was
     made (a command and its arguments, or an experiment file and its SHA-256), the versions of
     ggc, Python and :data:`KEY_DEPENDENCIES`, and for a kinematic engine every field of its
-    :class:`~ggc.sim.kinematic.params.KinematicParams`. No time or host: the same run on the same
-    installation records the same."""
+    :class:`~ggc.sim.kinematic.params.KinematicParams`, and the ``controller`` it ran
+    (:func:`controller_record`). No time or host: the same run on the same installation records
+    the same."""
     import dataclasses
     import hashlib
     import platform
@@ -154,6 +184,8 @@ def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
         **how, "versions": versions}
     if kinematic is not None:
         out["kinematic"] = {f.name: getattr(kinematic, f.name) for f in dataclasses.fields(kinematic)}
+    if controller is not None:
+        out["controller"] = controller
     return out
 
 

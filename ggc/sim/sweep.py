@@ -22,13 +22,13 @@ from typing import TYPE_CHECKING, Any
 
 from ggc.diagnostics import Diagnostic, GgcError
 from ggc.errorcodes import BAD_FORMAT, DASK_MISSING, DASK_UNREACHABLE, OUTPUT_UNWRITABLE, SWEEP_JOURNAL
-from ggc.progress import Progress
+from ggc.progress import Progress, ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.metrics import TrialResult, summarize
 from ggc.sim.params import SimParams, check_trials
-from ggc.sim.results import Trial, load_kernel_before_workers, run_trial, trial_from_json
+from ggc.sim.results import Trial, load_kernel_before_workers, run_trial, trial_from_json, worker_setup
 
 if TYPE_CHECKING:  # (ggc.sim.estimates loads numpy)
     from ggc.sim.estimates import Observation
@@ -166,8 +166,12 @@ JOURNAL_DIFFERS = {"sweep": "other input, grid, trials, seed or limits",
 def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_time: float | None,
               jobs: int = 1, dask: str | None = None,
               progress: Progress | None = None, journal: str | None = None,
-              resume: bool = False, kinematic: KinematicParams | None = None) -> list[SweepPoint]:
+              resume: bool = False, kinematic: KinematicParams | None = None,
+              each: ProgressFactory | None = None) -> list[SweepPoint]:
     """Run every grid point's trials; the result does not depend on ``jobs`` or ``dask``.
+    ``progress(done, total)`` follows the trials as they finish; with one job, ``each`` gives
+    every trial a stage of its own (``trial K/TOTAL, seed S: world time``) where the engine
+    reports its progress within a trial (the kinematic worlds).
 
     With a ``journal`` path every finished trial is appended to it as it finishes, so an
     interrupted sweep loses nothing finished: run again with ``resume`` and only the missing
@@ -234,13 +238,18 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
                     finished(index[f.key], r)
         elif jobs <= 1:
             for i in todo:
-                finished(i, run_trial(work[i]))
+                if each is None:
+                    finished(i, run_trial(work[i]))
+                else:
+                    finished(i, run_trial(work[i], each(f"trial {i + 1}/{total}, seed {work[i].seed}: world time")))
         else:
             import multiprocessing
 
             load_kernel_before_workers([work[i] for i in todo])
             ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
+            init, initargs = worker_setup()
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx, initializer=init,
+                                     initargs=initargs) as pool:
                 pending = {pool.submit(run_trial, work[i]): i for i in todo}
                 try:
                     for f in as_completed(pending):

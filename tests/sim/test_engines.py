@@ -15,7 +15,7 @@ from ggc.sim.kernel import RC_BUFFER, RC_CHECK, KernelState, pykernel
 from ggc.sim.model import build_model, tree_canonical
 from tests.sim.helpers import grammar, hand_ruleset
 
-ENGINES = ["kinematic", "kinematic-ps", "ssa", "thesis"]
+ENGINES = ["kinematic", "kinematic-ps", "kinematic-reference", "ssa", "thesis"]
 
 
 @pytest.mark.parametrize("name", ENGINES)

@@ -4,6 +4,9 @@ network) or a GIF (matplotlib + Pillow).
 Modules are drawn as squares (turned by their heading while free), coloured by state: free
 wandering, free stationary, approaching a port, sliding in, leaving; docked modules take their
 structure's colour (a decomposing structure is drawn red) and docked pairs are joined by a line.
+In the firmware world (engine ``kinematic``) a module is filled with the colour of its LED (the
+controller's, by state label) and outlined in the colour of its mode as above; the lines are
+its closed latches.
 """
 
 from __future__ import annotations
@@ -18,9 +21,11 @@ import numpy as np
 
 from ggc.diagnostics import UsageError
 from ggc.rules.ir import RuleSet
-from ggc.sim.kinematic.engine import KinematicTrialResult, run_world
-from ggc.sim.kinematic.params import KinematicParams
-from ggc.sim.kinematic.state import BEHAVIOUR_NAMES, DOCKED
+from ggc.sim.kinematic.controller import MODE_NAMES
+from ggc.sim.kinematic.engine import KinematicTrialResult, firmware_controller, run_swarm, run_world
+from ggc.sim.kinematic.params import FIRMWARE_ENGINES, KinematicParams
+from ggc.sim.kinematic.state import APPROACH, BEHAVIOUR_NAMES, DOCKED, DOCKIN, LEAVE, W, X
+from ggc.sim.kinematic.swarm import SwarmWorld
 from ggc.sim.kinematic.world import World
 from ggc.sim.params import SimParams
 
@@ -37,7 +42,8 @@ DECOMPOSING = "#b71c1c"
 @dataclass(slots=True)
 class Recording:
     """Frames of a trial: per frame the time, per module (x, y, heading, colour index) and the
-    docked pairs. Colour indices 0-4 are free states, 5+ structures, -1 decomposing."""
+    docked pairs. Colour indices 0-4 are free states, 5+ structures, -1 decomposing. A recording
+    of the firmware world also keeps every module's LED colour (0xRRGGBB) per frame."""
 
     side: float
     n: int
@@ -47,21 +53,26 @@ class Recording:
     frames: list[list[float]] = field(default_factory=list)
     edges: list[list[int]] = field(default_factory=list)
     title: str = ""
+    leds: list[list[int]] = field(default_factory=list)
 
-    def __call__(self, w: World) -> None:
+    def __call__(self, w: World | SwarmWorld) -> None:
         if w.steps % self.every:
             return
         if len(self.times) >= self.cap:
             del self.times[1::2]
             del self.frames[1::2]
             del self.edges[1::2]
+            del self.leds[1::2]
             self.every *= 2
             if w.steps % self.every:
                 return
         self.capture(w)
 
-    def capture(self, w: World) -> None:
+    def capture(self, w: World | SwarmWorld) -> None:
         """Record the world now (whatever the spacing)."""
+        if isinstance(w, SwarmWorld):
+            self._capture_swarm(w)
+            return
         colour = np.where(w.sid >= 0, DOCKED, w.beh).astype(np.int64)
         for s in w.structures.values():
             colour[s.members] = -1 if s.decomposing else 5 + s.sid % len(STRUCTURE_COLOURS)
@@ -78,6 +89,31 @@ class Recording:
         self.frames.append(row)
         self.edges.append(e)
 
+    def _capture_swarm(self, w: SwarmWorld) -> None:
+        latched = (w.link >= 0).any(axis=1)
+        colour = _MODE_COLOUR[w.mode]
+        colour = np.where(w.box & (colour == APPROACH), DOCKIN, colour)
+        for members in w.structures():
+            # A structure keeps its colour as it grows: it is named by its smallest module.
+            m = np.asarray(members, dtype=np.int64)
+            colour[m] = np.where(w.mode[m] == _DECOMPOSING, -1, 5 + members[0] % len(STRUCTURE_COLOURS))
+        xs = [round(v, 3) for v in w.pos[:, 0].tolist()]
+        ys = [round(v, 3) for v in w.pos[:, 1].tolist()]
+        ts = [round(v, 3) for v in np.where(latched, math.pi / 2, w.th).tolist()]
+        self.times.append(round(w.time, 3))
+        self.frames.append([v for quad in zip(xs, ys, ts, colour.tolist()) for v in quad])
+        i, p = np.nonzero(w.link >= 0)
+        j = w.link[i, p]
+        keep = i < j
+        self.edges.append([v for ab in zip(i[keep].tolist(), j[keep].tolist()) for v in ab])
+        self.leds.append([int(v) & 0xFFFFFF for v in w.hal_out["led"].tolist()])
+
+
+#: The colour index of each controller mode (MODE_NAMES): wandering, stationary, approaching,
+#: docked (replaced by its structure's), decomposing (replaced by -1 inside a structure), leaving.
+_MODE_COLOUR = np.array([W, X, APPROACH, DOCKED, DOCKED, LEAVE], dtype=np.int64)
+_DECOMPOSING = MODE_NAMES.index("decomposing")
+
 
 #: A recording keeps at most this many module poses in all (fewer, further apart frames for
 #: large swarms: a page of 10^4 modules stays about 25 MB), but no fewer than MIN_FRAMES frames.
@@ -92,11 +128,17 @@ def frame_cap(cap: int, n: int) -> int:
 
 
 def record_trial(rs: RuleSet, n: int, params: SimParams, seed: int, cap: int = 600,
-                 kparams: KinematicParams | None = None) -> tuple[KinematicTrialResult, Recording]:
-    """Re-run one trial (identical to the unrecorded run) and keep at most ``cap`` frames."""
+                 kparams: KinematicParams | None = None,
+                 engine: str = "kinematic") -> tuple[KinematicTrialResult, Recording]:
+    """Re-run one trial of ``engine`` (identical to the unrecorded run) and keep at most ``cap``
+    frames."""
     kp = kparams if kparams is not None else KinematicParams()
     rec = Recording(side=kp.arena_side(n), n=n, cap=frame_cap(cap, n))
-    res, w = run_world(rs, n, params, seed, kp, on_step=rec)
+    w: World | SwarmWorld
+    if engine in FIRMWARE_ENGINES:
+        res, w = run_swarm(rs, n, params, seed, firmware_controller(rs).controller, kp, on_step=rec)
+    else:
+        res, w = run_world(rs, n, params, seed, kp, on_step=rec)
     if not rec.times or rec.times[-1] < round(w.time, 3):
         rec.capture(w)  # the final state (the completed target) is always the last frame
     outcome = f"completed at {res.time:g} s" if res.completed else f"not completed by {res.end_time:g} s"
@@ -104,17 +146,23 @@ def record_trial(rs: RuleSet, n: int, params: SimParams, seed: int, cap: int = 6
     return res, rec
 
 
-def _legend() -> list[tuple[str, str]]:
+def _legend(leds: bool = False) -> list[tuple[str, str]]:
     names = [BEHAVIOUR_NAMES[k] for k in range(5)]
-    return [(STATE_COLOURS[k], names[k]) for k in range(5)] + [(STRUCTURE_COLOURS[0], "docked"),
-                                                                 (DECOMPOSING, "decomposing")]
+    out = [(STATE_COLOURS[k], names[k]) for k in range(5)] + [(STRUCTURE_COLOURS[0], "docked"),
+                                                             (DECOMPOSING, "decomposing")]
+    if leds:
+        return [(c, f"{name} (outline)") for c, name in out] + [("#ffffff", "fill: the module's LED")]
+    return out
 
 
 def to_html(rec: Recording) -> str:
     """A self-contained page that plays the recording (no external resources)."""
-    data = {"side": rec.side, "n": rec.n, "times": rec.times, "frames": rec.frames, "edges": rec.edges,
-            "free": list(STATE_COLOURS), "structures": list(STRUCTURE_COLOURS), "decomposing": DECOMPOSING,
-            "title": rec.title, "legend": _legend()}
+    data: dict[str, Any] = {
+        "side": rec.side, "n": rec.n, "times": rec.times, "frames": rec.frames, "edges": rec.edges,
+        "free": list(STATE_COLOURS), "structures": list(STRUCTURE_COLOURS), "decomposing": DECOMPOSING,
+        "title": rec.title, "legend": _legend(bool(rec.leds))}
+    if rec.leds:
+        data["leds"] = rec.leds
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     title = rec.title.replace("&", "&amp;").replace("<", "&lt;")
     return _HTML.replace("__TITLE__", title).replace("__DATA__", payload)
@@ -156,7 +204,8 @@ function draw() {
   for (let i = 0; i < D.n; i++) {
     const x = f[4 * i] * S, y = cv.height - f[4 * i + 1] * S, th = f[4 * i + 2], c = f[4 * i + 3];
     g.save(); g.translate(x, y); g.rotate(-th);
-    g.fillStyle = colour(c); g.strokeStyle = "#333";
+    if (D.leds) { g.fillStyle = "#" + (0x1000000 + D.leds[k][i]).toString(16).slice(1); g.strokeStyle = colour(c); g.lineWidth = 0.12 * S; }
+    else { g.fillStyle = colour(c); g.strokeStyle = "#333"; g.lineWidth = 1; }
     g.fillRect(-0.45 * S, -0.45 * S, 0.9 * S, 0.9 * S); g.strokeRect(-0.45 * S, -0.45 * S, 0.9 * S, 0.9 * S);
     if (c < 5) { g.beginPath(); g.moveTo(0.1 * S, -0.2 * S); g.lineTo(0.45 * S, 0); g.lineTo(0.1 * S, 0.2 * S); g.fillStyle = "#333"; g.fill(); }
     g.restore();
@@ -209,8 +258,12 @@ def draw_frame(ax: Any, rec: Recording, k: int) -> None:
     verts = f[:, None, :2] + np.stack([corners[None, :, 0] * c[:, None] - corners[None, :, 1] * s[:, None],
                                        corners[None, :, 0] * s[:, None] + corners[None, :, 1] * c[:, None]], axis=2)
     palette = np.array([*STATE_COLOURS, *STRUCTURE_COLOURS, DECOMPOSING])
-    faces = palette[np.where(f[:, 3] < 0, len(palette) - 1, f[:, 3]).astype(np.int64)]
-    ax.add_collection(PolyCollection(verts, facecolors=faces, edgecolors="#333", linewidths=0.5, zorder=2))
+    modes = palette[np.where(f[:, 3] < 0, len(palette) - 1, f[:, 3]).astype(np.int64)]
+    if rec.leds:
+        leds = [f"#{v:06x}" for v in rec.leds[k]]
+        ax.add_collection(PolyCollection(verts, facecolors=leds, edgecolors=modes, linewidths=1.6, zorder=2))
+    else:
+        ax.add_collection(PolyCollection(verts, facecolors=modes, edgecolors="#333", linewidths=0.5, zorder=2))
     ax.set_title(f"{rec.title}\nt = {rec.times[k]:.0f} s", fontsize=7)
 
 
@@ -243,11 +296,12 @@ def check_animation_path(path: str) -> None:
 
 
 def write_animation(path: str, rs: RuleSet, n: int, params: SimParams, seed: int,
-                    kparams: KinematicParams | None = None) -> KinematicTrialResult:
-    """``--animate``: re-run trial ``seed`` and write ``path`` (.html or .gif)."""
+                    kparams: KinematicParams | None = None, engine: str = "kinematic") -> KinematicTrialResult:
+    """``--animate``: re-run trial ``seed`` of ``engine`` and write ``path`` (.html or .gif)."""
     check_animation_path(path)
     low = path.lower()
-    res, rec = record_trial(rs, n, params, seed, cap=600 if low.endswith(".html") else 300, kparams=kparams)
+    res, rec = record_trial(rs, n, params, seed, cap=600 if low.endswith(".html") else 300, kparams=kparams,
+                            engine=engine)
     if low.endswith(".html"):
         from ggc.output import write_output
 

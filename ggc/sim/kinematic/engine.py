@@ -1,29 +1,49 @@
-"""The ``kinematic`` engine: :class:`KinematicEngine` behind ggc.sim's Engine interface.
+"""The kinematic engines: :class:`KinematicEngine` behind ggc.sim's Engine interface.
 
-A trial is a pure function of (rule set, N, SimParams, seed, KinematicParams): one numpy
-generator seeded with ``seed`` drives everything. Time is in seconds of simulated time;
+``kinematic`` runs the firmware world (:func:`run_swarm`): every module's decisions come from
+the module controller ``ggc firmware`` generates for the rule set, compiled with the system C
+compiler. The simulator does not import the emitters (docs/architecture.md), so the layer above
+installs what writes the firmware files of a rule set (:func:`set_firmware_source`); the
+controller built from them is cached on disk (:func:`load_controller`: the same files are never
+compiled twice) and in each process (:func:`firmware_controller`). ``kinematic-reference`` and
+``kinematic-ps`` run the Python decision logic (:func:`run_world`): the differential reference,
+and the thesis's Player/Stage protocol, which the controller does not implement.
+
+A trial is a pure function of (rule set, N, SimParams, seed, KinematicParams) (and, in the
+firmware world, of the firmware's files, whose hash the results record): one numpy generator
+seeded with ``seed`` drives everything. Time is in seconds of simulated time;
 ``TrialResult.steps`` counts time steps.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import math
-from collections.abc import Callable
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
+from ggc.diagnostics import Diagnostic, GgcError
+from ggc.errorcodes import CONTROLLER_BUILD, NO_C_COMPILER
 from ggc.progress import Progress
 from ggc.rules.ir import RuleKind, RuleSet
-from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller
-from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, KinematicParams
+from ggc.sim.kernel.native import _cache_dir, _compiler, _prepare, _write_atomic
+from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller, ControllerError, load_controller
+from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, FIRMWARE_ENGINES, REFERENCE_ONLY, KinematicParams
 from ggc.sim.kinematic.swarm import SwarmWorld
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
 from ggc.sim.params import SimParams, check_memory
 
-__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm"]
+__all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm", "FirmwareSource",
+           "set_firmware_source", "firmware_source", "firmware_controller", "Firmware", "swarm_config",
+           "REFERENCE_ONLY", "FIRMWARE_ENGINES"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,6 +174,113 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
     return res, w
 
 
+#: Writes the firmware files ``ggc firmware`` writes for a rule set: file name → text (the C
+#: sources and headers and firmware.json at least, :func:`load_controller`).
+FirmwareSource = Callable[[RuleSet], Mapping[str, str]]
+
+_source: list[FirmwareSource] = []
+#: How often a seed claims its target's room by radio, with ``seed_room`` (the controller's default).
+_CLAIM_PERIOD = Config().claim_period
+
+
+def set_firmware_source(source: FirmwareSource | None) -> None:
+    """Install (or, with None, remove) what writes a rule set's firmware files for the
+    ``kinematic`` engine in this process. Worker processes of :func:`ggc.sim.results.run_trials`
+    and sweeps get it too (forked, or installed again when spawned)."""
+    _source.clear()
+    if source is not None:
+        _source.append(source)
+
+
+def firmware_source() -> FirmwareSource | None:
+    """What :func:`set_firmware_source` installed, or None."""
+    return _source[0] if _source else None
+
+
+@dataclass(frozen=True, slots=True)
+class Firmware:
+    """A rule set's compiled controller and the SHA-256 of the firmware files it was built from."""
+
+    controller: Controller
+    sha256: str
+
+
+_built: dict[RuleSet, Firmware] = {}
+
+
+def firmware_controller(ruleset: RuleSet) -> Firmware:
+    """The controller of ``ruleset``'s firmware, built once per process (and compiled once per
+    machine: :func:`load_controller`'s cache). The files go into the cache folder
+    (``GGC_CACHE_DIR``, else ``~/.cache/ggc``), or a temporary folder when it cannot be written.
+    GgcError ``no-c-compiler`` without a C compiler on PATH, ``controller-build`` when it cannot
+    be built, and the firmware's own errors (``firmware-too-large``, the layout's)."""
+    got = _built.get(ruleset)
+    if got is not None:
+        return got
+    source = firmware_source()
+    if source is None:
+        raise RuntimeError("the kinematic engine runs the rule set's firmware, and nothing writes it "
+                           "in this process: call ggc.sim.kinematic.engine.set_firmware_source("
+                           "ggc.experiments.firmware.firmware_files) first, or use the engine "
+                           "kinematic-reference")
+    if _compiler() is None:
+        raise GgcError(Diagnostic("no C compiler (cc, gcc, clang) on PATH: the kinematic engine runs the "
+                                  "module controller compiled from the rule set's firmware", NO_C_COMPILER,
+                                  hint="install gcc (or clang), or use --engine kinematic-reference (the "
+                                       "Python decision logic)"))
+    files = dict(source(ruleset))
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode("utf-8") + b"\0" + files[name].encode("utf-8") + b"\0")
+    sha = digest.hexdigest()
+    folder = _cache_dir() / "firmware" / sha[:16]
+    private: Path | None = None
+    try:
+        if _prepare(folder) is not None:
+            raise OSError("the cache folder cannot be used")
+        for name, text in files.items():
+            path = folder / name
+            if not path.is_file() or path.read_text(encoding="utf-8") != text:
+                _write_atomic(path, text)
+    except OSError:
+        # A cache that cannot be written costs a private folder, not the run.
+        private = Path(tempfile.mkdtemp(prefix="ggc-firmware-"))
+        folder = private
+        for name, text in files.items():
+            (folder / name).write_text(text, encoding="utf-8")
+    try:
+        ctl = load_controller(folder)
+    except ControllerError as exc:
+        raise GgcError(Diagnostic(f"the module controller cannot be built: {exc}", CONTROLLER_BUILD,
+                                  hint="use --engine kinematic-reference (the Python decision logic)")) from None
+    finally:
+        if private is not None:
+            shutil.rmtree(private, ignore_errors=True)
+    got = Firmware(ctl, sha)
+    _built[ruleset] = got
+    return got
+
+
+def swarm_config(params: SimParams, kparams: KinematicParams) -> Config:
+    """The controller's run-time parameters for a trial: ASA's from ``params.asa``, the free
+    modules' spells, the approach's time-out, the rule rate and the seed room from ``kparams``.
+    ValueError when ``kparams`` sets a field of :data:`REFERENCE_ONLY` to another value than its
+    default (the firmware world would ignore it)."""
+    default = KinematicParams()
+    odd = [f for f in REFERENCE_ONLY if getattr(kparams, f) != getattr(default, f)]
+    if odd:
+        raise ValueError(f"the firmware world has no {', '.join(odd)} (the Python world's, engine "
+                         "kinematic-reference)")
+    asa = params.asa
+    cfg = Config() if asa is None else Config(msi=asa.msi, mpp=asa.mpp, psplit=asa.psplit)
+    return dataclasses.replace(
+        cfg, wander_time=kparams.wander_time, stationary_time=kparams.stationary_time,
+        approach_time=kparams.approach_timeout,
+        # rule_rate 0: no communication rule ever fires (a period of about 46 days).
+        edge_period=1.0 / kparams.rule_rate if kparams.rule_rate > 0 else 4.0e6,
+        claim_period=_CLAIM_PERIOD if kparams.seed_room else None, seed_gap=kparams.seed_gap)
+
+
 class _SwarmView:
     """A firmware world as the sampler reads it: its structures found once per step."""
 
@@ -196,14 +323,17 @@ class _SwarmView:
 
 def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, controller: Controller,
               kparams: KinematicParams | None = None, loss: float = 0.0, latency: float = 0.0,
-              on_step: Callable[[SwarmWorld], None] | None = None) -> tuple[KinematicTrialResult, SwarmWorld]:
+              on_step: Callable[[SwarmWorld], None] | None = None,
+              progress: Progress | None = None) -> tuple[KinematicTrialResult, SwarmWorld]:
     """One trial in which the compiled module controller takes every decision
     (:class:`~ggc.sim.kinematic.swarm.SwarmWorld`, invariants checked every step), with the
-    result in the format of :func:`run_world`'s. ASA's MSI, MPP and Psplit come from
-    ``params.asa``; ``loss`` and ``latency`` are the radio's. ``failed_dockings`` counts
-    approaches given up, ``dockings`` construction rules applied. ``controller``: the
-    controller built from ``ruleset``'s firmware files (:func:`load_controller`; the simulator
-    does not write firmware itself, the emitters are a layer above it)."""
+    result in the format of :func:`run_world`'s. The controller's parameters come from
+    ``params.asa`` and ``kparams`` (:func:`swarm_config`); ``loss`` and ``latency`` are the
+    radio's. ``failed_dockings`` counts approaches given up, ``dockings`` construction rules
+    applied. ``controller``: the controller built from ``ruleset``'s firmware files
+    (:func:`firmware_controller`, :func:`load_controller`; the simulator does not write firmware
+    itself, the emitters are a layer above it). ``on_step`` and ``progress`` as in
+    :func:`run_world`."""
     if n_modules < 2:
         raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
     if not ruleset.rules:
@@ -211,9 +341,7 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
     check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
     kp = kparams if kparams is not None else KinematicParams()
     ctl = controller
-    asa = params.asa
-    cfg = Config(msi=asa.msi, mpp=asa.mpp, psplit=asa.psplit) if asa is not None else Config()
-    w = SwarmWorld(ctl, n_modules, kp, seed, cfg, loss=loss, latency=latency)
+    w = SwarmWorld(ctl, n_modules, kp, seed, swarm_config(params, kp), loss=loss, latency=latency)
     view = _SwarmView(w)
     max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
     max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
@@ -223,6 +351,7 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
         on_step(w)
     approach = MODE_NAMES.index("approach")
     failed = 0
+    horizon = int(math.ceil(max_time))
     while w.steps < max_steps and not w.completed:
         was = w.mode == approach
         w.step()
@@ -230,6 +359,10 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
         sampler.take(view)
         if on_step is not None:
             on_step(w)
+        if progress is not None and w.steps % PROGRESS_STEPS == 0:
+            progress(min(int(w.time), horizon - 1), horizon)
+    if progress is not None:
+        progress(horizon, horizon)
     end = round(w.time, 9)
     connects = {e["rule"] for e in ctl.tables["entries"] if e["action"] == "connect"}
     res = KinematicTrialResult(
@@ -242,7 +375,9 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
 
 
 class KinematicEngine:
-    """2D kinematic simulation (no physics engine); time in seconds."""
+    """2D kinematic simulation (no physics engine); time in seconds. The engine named in
+    :data:`FIRMWARE_ENGINES` (``kinematic``) runs the firmware world (:func:`run_swarm` with
+    :func:`firmware_controller`), every other name the Python world (:func:`run_world`)."""
 
     time_unit = "seconds"
 
@@ -253,6 +388,14 @@ class KinematicEngine:
     #: ``run`` takes a ``progress`` callback for the world's time (:func:`run_world`).
     reports_world_time = True
 
+    @property
+    def firmware(self) -> bool:
+        """Whether this engine's modules run the compiled controller."""
+        return self.name in FIRMWARE_ENGINES
+
     def run(self, ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
             progress: Progress | None = None) -> TrialResult:
+        if self.firmware:
+            ctl = firmware_controller(ruleset).controller
+            return run_swarm(ruleset, n_modules, params, seed, ctl, self.kparams, progress=progress)[0]
         return run_world(ruleset, n_modules, params, seed, self.kparams, progress=progress)[0]

@@ -9,7 +9,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE"]
+__all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE", "FIRMWARE_ENGINES",
+           "REFERENCE_ONLY"]
+
+#: The engines whose modules run the compiled module controller (the firmware world); the other
+#: kinematic engines take their decisions in Python.
+FIRMWARE_ENGINES = ("kinematic",)
+#: The KinematicParams fields of the Python world only: the firmware world's protocol has no
+#: counterpart for them (the controller always relays a request to the growth point; structures
+#: detach and decompose at the controller's own pace; the layout is ``ggc firmware``'s).
+REFERENCE_ONLY = ("relay", "detach_rate", "decompose_rate", "embedding")
 
 #: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
 #: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and

@@ -1,4 +1,5 @@
 """The kinematic engine's grid embeddings (ggc.layout's, checked for its needs), animation files
+(of both worlds: the firmware world of ``kinematic`` and the Python one of ``kinematic-reference``)
 and the ``--engine kinematic`` command line."""
 
 from __future__ import annotations
@@ -21,6 +22,14 @@ from ggc.sim.kinematic.embedding import Embedding, embed, embed_backtracking, em
 from tests.sim.helpers import GRAMMARS, grammar
 
 SNAKE = str(GRAMMARS / "snake5.gg")
+ENGINES = ["kinematic", "kinematic-reference"]
+
+
+@pytest.fixture(autouse=True)
+def _firmware() -> None:
+    from ggc.experiments.firmware import install
+
+    install()
 
 
 SHIPPED = ["snake5", "hexapod", "star", "comb", "deeptree"]
@@ -96,8 +105,9 @@ def test_no_embedding_is_reported() -> None:
         embed_backtracking(grammar("snake5").target, limit=2)
 
 
-def test_html_is_self_contained_and_plays_the_trial() -> None:
-    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4)
+@pytest.mark.parametrize("engine", ENGINES)
+def test_html_is_self_contained_and_plays_the_trial(engine: str) -> None:
+    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4, engine=engine)
     page = to_html(rec)
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
     assert not re.search(r"https?://|src=|href=|@import", page)
@@ -105,12 +115,18 @@ def test_html_is_self_contained_and_plays_the_trial() -> None:
     assert data["n"] == 5 and len(data["frames"]) == len(data["times"]) >= 2
     assert all(len(f) == 4 * 5 for f in data["frames"])
     assert data["times"][-1] == pytest.approx(res.end_time)
+    # The firmware world's page carries every module's LED colour in every frame.
+    if engine == "kinematic":
+        assert len(data["leds"]) == len(data["frames"]) and all(len(f) == 5 for f in data["leds"])
+    else:
+        assert "leds" not in data
 
 
-def test_gif_is_readable(tmp_path: Path) -> None:
+@pytest.mark.parametrize("engine", ENGINES)
+def test_gif_is_readable(tmp_path: Path, engine: str) -> None:
     from PIL import Image
 
-    _, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=60.0), 4, cap=40)
+    _, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=60.0), 4, cap=40, engine=engine)
     path = tmp_path / "a.gif"
     to_gif(rec, str(path), max_frames=12)
     with Image.open(path) as im:
@@ -160,14 +176,15 @@ console.log(JSON.stringify({ last: el("t").textContent, seek: el("seek").value, 
 """
 
 
-def test_html_page_plays_to_the_end(tmp_path: Path) -> None:
+@pytest.mark.parametrize("engine", ENGINES)
+def test_html_page_plays_to_the_end(tmp_path: Path, engine: str) -> None:
     import shutil
     import subprocess
 
     node = shutil.which("node")
     if node is None:
         pytest.skip("node is not installed")
-    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4, cap=50)
+    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=400.0), 4, cap=50, engine=engine)
     page = tmp_path / "a.html"
     page.write_text(to_html(rec))
     js = tmp_path / "run.js"

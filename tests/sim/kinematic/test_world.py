@@ -1,5 +1,6 @@
 """The kinematic world as a whole: invariants checked every step, ASA, determinism, completion,
-rule sets it refuses."""
+rule sets it refuses. The Python world (engine ``kinematic-reference``) throughout; determinism
+and worker processes also for the firmware world (engine ``kinematic``)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,14 @@ from ggc.sim.kinematic import KinematicParams, World, run_world
 from ggc.sim.kinematic.state import DOCKED, LEAVE
 from ggc.sim.results import RunSpec
 from tests.sim.helpers import grammar
+
+
+@pytest.fixture(autouse=True)
+def _firmware() -> None:
+    from ggc.experiments.firmware import install
+
+    install()
+
 
 #: Detaching made frequent, so that short runs exercise reversals as well as docking.
 BUSY = KinematicParams(detach_rate=0.05)
@@ -71,16 +80,18 @@ def test_invariant_checker_can_fail() -> None:
     assert any("count" in e for e in w.check_invariants())
 
 
-def _doc(name: str, n: int, seed: int, max_time: float, asa: ASAParams | None = None) -> str:
-    spec = RunSpec(grammar(name), "kinematic", n, SimParams(max_time=max_time, asa=asa), seed, 1)
-    res = [get_engine("kinematic").run(spec.ruleset, n, spec.params, seed)]
+def _doc(name: str, n: int, seed: int, max_time: float, asa: ASAParams | None = None,
+         engine: str = "kinematic-reference") -> str:
+    spec = RunSpec(grammar(name), engine, n, SimParams(max_time=max_time, asa=asa), seed, 1)
+    res = [get_engine(engine).run(spec.ruleset, n, spec.params, seed)]
     return sim_results.convert(spec, res, source=name)
 
 
-def test_same_seed_same_results_file() -> None:
-    a = _doc("snake5", 8, 5, 300.0)
-    assert a == _doc("snake5", 8, 5, 300.0)
-    assert a != _doc("snake5", 8, 6, 300.0)
+@pytest.mark.parametrize("engine", ["kinematic-reference", "kinematic"])
+def test_same_seed_same_results_file(engine: str) -> None:
+    a = _doc("snake5", 8, 5, 300.0, engine=engine)
+    assert a == _doc("snake5", 8, 5, 300.0, engine=engine)
+    assert a != _doc("snake5", 8, 6, 300.0, engine=engine)
     t = json.loads(a)["trials"][0]
     assert t["kinematic"]["distance"] > 0 and t["steps"] == round(t["end_time"] / 0.1)
 
@@ -140,16 +151,36 @@ def test_rules_without_provenance_or_joining_structures_are_refused() -> None:
 def test_recording_ends_with_the_completed_target() -> None:
     from ggc.sim.kinematic.animation import record_trial
 
-    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=1800.0), SNAKE_SEED, cap=16, kparams=OURS)
+    res, rec = record_trial(grammar("snake5"), 5, SimParams(max_time=1800.0), SNAKE_SEED, cap=16, kparams=OURS,
+                            engine="kinematic-reference")
     assert res.completed and len(rec.frames) <= 17
     assert rec.times[-1] == pytest.approx(res.end_time)
     assert len(rec.edges[-1]) == 2 * 4  # the four edges of the snake
+    assert rec.leds == []
 
 
-def test_worker_processes_give_the_same_trials() -> None:
+def test_a_recording_of_the_firmware_world_has_its_leds_and_latches() -> None:
+    from ggc.sim.kinematic.animation import record_trial
+    from ggc.sim.kinematic.engine import firmware_controller
+
+    rs = grammar("snake5")
+    res, rec = record_trial(rs, 5, SimParams(max_time=1800.0), 1, cap=16)
+    assert res.completed and len(rec.frames) == len(rec.leds) <= 17
+    assert rec.times[-1] == pytest.approx(res.end_time)
+    # The completed snake: four latches, every module in the one structure's colour, and lit
+    # with the LED colour of a state of firmware.json's (none the free modules' white).
+    last = rec.frames[-1]
+    assert len(rec.edges[-1]) == 2 * 4 and len({last[4 * i + 3] for i in range(5)}) == 1 and last[3] >= 5
+    tables = firmware_controller(rs).controller.tables
+    leds = {int(st["led"][1:], 16) for st in tables["states"] if st["code"] != tables["free_state"]}
+    assert set(rec.leds[-1]) <= leds
+
+
+@pytest.mark.parametrize("engine", ["kinematic-reference", "kinematic"])
+def test_worker_processes_give_the_same_trials(engine: str) -> None:
     from ggc.sim.results import run_trials
 
-    spec = RunSpec(grammar("snake5"), "kinematic", 6, SimParams(max_time=200.0), 11, 2)
+    spec = RunSpec(grammar("snake5"), engine, 6, SimParams(max_time=200.0), 11, 2)
     one = [r.to_json() for r in run_trials(spec, 1)]
     assert one == [r.to_json() for r in run_trials(spec, 2)]
     assert one[0] != one[1]
