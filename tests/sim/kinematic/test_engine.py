@@ -230,3 +230,19 @@ def test_a_kinematic_sweep_shows_each_trials_world_time(tmp_path: Path, monkeypa
     lines = capsys.readouterr().err.splitlines()
     assert any(x.startswith("ggc sweep: trial 2/2, seed 0: world time: 100%") for x in lines), lines
     assert any(x.startswith("ggc sweep: 100% 2/2") for x in lines), lines
+
+
+def test_a_spawned_worker_gets_the_firmware_source() -> None:
+    # Fork (Linux) inherits it; spawn (macOS, Windows) starts a fresh interpreter, which the
+    # pool's initializer gives the source.
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ggc.sim.results import Trial, run_trial, worker_setup
+
+    init, initargs = worker_setup()
+    assert initargs == (firmware_files,)
+    trial = Trial(grammar("snake5"), "kinematic", 5, SimParams(max_time=30.0), 1)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=init,
+                             initargs=initargs) as pool:
+        assert pool.submit(run_trial, trial).result() == run_trial(trial)
