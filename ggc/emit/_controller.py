@@ -22,8 +22,8 @@ HAL_H = r"""#ifndef GGC_HAL_H
 
 /* Ports in the module's own frame, clockwise: N E S W; the radio is port 4. */
 #define GGC_RADIO 4u
-/* Radio addressee meaning every module in range. */
-#define GGC_BROADCAST 0xFFFFu
+/* Radio addressee meaning every module in range (never a module's id). */
+#define GGC_BROADCAST 0xFFFFFFFFu
 
 #define GGC_MSG_DATA 16u    /* payload bytes of one message */
 #define GGC_SEEN_MAX 4u     /* camera sightings per step */
@@ -46,20 +46,20 @@ HAL_H = r"""#ifndef GGC_HAL_H
 
 /* One message: on a docked port (a wire through the latched connector) or by radio. */
 typedef struct {
-    uint16_t src;                 /* the sender's id */
-    uint16_t dst;                 /* radio: the addressee's id or GGC_BROADCAST; port: ignored */
+    uint32_t src;                 /* the sender's id */
+    uint32_t dst;                 /* radio: the addressee's id or GGC_BROADCAST; port: ignored */
     uint8_t port;                 /* sent: own port 0-3 or GGC_RADIO; received: the port it came in by */
     uint8_t type;                 /* GGC_MSG_* (ggc_controller.h) */
     uint8_t data[GGC_MSG_DATA];
+    uint16_t reserved;            /* 0: pads the message to 28 bytes */
 } ggc_msg_t;
 
 /* What the camera sees of one module: its LED colour, its tag and where it is. */
 typedef struct {
     uint32_t rgb;                 /* LED colour 0xRRGGBB */
-    uint16_t id;                  /* the module's id, read from its tag */
+    uint32_t id;                  /* the module's id, read from its tag */
     int16_t bearing;              /* mrad, relative to the heading, counter-clockwise positive */
     uint16_t range;               /* from this module's centre, 1/1000 side */
-    uint16_t reserved;
 } ggc_sighting_t;
 
 /* The HAL's inputs for one step. */
@@ -178,14 +178,16 @@ typedef struct {
     int32_t claim_x[GGC_CLAIMS];  /* the seeds heard of, and when (claim_t 0: empty) */
     int32_t claim_y[GGC_CLAIMS];
     uint32_t claim_t[GGC_CLAIMS];
-    uint16_t id;
+    uint32_t id;
+    uint32_t asked;               /* the module last asked to dock */
+    uint32_t relay_src;           /* the requester of the last request relayed (with relay_seq: */
+                                  /* duplicates are dropped) */
+    uint32_t pend_partner;        /* APPROACH: the growth point */
+    uint32_t res_for;             /* growth point: the requester the reserved port is for */
     uint16_t state;
-    uint16_t asked;               /* the module last asked to dock */
     uint16_t seq;                 /* docking request sequence number */
-    uint16_t relay_src, relay_seq;/* the last request relayed (duplicates are dropped) */
-    uint16_t pend_partner;        /* APPROACH: the growth point */
+    uint16_t relay_seq;
     uint16_t pend_entry;          /* the table entry of the pending rule */
-    uint16_t res_for;             /* growth point: the requester the reserved port is for */
     uint16_t res_entry;           /* growth point: its entry for the reserved port */
     uint16_t nb_state[4];         /* the neighbour's state at each port (GGC_NO_STATE: none) */
     uint8_t mode;
@@ -211,7 +213,7 @@ void ggc_default_config(ggc_config_t *cfg);
 
 /* Start a module: its id (unique in the swarm, != GGC_BROADCAST), a seed for its random source
  * (from the HAL's entropy), the parameters. It starts free, wandering or stationary. */
-void ggc_init(ggc_module_t *m, uint16_t id, uint32_t seed, const ggc_config_t *cfg);
+void ggc_init(ggc_module_t *m, uint32_t id, uint32_t seed, const ggc_config_t *cfg);
 
 /* One step: read the HAL's inputs, update the state, write the HAL's outputs. */
 void ggc_step(ggc_module_t *m, const ggc_hal_in_t *in, ggc_hal_out_t *out);
@@ -236,7 +238,7 @@ CONTROLLER_C = r"""/* The ggc module controller (docs/firmware.md). Freestanding
 #define NO_PORT 4u
 #define BIT(p) ((uint8_t)(1u << (p)))
 
-typedef char ggc_assert_msg_size_[(sizeof(ggc_msg_t) == 22u) ? 1 : -1];
+typedef char ggc_assert_msg_size_[(sizeof(ggc_msg_t) == 28u) ? 1 : -1];
 
 void ggc_default_config(ggc_config_t *cfg)
 {
@@ -324,7 +326,7 @@ static uint32_t get32(const uint8_t *d)
 }
 
 /* A message to send (dropped when the outbox is full: the protocol tolerates loss). */
-static uint8_t *send(ggc_module_t *m, ggc_hal_out_t *out, uint8_t port, uint16_t dst, uint8_t type)
+static uint8_t *send(ggc_module_t *m, ggc_hal_out_t *out, uint8_t port, uint32_t dst, uint8_t type)
 {
     ggc_msg_t *msg;
     uint8_t i;
@@ -337,6 +339,7 @@ static uint8_t *send(ggc_module_t *m, ggc_hal_out_t *out, uint8_t port, uint16_t
     msg->dst = dst;
     msg->port = port;
     msg->type = type;
+    msg->reserved = 0u;
     for (i = 0; i < GGC_MSG_DATA; i++) {
         msg->data[i] = 0u;
     }
@@ -514,7 +517,7 @@ static void on_claim(ggc_module_t *m, const ggc_hal_in_t *in, const ggc_msg_t *m
 }
 
 /* Serve a docking request from `who` in state `their`: reserve a port and offer it. */
-static int offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, uint16_t who, uint16_t their)
+static int offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, uint32_t who, uint16_t their)
 {
     unsigned b = ggc_first_entry((ggc_state_t)m->state), end = ggc_end_entry((ggc_state_t)m->state), i;
     double total = 0.0, acc = 0.0, u;
@@ -581,8 +584,9 @@ static int offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, ui
 
 static void on_request(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, const ggc_msg_t *msg)
 {
-    uint16_t who = get16(msg->data), seq = get16(msg->data + 2), their = get16(msg->data + 4);
-    uint8_t hops = msg->data[6], p;
+    uint32_t who = get32(msg->data);
+    uint16_t seq = get16(msg->data + 4), their = get16(msg->data + 6);
+    uint8_t hops = msg->data[8], p;
     uint8_t *d;
     int free_here = m->mode == GGC_MODE_STATIONARY && m->latched == 0u;
     if (!(m->mode == GGC_MODE_DOCKED || free_here)) {
@@ -598,15 +602,15 @@ static void on_request(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
     }
     for (p = 0; p < 4u; p++) {
         if (p != msg->port && (m->latched & BIT(p)) && (d = send(m, out, p, GGC_BROADCAST, GGC_MSG_DOCK_REQ)) != 0) {
-            put16(d, who);
-            put16(d + 2, seq);
-            put16(d + 4, their);
-            d[6] = (uint8_t)(hops + 1u);
+            put32(d, who);
+            put16(d + 4, seq);
+            put16(d + 6, their);
+            d[8] = (uint8_t)(hops + 1u);
         }
     }
 }
 
-static void cancel(ggc_module_t *m, ggc_hal_out_t *out, uint16_t to)
+static void cancel(ggc_module_t *m, ggc_hal_out_t *out, uint32_t to)
 {
     (void)send(m, out, GGC_RADIO, to, GGC_MSG_DOCK_CANCEL);
 }
@@ -747,7 +751,7 @@ static void start_decomposing(ggc_module_t *m, ggc_hal_out_t *out, uint8_t excep
 
 static void on_asa(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg)
 {
-    int32_t theirs = (int32_t)(int16_t)get16(msg->data);
+    int32_t theirs = (int32_t)get32(msg->data);
     if (!m->seed || m->size < 2 || m->mode != GGC_MODE_DOCKED || m->complete || msg->src == m->id) {
         return;
     }
@@ -761,7 +765,7 @@ static void on_asa(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg)
 
 /* -- the step ------------------------------------------------------------------------------ */
 
-void ggc_init(ggc_module_t *m, uint16_t id, uint32_t seed, const ggc_config_t *cfg)
+void ggc_init(ggc_module_t *m, uint32_t id, uint32_t seed, const ggc_config_t *cfg)
 {
     uint8_t p;
     m->cfg = *cfg;
@@ -968,10 +972,10 @@ static void look(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in)
             drive(out, GGC_DRIVE_WANDER);
         } else if ((d = send(m, out, GGC_RADIO, m->asked, GGC_MSG_DOCK_REQ)) != 0) {
             m->seq = (uint16_t)(m->seq + 1u);
-            put16(d, m->id);
-            put16(d + 2, m->seq);
-            put16(d + 4, m->state);
-            d[6] = 0u;
+            put32(d, m->id);
+            put16(d + 4, m->seq);
+            put16(d + 6, m->state);
+            d[8] = 0u;
             m->wait_until = in->now + m->cfg.offer_wait;
             return;
         }
@@ -993,10 +997,10 @@ static void look(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in)
                 return;
             }
             m->seq = (uint16_t)(m->seq + 1u);
-            put16(d, m->id);
-            put16(d + 2, m->seq);
-            put16(d + 4, m->state);
-            d[6] = 0u;
+            put32(d, m->id);
+            put16(d + 4, m->seq);
+            put16(d + 6, m->state);
+            d[8] = 0u;
             m->asked = s->id;
             m->asked_at = in->now;
             m->wait_until = in->now + m->cfg.offer_wait;
@@ -1077,7 +1081,7 @@ void ggc_step(ggc_module_t *m, const ggc_hal_in_t *in, ggc_hal_out_t *out)
             m->next_asa = in->now + m->cfg.msi;
             if (m->size >= 2 && !m->complete && m->mode == GGC_MODE_DOCKED
                 && (d = send(m, out, GGC_RADIO, GGC_BROADCAST, GGC_MSG_ASA)) != 0) {
-                put16(d, (uint16_t)(int16_t)m->size);
+                put32(d, (uint32_t)m->size);
             }
         }
         if (!busy(m) && !m->complete && m->latched != 0u && after(in->now, m->next_edge)) {

@@ -44,7 +44,7 @@ __all__ = ["MSG", "SIGHTING", "HAL_IN", "HAL_OUT", "Config", "Controller", "Cont
            "STATUS_BUSY", "STATUS_DONE", "STATUS_FAILED", "MODE_NAMES"]
 
 RADIO = 4
-BROADCAST = 0xFFFF
+BROADCAST = 0xFFFFFFFF
 SEEN_MAX = 4
 INBOX_MAX = 8
 OUTBOX_MAX = 8
@@ -53,10 +53,9 @@ STATUS_BUSY, STATUS_DONE, STATUS_FAILED = range(3)
 #: GGC_MODE_* by number.
 MODE_NAMES = ("wander", "stationary", "approach", "docked", "decomposing", "leaving")
 
-MSG = np.dtype([("src", "<u2"), ("dst", "<u2"), ("port", "u1"), ("type", "u1"), ("data", "u1", (16,))],
-               align=True)
-SIGHTING = np.dtype([("rgb", "<u4"), ("id", "<u2"), ("bearing", "<i2"), ("range", "<u2"),
-                     ("reserved", "<u2")], align=True)
+MSG = np.dtype([("src", "<u4"), ("dst", "<u4"), ("port", "u1"), ("type", "u1"), ("data", "u1", (16,)),
+                ("reserved", "<u2")], align=True)
+SIGHTING = np.dtype([("rgb", "<u4"), ("id", "<u4"), ("bearing", "<i2"), ("range", "<u2")], align=True)
 HAL_IN = np.dtype([("now", "<u4"), ("x", "<i4"), ("y", "<i4"), ("heading", "<i2"),
                    ("drive_status", "u1"), ("contact", "u1"), ("latched", "u1"), ("n_seen", "u1"),
                    ("n_in", "u1"), ("reserved", "u1"), ("seen", SIGHTING, (SEEN_MAX,)),
@@ -149,7 +148,7 @@ class Controller:
                                   f"{lib.ggc_sizeof_out()} bytes, not {HAL_IN.itemsize} and "
                                   f"{HAL_OUT.itemsize}: a different ggc_hal.h")
         lib.ggc_init.restype = None
-        lib.ggc_init.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_uint32, ctypes.POINTER(_Config)]
+        lib.ggc_init.argtypes = [ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint32, ctypes.POINTER(_Config)]
         lib.ggc_step_all.restype = None
         lib.ggc_step_all.argtypes = [ctypes.c_uint32, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
 

@@ -436,7 +436,7 @@ class SwarmWorld:
             w, src, j = w[ok], src[ok], j[ok]
             q = np.array([int(np.nonzero(self.link[jj] == ss)[0][0]) for jj, ss in zip(j.tolist(), src.tolist())],
                          dtype=np.int64)
-            w["dst"] = j.astype(np.uint16)
+            w["dst"] = j.astype(np.uint32)
             w["port"] = q.astype(np.uint8) if len(q) else w["port"]
             if len(w):
                 self._queue[self.steps + 1].append(w)
@@ -478,7 +478,7 @@ class SwarmWorld:
             rows, dst = rows[inside], dst[inside]
         other = dst != src[rows]
         copies = b[rows[other]]
-        copies["dst"] = dst[other].astype(np.uint16)
+        copies["dst"] = dst[other].astype(np.uint32)
         out: npt.NDArray[Any] = np.concatenate([uni, copies])
         return out
 

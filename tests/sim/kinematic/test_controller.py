@@ -32,6 +32,12 @@ def snake(tmp_path_factory) -> Controller:
     return load_controller(folder)
 
 
+def request_payload(who: int, seq: int, state: int = 0, hops: int = 0) -> list[int]:
+    """A DOCK_REQ's payload (docs/firmware.md): requester id (32 bits), sequence, state (16
+    bits each), hops (8 bits), little-endian."""
+    return [*who.to_bytes(4, "little"), *seq.to_bytes(2, "little"), *state.to_bytes(2, "little"), hops]
+
+
 def _stationary_module(ctl: Controller) -> tuple[np.ndarray, int]:
     """A module that starts stationary (ggc_init draws wander or stationary), stepped once."""
     for seed in range(1, 50):
@@ -46,7 +52,7 @@ def _stationary_module(ctl: Controller) -> tuple[np.ndarray, int]:
 
 
 def test_layout_and_cache(snake, tmp_path):
-    assert snake.module_size > 0 and HAL_IN.itemsize == 244 and HAL_OUT.itemsize == 204
+    assert snake.module_size > 0 and HAL_IN.itemsize == 292 and HAL_OUT.itemsize == 252
     # The build is keyed by the files' contents: a copy elsewhere is the same library.
     rs = compile_source(str(GRAMMARS / "snake5.gg")).ruleset
     for name, text in firmware_files(rs, "snake5.gg").items():
@@ -62,7 +68,7 @@ def test_seed_handshake_commits_when_the_connector_closes(snake):
     hin["n_in"] = 1
     req = hin["inbox"][0, 0]
     req["src"], req["dst"], req["port"], req["type"] = 9, 0, RADIO, DOCK_REQ
-    req["data"][:7] = [9, 0, 1, 0, 0, 0, 0]  # requester 9, sequence 1, free state, 0 hops
+    req["data"][:9] = request_payload(9, 1)
     hin["inbox"][0, 0] = req
     snake.step_all(mods, hin, hout)
     out = hout[0]
@@ -102,7 +108,7 @@ def _ask(ctl: Controller, mods: np.ndarray, now: int, who: int, seq: int) -> lis
     hin["n_in"] = 1
     req = hin["inbox"][0, 0]
     req["src"], req["dst"], req["port"], req["type"] = who, 0, RADIO, DOCK_REQ
-    req["data"][:7] = [who, 0, seq, 0, 0, 0, 0]
+    req["data"][:9] = request_payload(who, seq)
     hin["inbox"][0, 0] = req
     ctl.step_all(mods, hin, hout)
     out = hout[0]

@@ -102,3 +102,36 @@ def test_the_checker_finds_a_one_sided_change(snake):
     w2.pos[1] = w2.pos[0]  # two modules in one place
     with pytest.raises(InvariantError, match="overlap"):
         w2.step()
+
+
+def _messages(box: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The messages of an inbox or outbox array, flattened, and the module each belongs to."""
+    rows = np.repeat(np.arange(len(counts)), counts)
+    cols = np.concatenate([np.arange(c) for c in counts.tolist()])
+    return box[rows, cols], rows
+
+
+def test_ids_are_32_bits_wide_in_a_world_of_100000_modules(snake):
+    """Ids past 16 bits stay distinct and messages reach the module they are addressed to: a
+    wanderer's request goes to the id its camera read, the offer back to the id the request's
+    payload carries (the first step starts the drives, the second sends requests, the third
+    delivers them and sends the offers)."""
+    n = 100_000
+    w = SwarmWorld(snake, n, KinematicParams(), 1, Config(), radio_range=5.0, check="off")
+    for _ in range(3):
+        w.step()
+    sent, sender = _messages(w.hal_out["outbox"], w.hal_out["n_out"])
+    assert (sent["src"] == sender).all() and sender.max() >= 1 << 16
+    got, receiver = _messages(w.hal_in["inbox"], w.hal_in["n_in"])
+    requests = got["type"] == 2
+    assert requests.any() and (got["dst"] == receiver).all() and receiver[requests].max() >= 1 << 16
+    # Every offer answers a request its sender received at this step, addressed to the
+    # requester the payload names (32 bits, little-endian).
+    asked = {(int(r), int(m["src"])) for r, m in zip(receiver[requests], got[requests])}
+    named = {int.from_bytes(bytes(m["data"][:4]), "little") for m in got[requests]}
+    assert named == {int(m["src"]) for m in got[requests]}
+    offers = sent["type"] == 3
+    assert offers.any() and max(sent["dst"][offers]) >= 1 << 16
+    assert {(int(s), int(m["dst"])) for s, m in zip(sender[offers], sent[offers])} <= asked
+    queued = np.concatenate(w._queue[w.steps + 1])
+    assert sorted(queued[queued["type"] == 3]["dst"].tolist()) == sorted(sent["dst"][offers].tolist())
