@@ -134,6 +134,7 @@ CONTROLLER_H = r"""#ifndef GGC_CONTROLLER_H
 #define GGC_MSG_DECOMPOSE 11u   /* port, flooded: decompose */
 #define GGC_MSG_COMPLETE 12u    /* port, flooded: the target is complete */
 #define GGC_MSG_CLAIM 13u       /* radio broadcast: a seed's position (its target's room is taken) */
+#define GGC_MSG_DOCK_BUSY 14u   /* radio: the growth point holds its port for another requester */
 
 #define GGC_CLAIMS 4u           /* claims a free module remembers */
 
@@ -582,6 +583,20 @@ static int offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, ui
     return 1;
 }
 
+/* Whether this module's state has a construction with a free module in state `their`. */
+static int serves(const ggc_module_t *m, uint16_t their)
+{
+    unsigned i, end = ggc_end_entry((ggc_state_t)m->state);
+    ggc_entry_t x;
+    for (i = ggc_first_entry((ggc_state_t)m->state); i < end; i++) {
+        x = ggc_entry(i);
+        if (!x.connected && x.action == GGC_ACTION_CONNECT && x.partner == their) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static void on_request(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, const ggc_msg_t *msg)
 {
     uint32_t who = get32(msg->data);
@@ -597,7 +612,15 @@ static void on_request(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
     }
     m->relay_src = who;
     m->relay_seq = seq;
-    if (offer(m, out, in, who, their) || free_here || hops >= m->cfg.max_hops) {
+    if (offer(m, out, in, who, their)) {
+        return;
+    }
+    if (m->res_port != NO_PORT && m->res_for != who && serves(m, their)) {
+        /* Busy with another requester's docking: the asker should not stand by here, where it
+         * may be in that requester's way, but come back later. */
+        (void)send(m, out, GGC_RADIO, who, GGC_MSG_DOCK_BUSY);
+    }
+    if (free_here || hops >= m->cfg.max_hops) {
         return;
     }
     for (p = 0; p < 4u; p++) {
@@ -894,6 +917,15 @@ static void on_message(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
         }
         if (m->pend == GGC_PEND_JOIN && m->pend_partner == msg->src) {
             give_up_approach(m, out, in->now);
+        }
+        break;
+    case GGC_MSG_DOCK_BUSY:
+        if (m->mode == GGC_MODE_WANDER && m->linger_until != 0u) {
+            /* Stop standing by (it may stand where the growth point's joiner must pass) and
+             * wander on; an offer from another growth point is still taken. */
+            m->linger_until = 0u;
+            m->wait_until = in->now + m->cfg.request_retry;
+            drive(out, GGC_DRIVE_WANDER);
         }
         break;
     case GGC_MSG_PROPOSE:

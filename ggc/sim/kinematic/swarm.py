@@ -673,9 +673,18 @@ class SwarmWorld:
         else:
             self._align(i)
             v = self.d_goal[i] - here
-            dist = float(np.hypot(*v))
             th[i] = target_th
             box[i] = True
+            # Onto the slide's axis first: the approach point is reached within APPROACH_TOL,
+            # and a square sliding in diagonally from there hits the modules on either side
+            # of a docking cell in a pocket (as wide as the square).
+            out = _STEP[self.d_from[i]]
+            across = v - float(v @ out) * out
+            off = float(np.hypot(*across))
+            if off > 1e-9:
+                pos[i] = here + (across if off <= p.speed * dt else p.speed * dt * across / off)
+                return
+            dist = float(np.hypot(*v))
             pos[i] = self.d_goal[i] if dist <= p.speed * dt else here + p.speed * dt * v / dist
 
     def _progress(self, moved: F64, busy: npt.NDArray[np.bool_]) -> None:

@@ -100,8 +100,25 @@ def test_star_assembles(tmp_path):
     assert_assembled(assemble(ctl, n, 1), n)
 
 
+def test_snake10_assembles(tmp_path):
+    ctl, n = build(GRAMMARS / "snakes.gg", tmp_path, "snake10")
+    assert n == 10
+    assert_assembled(assemble(ctl, n, 1, msi=60.0), n)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(("size", "seed"), [(3, 1), (6, 2), (9, 3)])
+@pytest.mark.parametrize(("grammar", "n_nodes"), [("comb", 18), ("deeptree", 16)])
+def test_pocketed_grammars_assemble(grammar, n_nodes, tmp_path):
+    """The compact layouts of the comb and the deep tree have docking cells in pockets as wide
+    as a module (a tooth's second module between two others): the joiner lines up on the
+    slide's axis before it slides in."""
+    ctl, n = build(GRAMMARS / f"{grammar}.gg", tmp_path)
+    assert n == n_nodes
+    assert_assembled(assemble(ctl, n, 1, msi=60.0), n)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("size", "seed"), [(3, 1), (6, 2), (9, 3), (12, 4), (15, 5)])
 def test_random_trees_assemble(size, seed, tmp_path):
     _, edges = random_tree(size, seed)
     src = tmp_path / f"r{size}.gg"

@@ -29,7 +29,7 @@ def snake(tmp_path_factory) -> Controller:
 
 def test_invariants_hold_every_step_with_message_loss(snake):
     w = SwarmWorld(snake, 5, PARAMS, 1, Config(), loss=0.1, latency=0.2, check="raise")
-    while w.steps < 2500 and sum(w.applied.values()) < 4:
+    while w.steps < 6000 and sum(w.applied.values()) < 4:
         w.step()
     assert sum(w.applied.values()) >= 4 and w.lost > 0 and w.delivered > 0
     assert w.applied.get(1, 0) >= 1  # the seed rule, on both sides
