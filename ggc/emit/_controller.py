@@ -155,6 +155,8 @@ typedef struct {
     uint32_t claim_period;                    /* ms between a seed's claims (0: no seed room) */
     uint32_t seed_gap;                        /* room kept between two targets, 1/1000 side */
     uint32_t arena_w, arena_h;                /* the arena (0, 0: unbounded), 1/1000 side */
+    uint32_t stall_time;                      /* ms a seed's structure may stay below its largest size
+                                               * before it decomposes (0: never) */
     uint16_t destroy_odds;                    /* chance (/65536) that a chosen destroy rule is tried */
     uint16_t mpp;                             /* ASA propagation probability (/65535) */
     uint16_t psplit;                          /* ASA split probability at equal size (/65535) */
@@ -176,6 +178,8 @@ typedef struct {
     uint32_t next_asa;            /* seed: next ASA broadcast */
     uint32_t next_claim;          /* seed: next claim broadcast */
     int32_t size;                 /* seed: the structure's size */
+    int32_t best;                 /* seed: the largest size it had */
+    uint32_t stall_until;         /* seed: decompose unless the structure outgrows `best` by then */
     int32_t claim_x[GGC_CLAIMS];  /* the seeds heard of, and when (claim_t 0: empty) */
     int32_t claim_y[GGC_CLAIMS];
     uint32_t claim_t[GGC_CLAIMS];
@@ -257,6 +261,7 @@ void ggc_default_config(ggc_config_t *cfg)
     cfg->msi = 0u;
     cfg->claim_period = 5000u;
     cfg->seed_gap = 1470u;
+    cfg->stall_time = 900000u;
     cfg->arena_w = 0u;
     cfg->arena_h = 0u;
     cfg->destroy_odds = 2621u;
@@ -763,6 +768,15 @@ static void on_propose(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg
 
 /* -- ASA ------------------------------------------------------------------------------------ */
 
+/* The seed learnt its structure's size: a new largest size restarts the stall clock. */
+static void grown(ggc_module_t *m, uint32_t now)
+{
+    if (m->size > m->best) {
+        m->best = m->size;
+        m->stall_until = now + m->cfg.stall_time;
+    }
+}
+
 static void start_decomposing(ggc_module_t *m, ggc_hal_out_t *out, uint8_t except)
 {
     if (m->mode != GGC_MODE_DOCKED || m->complete) {
@@ -806,6 +820,8 @@ void ggc_init(ggc_module_t *m, uint32_t id, uint32_t seed, const ggc_config_t *c
         m->claim_t[p] = 0u;
     }
     m->size = 1;
+    m->best = 1;
+    m->stall_until = 0u;
     m->id = id;
     m->state = GGC_FREE_STATE;
     m->asked = GGC_BROADCAST;
@@ -863,10 +879,13 @@ static void latch_events(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t
                 m->mode = GGC_MODE_DOCKED;
                 m->seed = 1u;
                 m->size = 2;
+                m->best = 1;
+                grown(m, in->now);
                 m->next_asa = in->now + m->cfg.msi;
                 m->next_edge = in->now + between(m, 0u, 2u * m->cfg.edge_period);
             } else if (m->seed) {
                 m->size += 1;
+                grown(m, in->now);
             } else {
                 flood(m, out, GGC_MSG_SIZE, p, 1);
             }
@@ -953,6 +972,7 @@ static void on_message(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
     case GGC_MSG_SIZE:
         if (m->seed) {
             m->size += (int32_t)(int16_t)get16(msg->data);
+            grown(m, in->now);
         } else {
             flood(m, out, GGC_MSG_SIZE, p, (int16_t)get16(msg->data));
         }
@@ -1108,6 +1128,13 @@ void ggc_step(ggc_module_t *m, const ggc_hal_in_t *in, ggc_hal_out_t *out)
         if (m->seed && m->cfg.claim_period != 0u && after(in->now, m->next_claim)) {
             m->next_claim = in->now + m->cfg.claim_period;
             claim(m, out, in);
+        }
+        if (m->seed && m->cfg.stall_time != 0u && m->mode == GGC_MODE_DOCKED && !m->complete
+            && after(in->now, m->stall_until)) {
+            /* Stalled: no larger than it was stall_time ago (two structures that hold every
+             * module between them shed and regain their tips, neither finishing). Decompose,
+             * as under ASA, and free the modules for the other. */
+            start_decomposing(m, out, NO_PORT);
         }
         if (m->seed && m->cfg.msi != 0u && after(in->now, m->next_asa)) {
             m->next_asa = in->now + m->cfg.msi;

@@ -80,7 +80,7 @@ class _Config(ctypes.Structure):
     _fields_ = [(name, ctypes.c_uint32) for name in (
         "wander_min", "wander_max", "stationary_min", "stationary_max", "offer_wait",
         "request_retry", "linger", "reserve_time", "approach_time", "lock_time", "edge_period", "msi",
-        "claim_period", "seed_gap", "arena_w", "arena_h")] + [
+        "claim_period", "seed_gap", "arena_w", "arena_h", "stall_time")] + [
         (name, ctypes.c_uint16) for name in ("destroy_odds", "mpp", "psplit", "max_hops")]
 
 
@@ -113,6 +113,10 @@ class Config:
     claim_period: float | None = 5.0
     seed_gap: float = 1.47
     arena: float | None = None
+    #: A seed's structure that stays below its largest size this long (s) decomposes, as under
+    #: ASA (None: never): two structures that hold every module between them would otherwise
+    #: keep shedding and regaining their tips, neither finishing.
+    stall_time: float | None = 900.0
 
     def to_c(self) -> _Config:
         def ms(t: float) -> int:
@@ -127,6 +131,7 @@ class Config:
                        ms(self.edge_period), ms(self.msi) if self.msi is not None else 0,
                        ms(self.claim_period) if self.claim_period is not None else 0, ms(self.seed_gap),
                        ms(self.arena or 0.0), ms(self.arena or 0.0),
+                       ms(self.stall_time) if self.stall_time is not None else 0,
                        p16(self.destroy_odds, 65536) if self.destroy_odds < 1 else 65535,
                        p16(self.mpp, 65535), p16(self.psplit, 65535), self.max_hops)
 

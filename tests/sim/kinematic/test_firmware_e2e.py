@@ -95,6 +95,19 @@ def test_hexapod_assembles(hexapod, loss, msi, seed):
 
 
 @pytest.mark.slow
+def test_the_lock_without_asa_is_bounded(hexapod):
+    """Hexapod seed 1 without ASA: by 600 s two structures hold every module and keep shedding
+    and regaining their tips. Without a stall time they are still two at 2400 s; with it (900
+    s), one decomposes and the hexapod completes."""
+    ctl, n = hexapod
+    locked = SwarmWorld(ctl, n, KinematicParams(), 1, Config(stall_time=None), check="raise")
+    while locked.time < 2400.0 and not locked.completed:
+        locked.step()
+    assert not locked.completed and len(locked.structures()) == 2
+    assert_assembled(assemble(ctl, n, 1), n)
+
+
+@pytest.mark.slow
 def test_star_assembles(tmp_path):
     ctl, n = build(GRAMMARS / "star.gg", tmp_path)
     assert_assembled(assemble(ctl, n, 1), n)
@@ -152,7 +165,9 @@ def test_controller_is_not_slower_than_the_python_engine_on_snake5(snake5):
     """The firmware world against the Python decision logic (the differential reference): the
     same grammar, exactly 5 modules, 24 seeds each. They do not agree: the firmware world is
     faster here (seeds 1-6: 86-446 s against 1,176-2,186 s; a two-sided Mann-Whitney U test
-    gives p ~ 1e-7), so the test asserts the direction that matters for the protocol: a
+    gives p ~ 1e-7: seed room, in an arena of side 8 the Python world's straight snake must seed
+    within a band 0.07 wide, the firmware layout's 2 x 3 one within about 2; docs/kinematic.md),
+    so the test asserts the direction that matters for the protocol: a
     one-sided test at alpha = 0.01 must not find the firmware world slower (with 24 + 24
     trials it has power 0.8 against a shift of about one standard deviation)."""
     ctl, n = snake5
