@@ -44,7 +44,7 @@ __all__ = ["MSG", "SIGHTING", "HAL_IN", "HAL_OUT", "Config", "Controller", "Cont
            "STATUS_BUSY", "STATUS_DONE", "STATUS_FAILED", "MODE_NAMES"]
 
 RADIO = 4
-BROADCAST = 0xFFFF
+BROADCAST = 0xFFFFFFFF
 SEEN_MAX = 4
 INBOX_MAX = 8
 OUTBOX_MAX = 8
@@ -53,10 +53,9 @@ STATUS_BUSY, STATUS_DONE, STATUS_FAILED = range(3)
 #: GGC_MODE_* by number.
 MODE_NAMES = ("wander", "stationary", "approach", "docked", "decomposing", "leaving")
 
-MSG = np.dtype([("src", "<u2"), ("dst", "<u2"), ("port", "u1"), ("type", "u1"), ("data", "u1", (16,))],
-               align=True)
-SIGHTING = np.dtype([("rgb", "<u4"), ("id", "<u2"), ("bearing", "<i2"), ("range", "<u2"),
-                     ("reserved", "<u2")], align=True)
+MSG = np.dtype([("src", "<u4"), ("dst", "<u4"), ("port", "u1"), ("type", "u1"), ("data", "u1", (16,)),
+                ("reserved", "<u2")], align=True)
+SIGHTING = np.dtype([("rgb", "<u4"), ("id", "<u4"), ("bearing", "<i2"), ("range", "<u2")], align=True)
 HAL_IN = np.dtype([("now", "<u4"), ("x", "<i4"), ("y", "<i4"), ("heading", "<i2"),
                    ("drive_status", "u1"), ("contact", "u1"), ("latched", "u1"), ("n_seen", "u1"),
                    ("n_in", "u1"), ("reserved", "u1"), ("seen", SIGHTING, (SEEN_MAX,)),
@@ -81,7 +80,7 @@ class _Config(ctypes.Structure):
     _fields_ = [(name, ctypes.c_uint32) for name in (
         "wander_min", "wander_max", "stationary_min", "stationary_max", "offer_wait",
         "request_retry", "linger", "reserve_time", "approach_time", "lock_time", "edge_period", "msi",
-        "claim_period", "seed_gap", "arena_w", "arena_h")] + [
+        "claim_period", "seed_gap", "arena_w", "arena_h", "stall_time")] + [
         (name, ctypes.c_uint16) for name in ("destroy_odds", "mpp", "psplit", "max_hops")]
 
 
@@ -114,6 +113,10 @@ class Config:
     claim_period: float | None = 5.0
     seed_gap: float = 1.47
     arena: float | None = None
+    #: A seed's structure that stays below its largest size this long (s) decomposes, as under
+    #: ASA (None: never): two structures that hold every module between them would otherwise
+    #: keep shedding and regaining their tips, neither finishing.
+    stall_time: float | None = 900.0
 
     def to_c(self) -> _Config:
         def ms(t: float) -> int:
@@ -128,6 +131,7 @@ class Config:
                        ms(self.edge_period), ms(self.msi) if self.msi is not None else 0,
                        ms(self.claim_period) if self.claim_period is not None else 0, ms(self.seed_gap),
                        ms(self.arena or 0.0), ms(self.arena or 0.0),
+                       ms(self.stall_time) if self.stall_time is not None else 0,
                        p16(self.destroy_odds, 65536) if self.destroy_odds < 1 else 65535,
                        p16(self.mpp, 65535), p16(self.psplit, 65535), self.max_hops)
 
@@ -149,7 +153,7 @@ class Controller:
                                   f"{lib.ggc_sizeof_out()} bytes, not {HAL_IN.itemsize} and "
                                   f"{HAL_OUT.itemsize}: a different ggc_hal.h")
         lib.ggc_init.restype = None
-        lib.ggc_init.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_uint32, ctypes.POINTER(_Config)]
+        lib.ggc_init.argtypes = [ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint32, ctypes.POINTER(_Config)]
         lib.ggc_step_all.restype = None
         lib.ggc_step_all.argtypes = [ctypes.c_uint32, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
 

@@ -446,7 +446,7 @@ class SwarmWorld:
             w, src, j = w[ok], src[ok], j[ok]
             q = np.array([int(np.nonzero(self.link[jj] == ss)[0][0]) for jj, ss in zip(j.tolist(), src.tolist())],
                          dtype=np.int64)
-            w["dst"] = j.astype(np.uint16)
+            w["dst"] = j.astype(np.uint32)
             w["port"] = q.astype(np.uint8) if len(q) else w["port"]
             if len(w):
                 self._queue[self.steps + 1].append(w)
@@ -490,7 +490,7 @@ class SwarmWorld:
             rows, dst = rows[inside], dst[inside]
         other = dst != src[rows]
         copies = b[rows[other]]
-        copies["dst"] = dst[other].astype(np.uint16)
+        copies["dst"] = dst[other].astype(np.uint32)
         out: npt.NDArray[Any] = np.concatenate([uni, copies])
         return out
 
@@ -691,9 +691,18 @@ class SwarmWorld:
         else:
             self._align(i)
             v = self.d_goal[i] - here
-            dist = float(np.hypot(*v))
             th[i] = target_th
             box[i] = True
+            # Onto the slide's axis first: the approach point is reached within APPROACH_TOL,
+            # and a square sliding in diagonally from there hits the modules on either side
+            # of a docking cell in a pocket (as wide as the square).
+            out = _STEP[self.d_from[i]]
+            across = v - float(v @ out) * out
+            off = float(np.hypot(*across))
+            if off > 1e-9:
+                pos[i] = here + (across if off <= p.speed * dt else p.speed * dt * across / off)
+                return
+            dist = float(np.hypot(*v))
             pos[i] = self.d_goal[i] if dist <= p.speed * dt else here + p.speed * dt * v / dist
 
     def _progress(self, moved: F64, busy: npt.NDArray[np.bool_]) -> None:
