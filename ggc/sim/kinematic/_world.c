@@ -578,9 +578,25 @@ static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *sti
     } else {
         align(c, p, a, i);
         double vx = a->d_goal[2 * i] - hx, vy = a->d_goal[2 * i + 1] - hy;
-        double dist = hypot(vx, vy);
         a->nth[i] = target_th;
         a->nbox[i] = 1;
+        /* Onto the slide's axis first (SwarmWorld._goto): a square sliding in diagonally from
+           the approach point hits the modules on either side of a docking cell in a pocket. */
+        const double *out = STEP[a->d_from[i]];
+        double along = vx * out[0] + vy * out[1];
+        double ax = vx - along * out[0], ay = vy - along * out[1];
+        double off = hypot(ax, ay);
+        if (off > 1e-9) {
+            if (off <= p->speed * dt) {
+                a->npos[2 * i] = hx + ax;
+                a->npos[2 * i + 1] = hy + ay;
+            } else {
+                a->npos[2 * i] = hx + p->speed * dt * ax / off;
+                a->npos[2 * i + 1] = hy + p->speed * dt * ay / off;
+            }
+            return 0;
+        }
+        double dist = hypot(vx, vy);
         if (dist <= p->speed * dt) {
             a->npos[2 * i] = a->d_goal[2 * i];
             a->npos[2 * i + 1] = a->d_goal[2 * i + 1];
