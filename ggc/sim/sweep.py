@@ -76,6 +76,14 @@ def _params(point: dict[str, Any], max_time: float | None) -> SimParams:
     return SimParams(max_time=max_time, asa=asa, sample_cap=8)
 
 
+def _dask_trial(trial: Trial, init: Any, initargs: tuple[Any, ...]) -> TrialResult:
+    """:func:`run_trial` on a Dask worker, set up first as a pool's worker is
+    (:func:`~ggc.sim.results.worker_setup`)."""
+    if init is not None:
+        init(*initargs)
+    return run_trial(trial)
+
+
 def _dask_client(address: str) -> Any:
     """A client of the Dask scheduler at ``address``, or a GgcError that says what to do."""
     try:
@@ -231,7 +239,11 @@ def run_sweep(rs: RuleSet, engine: str, grid: Grid, trials: int, seed: int, max_
                 import distributed
 
                 dask_as_completed: Any = distributed.as_completed  # untyped package
-                futures = client.map(run_trial, [work[i] for i in todo], pure=False)
+                # A Dask worker is a process of its own (started before this one installed the
+                # kinematic engine's firmware source): each task carries the source.
+                init, initargs = worker_setup()
+                futures = client.map(_dask_trial, [work[i] for i in todo], init=init, initargs=initargs,
+                                     pure=False)
                 index = {f.key: i for f, i in zip(futures, todo)}
                 # As each trial finishes, not all at the end: the journal and the progress follow.
                 for f, r in dask_as_completed(futures, with_results=True, loop=client.loop):

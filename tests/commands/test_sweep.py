@@ -58,6 +58,21 @@ def test_sweep_on_a_local_dask_cluster(tmp_path: Path) -> None:
     assert local.read_text() == remote.read_text()
 
 
+@pytest.mark.slow
+def test_a_kinematic_sweep_on_dask_worker_processes_runs_the_firmware(tmp_path: Path) -> None:
+    """Dask's worker processes start before the command installs the firmware source: each
+    task carries it, and the results equal a local run's."""
+    distributed = pytest.importorskip("distributed")
+    local, remote = tmp_path / "local.csv", tmp_path / "dask.csv"
+    args = ["sweep", SNAKE, "--engine", "kinematic", "--modules", "6", "--trials", "2", "--seed", "1",
+            "--max-time", "60", "--progress", "never"]
+    assert run(*args, "--out", str(local)) == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        assert run(*args, "--dask", cluster.scheduler_address, "--out", str(remote)) == 0
+    assert local.read_text() == remote.read_text()
+
+
 def test_dask_without_distributed_says_how_to_install_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.setitem(__import__("sys").modules, "distributed", None)  # import fails

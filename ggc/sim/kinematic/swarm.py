@@ -311,8 +311,8 @@ class SwarmWorld:
 
     def _deliver(self) -> None:
         """This step's messages into the inboxes (at most INBOX_MAX each, in the order they were
-        queued; the rest dropped). Linear in the messages due: a stable radix sort by receiver
-        (16-bit ids) and each message's rank among its receiver's from the group starts."""
+        queued; the rest dropped): a stable sort by receiver and each message's rank among its
+        receiver's from the group starts (the native world delivers in C)."""
         hin = self.hal_in
         hin["n_in"] = 0
         due = self._queue.pop(self.steps, [])
