@@ -95,8 +95,10 @@ def estimate(obs: Sequence[Observation]) -> PointEstimate:
     stats = stats[np.isfinite(stats)]
     low, high = np.percentile(stats, [2.5, 97.5])
     # Each resample's estimate lies between the shortest and the longest time observed; the
-    # percentiles' rounding may step outside by an ulp (1.8999999999999997 for 1.9).
-    low, high = max(float(low), float(times.min())), min(float(high), float(times.max()))
+    # percentiles' rounding (1.8999999999999997 for 1.9) and a mean's (three equal times whose
+    # mean is an ulp above them) may step outside by an ulp.
+    lo, hi = float(times.min()), float(times.max())
+    low, high = min(max(float(low), lo), hi), max(min(float(high), hi), lo)
     return PointEstimate(value, low, high, n, k)
 
 

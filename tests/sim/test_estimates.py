@@ -42,6 +42,7 @@ def test_no_completion_gives_no_value() -> None:
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.5, 1e6), st.booleans()), min_size=2, max_size=30))
 @example([(2.0, False), (2.0, False), (1.9, True)])  # the percentiles' rounding once gave 1.8999…
+@example([(174763.2736536244, True)] * 3)  # their mean is an ulp above them
 def test_the_interval_lies_within_the_observed_times_and_never_below_zero(
         obs: list[tuple[float, bool]]) -> None:
     e = estimate(obs)
