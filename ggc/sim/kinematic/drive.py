@@ -4,7 +4,13 @@ world"), shared by its Python methods (:mod:`ggc.sim.kinematic.swarm`) and its n
 
 from __future__ import annotations
 
-__all__ = ["APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["wander", "APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
            "PLAN_AROUND", "GOTO_STUCK", "LEAVE_DIST", "LEAVE_STUCK"]
 
 #: The approach point lies at least this far from the docking cell (units); where a disc does
@@ -26,3 +32,19 @@ GOTO_STUCK = 20.0
 #: A LEAVE slides this far (units) and gives up after this long blocked (s).
 LEAVE_DIST = 1.0
 LEAVE_STUCK = 3.0
+
+
+def wander(rng: np.random.Generator, p: Any, wand: npt.NDArray[np.bool_], th0: npt.NDArray[np.float64],
+           bounced: npt.NDArray[np.bool_], pos: npt.NDArray[np.float64], th: npt.NDArray[np.float64],
+           box: npt.NDArray[np.bool_]) -> None:
+    """The wanderers' (``wand``) step into ``pos``, ``th``, ``box``: a random walk of the
+    heading ``th0`` (a fresh random heading after a bounce) and a disc's step forward at
+    ``p.speed`` (``p``: the world's KinematicParams). Both the Python and the native world
+    call it, so that they draw from ``rng`` in the same order."""
+    k = int(wand.sum())
+    turn = rng.normal(0.0, p.turn_noise * math.sqrt(p.dt), k)
+    turn = np.where(bounced[wand], rng.uniform(-math.pi, math.pi, k), turn)
+    th[wand] = th0[wand] + turn
+    box[wand] = False
+    pos[wand, 0] += p.speed * p.dt * np.cos(th[wand])
+    pos[wand, 1] += p.speed * p.dt * np.sin(th[wand])

@@ -18,7 +18,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import json
-import math
 import os
 import subprocess
 import tempfile
@@ -261,7 +260,6 @@ class NativeWorld:
     def move(self, w: SwarmWorld) -> None:
         """SwarmWorld._move and _progress: every module's motion, the rejected moves reverted."""
         p = w.p
-        dt = p.dt
         old_pos = w.pos
         pos, th, box = w.pos.copy(), w.th.copy(), w.box.copy()
         docked = (w.link >= 0).any(axis=1) | ~w.alive
@@ -274,13 +272,7 @@ class NativeWorld:
         dirs = np.zeros(0, dtype=np.int64)
         if wand.any():
             # The wanderers' headings and steps as the Python method draws and computes them.
-            k = int(wand.sum())
-            turn = w.rng.normal(0.0, p.turn_noise * math.sqrt(dt), k)
-            turn = np.where(w.bounced[wand], w.rng.uniform(-math.pi, math.pi, k), turn)
-            th[wand] = w.th[wand] + turn
-            box[wand] = False
-            pos[wand, 0] += p.speed * dt * np.cos(th[wand])
-            pos[wand, 1] += p.speed * dt * np.sin(th[wand])
+            sw.wander(w.rng, p, wand, w.th, w.bounced, pos, th, box)
             sliding = np.nonzero(wand & w.box)[0]
             dirs = np.zeros(len(sliding), dtype=np.int64)
             if len(sliding):

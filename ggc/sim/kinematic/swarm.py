@@ -74,6 +74,7 @@ from ggc.sim.kinematic.drive import (
     PLAN_AROUND,
     REPLAN_BLOCKED,
     TOUCH_TOL,
+    wander,
 )
 from ggc.sim.kinematic.native_world import NativeWorld
 from ggc.sim.kinematic.neighbours import CellIndex, align_target
@@ -590,13 +591,7 @@ class SwarmWorld:
         busy = (self.d_status == STATUS_BUSY) & ~docked
         wand = busy & (self.d_mode == DRIVE_WANDER)
         if wand.any():
-            k = int(wand.sum())
-            turn = self.rng.normal(0.0, p.turn_noise * math.sqrt(dt), k)
-            turn = np.where(self.bounced[wand], self.rng.uniform(-math.pi, math.pi, k), turn)
-            th[wand] = self.th[wand] + turn
-            box[wand] = False
-            pos[wand, 0] += p.speed * dt * np.cos(th[wand])
-            pos[wand, 1] += p.speed * dt * np.sin(th[wand])
+            wander(self.rng, p, wand, self.th, self.bounced, pos, th, box)
             for i in np.nonzero(wand & self.box)[0].tolist():
                 if not footprint_clear(self.pos, self.box, self.side, i, self.pos[i], False, self._near):
                     self._slide_clear(i, pos, th, box)
