@@ -25,7 +25,7 @@ import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
@@ -134,6 +134,60 @@ BYTES_PER_MODULE = 1024
 PROGRESS_STEPS = 100
 
 
+class _Stepped(Protocol):
+    """What the trial loop drives: World or SwarmWorld."""
+
+    @property
+    def steps(self) -> int: ...
+
+    @property
+    def time(self) -> float: ...
+
+    @property
+    def completed(self) -> bool: ...
+
+    def step(self) -> None: ...
+
+
+W = TypeVar("W", bound=_Stepped)
+
+
+def _check_trial(ruleset: RuleSet, n_modules: int) -> None:
+    """ValueError or MemoryError (:func:`check_memory`) for a trial that cannot run."""
+    if n_modules < 2:
+        raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
+    if not ruleset.rules:
+        raise ValueError("the rule set has no rules")
+    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
+
+
+def _run_steps(w: W, view: _Sampled, params: SimParams, kp: KinematicParams, sampler: _Sampler,
+               on_step: Callable[[W], None] | None, progress: Progress | None,
+               around: Callable[[Callable[[], None]], None] | None = None) -> None:
+    """Step ``w`` until it completes or reaches ``params.max_time``: ``sampler`` takes ``view``
+    after set-up and every step, ``on_step`` sees ``w``, ``progress`` follows the world's time
+    every :data:`PROGRESS_STEPS` steps and reaches the horizon at the end; ``around(step)``,
+    where given, makes each step (to watch what it changes)."""
+    max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
+    max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
+    horizon = int(math.ceil(max_time))
+    sampler.take(view)
+    if on_step is not None:
+        on_step(w)
+    while w.steps < max_steps and not w.completed:
+        if around is None:
+            w.step()
+        else:
+            around(w.step)
+        sampler.take(view)
+        if on_step is not None:
+            on_step(w)
+        if progress is not None and w.steps % PROGRESS_STEPS == 0:
+            progress(min(int(w.time), horizon - 1), horizon)
+    if progress is not None:
+        progress(horizon, horizon)
+
+
 def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
               kparams: KinematicParams | None = None,
               on_step: Callable[[World], None] | None = None,
@@ -141,29 +195,11 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
     """One trial; ``on_step`` (tests, animation) sees the world after set-up and every step;
     ``progress(seconds, max_seconds)`` follows the world's time every :data:`PROGRESS_STEPS`
     steps (and reaches ``max_seconds`` when the trial ends, complete or not)."""
-    if n_modules < 2:
-        raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
-    if not ruleset.rules:
-        raise ValueError("the rule set has no rules")
-    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
+    _check_trial(ruleset, n_modules)
     kp = kparams if kparams is not None else KinematicParams()
     w = World(ruleset, n_modules, kp, seed, params.asa)
-    max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
-    max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
     sampler = _Sampler(params.sample_cap)
-    sampler.take(w)
-    if on_step is not None:
-        on_step(w)
-    horizon = int(math.ceil(max_time))
-    while w.steps < max_steps and not w.completed:
-        w.step()
-        sampler.take(w)
-        if on_step is not None:
-            on_step(w)
-        if progress is not None and w.steps % PROGRESS_STEPS == 0:
-            progress(min(int(w.time), horizon - 1), horizon)
-    if progress is not None:
-        progress(horizon, horizon)
+    _run_steps(w, w, params, kp, sampler, on_step, progress)
     end = round(w.time, 9)
     res = KinematicTrialResult(
         seed=seed, completed=w.completed, time=end if w.completed else None, end_time=end,
@@ -334,35 +370,22 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
     (:func:`firmware_controller`, :func:`load_controller`; the simulator does not write firmware
     itself, the emitters are a layer above it). ``on_step`` and ``progress`` as in
     :func:`run_world`."""
-    if n_modules < 2:
-        raise ValueError(f"a simulation needs at least 2 modules, not {n_modules}")
-    if not ruleset.rules:
-        raise ValueError("the rule set has no rules")
-    check_memory(n_modules * BYTES_PER_MODULE, f"a kinematic world of {n_modules:,} modules")
+    _check_trial(ruleset, n_modules)
     kp = kparams if kparams is not None else KinematicParams()
     ctl = controller
     w = SwarmWorld(ctl, n_modules, kp, seed, swarm_config(params, kp), loss=loss, latency=latency)
     view = _SwarmView(w)
-    max_time = params.max_time if params.max_time is not None else DEFAULT_MAX_SECONDS
-    max_steps = int(math.ceil(max_time / kp.dt - 1e-9))
     sampler = _Sampler(params.sample_cap)
-    sampler.take(view)
-    if on_step is not None:
-        on_step(w)
     approach = MODE_NAMES.index("approach")
     failed = 0
-    horizon = int(math.ceil(max_time))
-    while w.steps < max_steps and not w.completed:
+
+    def given_up(step: Callable[[], None]) -> None:
+        nonlocal failed
         was = w.mode == approach
-        w.step()
+        step()
         failed += int((was & (w.mode != approach) & ~(w.link >= 0).any(axis=1)).sum())
-        sampler.take(view)
-        if on_step is not None:
-            on_step(w)
-        if progress is not None and w.steps % PROGRESS_STEPS == 0:
-            progress(min(int(w.time), horizon - 1), horizon)
-    if progress is not None:
-        progress(horizon, horizon)
+
+    _run_steps(w, view, params, kp, sampler, on_step, progress, given_up)
     end = round(w.time, 9)
     connects = {e["rule"] for e in ctl.tables["entries"] if e["action"] == "connect"}
     res = KinematicTrialResult(
