@@ -163,7 +163,8 @@ def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
     """What a results file records to be reproduced: the input's path and SHA-256, ``how`` it was
     made (a command and its arguments, or an experiment file and its SHA-256), the versions of
     ggc, Python and :data:`KEY_DEPENDENCIES`, and for a kinematic engine every field of its
-    :class:`~ggc.sim.kinematic.params.KinematicParams`, and the ``controller`` it ran
+    :class:`~ggc.sim.kinematic.params.KinematicParams` (but for the firmware world, which ran a
+    ``controller``, the Python world's own fields, ``REFERENCE_ONLY``), and the ``controller`` it ran
     (:func:`controller_record`). No time or host: the same run on the same installation records
     the same."""
     import dataclasses
@@ -183,7 +184,13 @@ def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
         "input": {"path": input_path, "sha256": hashlib.sha256(input_text.encode("utf-8")).hexdigest()},
         **how, "versions": versions}
     if kinematic is not None:
-        out["kinematic"] = {f.name: getattr(kinematic, f.name) for f in dataclasses.fields(kinematic)}
+        from ggc.sim.kinematic.params import REFERENCE_ONLY
+
+        # The firmware world (a controller ran) has no use for the Python world's own fields:
+        # recording them, at defaults it never read, would suggest they shaped the run.
+        skip = REFERENCE_ONLY if controller is not None else ()
+        out["kinematic"] = {f.name: getattr(kinematic, f.name) for f in dataclasses.fields(kinematic)
+                            if f.name not in skip}
     if controller is not None:
         out["controller"] = controller
     return out

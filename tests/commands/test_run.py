@@ -57,6 +57,8 @@ def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
     assert main(["run", str(p), "--out-dir", str(tmp_path)]) == 0
     kin = json.loads((tmp_path / "r.json").read_text())["reproduce"]["kinematic"]
     assert kin["arena"] == 9.5 and kin["wander_time"] == [2, 4] and kin["speed"] == 1.0
+    # The firmware world ran: the Python world's own fields (never read) are not recorded.
+    assert not {"relay", "detach_rate", "decompose_rate", "embedding"} & set(kin)
 
 
 @pytest.mark.parametrize("body, message", [
