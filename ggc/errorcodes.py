@@ -236,7 +236,8 @@ NO_C_COMPILER: Final = _code("no-c-compiler", "the kinematic engine runs the com
 CONTROLLER_BUILD: Final = _code("controller-build", "the module controller of the kinematic engine cannot be "
                                 "compiled or loaded", _S)
 BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "
-                            "engines' C kernel is built with (fix or unset CC)", _S, EXIT_USAGE)
+                            "engines' C kernel and the kinematic engine's controller and world are "
+                            "built with (fix or unset CC)", _S, EXIT_USAGE)
 
 # -- analysis and export ----------------------------------------------------------------------
 _S = "analysis and export"

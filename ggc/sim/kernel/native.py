@@ -107,15 +107,17 @@ def _identify(command: str, cc: str = "") -> _Compiler | None:
     return _Compiler((exe, *argv[1:]), os.path.realpath(exe), lines[0], cc)
 
 
-def _compiler() -> _Compiler | None:
+def _compiler(way_out: str = "or set GGC_SIM_PYTHON=1") -> _Compiler | None:
     """The compiler named by ``CC``, else the first of cc, gcc, clang on PATH; None if there is
-    none. Raises :class:`CompilerError` when ``CC`` is set but names no working compiler."""
+    none. Raises :class:`CompilerError` when ``CC`` is set but names no working compiler; its
+    message ends with ``way_out``, the caller's alternative to a compiler (the kernel's Python
+    twin by default)."""
     cc = os.environ.get("CC", "").strip()
     if cc:
         found = _identify(cc, cc)
         if found is None:
             raise CompilerError(f"CC={cc!r} is not an executable C compiler (it does not answer "
-                                f"--version); fix or unset CC, or set GGC_SIM_PYTHON=1")
+                                f"--version); fix or unset CC, {way_out}")
         return found
     for name in ("cc", "gcc", "clang"):
         found = _identify(name)

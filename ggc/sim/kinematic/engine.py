@@ -259,7 +259,8 @@ def firmware_controller(ruleset: RuleSet) -> Firmware:
                            "in this process: call ggc.sim.kinematic.engine.set_firmware_source("
                            "ggc.experiments.firmware.firmware_files) first, or use the engine "
                            "kinematic-reference")
-    if _compiler() is None:
+    # The kinematic engine has no Python twin of the controller: its way out is the reference.
+    if _compiler(way_out="or use --engine kinematic-reference (the Python decision logic)") is None:
         raise GgcError(Diagnostic("no C compiler (cc, gcc, clang) on PATH: the kinematic engine runs the "
                                   "module controller compiled from the rule set's firmware", NO_C_COMPILER,
                                   hint="install gcc (or clang), or use --engine kinematic-reference (the "

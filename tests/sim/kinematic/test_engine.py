@@ -90,6 +90,21 @@ def test_no_compiler_is_a_located_error(tmp_path: Path, monkeypatch: pytest.Monk
     assert main(["simulate", SNAKE, "--engine", "kinematic-reference", "--max-time", "10", "-q"]) == 0
 
 
+def test_a_cc_that_is_no_compiler_points_to_the_reference_engine(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    # The kinematic engine has no Python twin of the controller: the way out is
+    # kinematic-reference, not GGC_SIM_PYTHON (which serves the thesis kernel only).
+    monkeypatch.setattr(engine_mod, "_built", {})
+    fake = tmp_path / "notcc"
+    fake.write_text("#!/bin/sh\nexit 3\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    assert main(["simulate", SNAKE, "--engine", "kinematic", "--max-time", "10"]) == 2  # a usage error
+    err = capsys.readouterr().err
+    assert "[bad-compiler]" in err and "--engine kinematic-reference" in err
+    assert "GGC_SIM_PYTHON" not in err and "Traceback" not in err
+
+
 def test_a_controller_that_does_not_compile_is_a_located_error(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(engine_mod, "_built", {})
 
