@@ -1,17 +1,20 @@
-/* The firmware world's per-step work in C (ggc.sim.kinematic.native_world): motion (drive
- * commands, goto with its path plan, align, line-up, slide-clear, progress), move rejection,
- * contacts and the camera, for every module in a few calls per step.
+/* The firmware world's per-step work in C (ggc.sim.kinematic.native_world): the HAL's inputs
+ * (pose, contacts, latches, the camera), the connectors, the outboxes, motion (drive commands,
+ * goto with its path plan, align, line-up, slide-clear, progress), move rejection, message
+ * delivery and the invariant checks, for every module in a few calls per step.
  *
  * Every function does what the Python methods of ggc/sim/kinematic/swarm.py do, with the same
  * IEEE double operations in the same order, so that the two give identical results: the
  * constants come from Python (gw_params), neighbour queries go through a uniform grid (whose
  * candidates every caller filters with the exact test of the scan it replaces), and where a
  * result depends on the order of candidates the grid's order (ascending module) is the scan's.
- * Transcendental functions that numpy computes with its own vector code (arctan2) stay in
- * numpy; the ones Python takes from libm (math.atan2, math.cos, math.sin) and numpy's hypot
- * (libm's) are libm's here too.
+ * Transcendental functions are libm's on both sides (the Python methods call math.atan2,
+ * math.cos and math.sin where numpy's vector code could differ in the last bit; numpy's hypot
+ * is libm's); the random numbers come from Python (numpy's generator, drawn in the order the
+ * Python methods draw them).
  *
- * Nothing here knows the controller's HAL layout: the caller passes plain arrays.
+ * The HAL records are read and written through the byte offsets of their fields (gw_hal), which
+ * the caller reads from the controller's numpy dtypes by name.
  */
 #include <math.h>
 #include <stdint.h>
@@ -422,11 +425,6 @@ static int line_up(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i,
     return 0;
 }
 
-/* Build the grid of this step's positions (every module): motion's neighbour queries. */
-int gw_begin(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
-    return grid_build(&c->old, 1.5, p->side, a->pos, a->n);
-}
-
 /* SwarmWorld._drive_commands for the modules new[0..k): their HAL outputs in the arrays. */
 int gw_drive(gw_ctx *c, const gw_params *p, gw_arrays *a, int64_t k, const int64_t *idx,
              const int64_t *drive, const int64_t *goal_o, const int64_t *port, const int64_t *gx,
@@ -647,8 +645,8 @@ static int conflicts(gw_ctx *c, const gw_params *p, const gw_arrays *a, const ui
 /* SwarmWorld._move's per-module part and the rejection of moves that overlap or leave the arena:
  * npos/nth/nbox hold the proposals of every module (wanderers' already; slide[t] the axis of
  * wanderer wand[t] from gw_slide_dirs, the random ones drawn). bounced: the rejected ones. */
-int gw_move(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *busy, int64_t k,
-            const int64_t *wand, const int64_t *slide, uint8_t *still) {
+static int moves(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *busy, int64_t k,
+                 const int64_t *wand, const int64_t *slide, uint8_t *still) {
     int64_t n = a->n;
     double dt = p->dt;
     for (int64_t t = 0; t < k; t++) {
@@ -738,45 +736,64 @@ void gw_progress(const gw_params *p, gw_arrays *a, const uint8_t *busy, const do
     }
 }
 
-/* -- sensing ------------------------------------------------------------------------------ */
-/* SwarmWorld._contacts: bit p of contact[i] when live square i's own port p touches a live
- * square's face (a square centre closer than touch_tol to the cell beyond the port). */
-int gw_contacts(gw_ctx *c, const gw_params *p, const gw_arrays *a, uint8_t *contact) {
+/* SwarmWorld._move's first part, on the grid of this step's positions (built here, for the
+ * whole of motion): busy[i], module i is live, unlatched and its drive command runs; the
+ * wanderers among them into wand (ascending; counts[0] of them) and for each the axis it
+ * slides along to clear its disc's footprint (gw_slide_dirs: dir[t] -2 none, -1 a random one,
+ * which the caller draws: counts[1] of them). */
+int gw_motion_begin(gw_ctx *c, const gw_params *p, const gw_arrays *a, uint8_t *busy, int64_t *wand,
+                    int64_t *dir, int64_t *counts) {
     if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
-    double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
+    int64_t k = 0, r = 0;
     for (int64_t i = 0; i < a->n; i++) {
-        contact[i] = 0;
-        if (!(a->box[i] && a->alive[i])) continue;
-        int64_t o = orientation(a->th[i]);
-        for (int64_t q = 0; q < 4; q++) {
-            int64_t d = (q + o) % 4;
-            double x = a->pos[2 * i] + STEP[d][0], y = a->pos[2 * i + 1] + STEP[d][1];
-            int64_t m = grid_box(c, &c->old, x - tol, y - tol, x + tol, y + tol);
-            if (m < 0) return -1;
-            for (int64_t s = 0; s < m; s++) {
-                int64_t j = c->buf[s];
-                if (!(a->box[j] && a->alive[j])) continue;
-                double dx = a->pos[2 * j] - x, dy = a->pos[2 * j + 1] - y;
-                if (dx * dx + dy * dy < tol2) {
-                    contact[i] |= (uint8_t)(1u << q);
-                    break;
-                }
-            }
-        }
+        int docked = !a->alive[i];
+        for (int64_t q = 0; q < 4; q++) docked |= a->link[4 * i + q] >= 0;
+        busy[i] = a->d_status[i] == p->busy && !docked;
+        if (busy[i] && a->d_mode[i] == p->wander) wand[k++] = i;
     }
+    if (k && gw_slide_dirs(c, p, a, k, wand, dir) != 0) return -1;
+    for (int64_t t = 0; t < k; t++) r += dir[t] == -1;
+    counts[0] = k, counts[1] = r;
     return 0;
 }
 
+/* SwarmWorld._move and _progress after gw_motion_begin: npos/nth/nbox hold copies of pos/th/box
+ * and get the accepted moves. The wanderers' step (drive.wander: wand[t] turns by turn[t], as a
+ * disc, and steps forward; libm's cos and sin, as math's there), their slides (dir, the random
+ * axes drawn), every other drive's move, the rejection of moves that overlap or leave the arena
+ * (bounced), each module's distance moved (moved, added to distance) and the drives' progress
+ * on the new poses. still: scratch of n bytes. */
+int gw_motion(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *busy, int64_t k, const int64_t *wand,
+              const double *turn, const int64_t *dir, uint8_t *still, double *moved, double *distance) {
+    double step = p->speed * p->dt;
+    for (int64_t t = 0; t < k; t++) {
+        int64_t i = wand[t];
+        a->nth[i] = a->th[i] + turn[t];
+        a->nbox[i] = 0;
+        a->npos[2 * i] += step * cos(a->nth[i]);
+        a->npos[2 * i + 1] += step * sin(a->nth[i]);
+    }
+    if (moves(c, p, a, busy, k, wand, dir, still) != 0) return -1;
+    for (int64_t i = 0; i < a->n; i++) {
+        moved[i] = hypot(a->npos[2 * i] - a->pos[2 * i], a->npos[2 * i + 1] - a->pos[2 * i + 1]);
+        distance[i] += moved[i];
+    }
+    gw_arrays now = *a;
+    now.pos = a->npos, now.th = a->nth, now.box = a->nbox;
+    gw_progress(p, &now, busy, moved);
+    return 0;
+}
+
+/* -- sensing ------------------------------------------------------------------------------ */
 /* Whether live module k (not a nor b) lies on the sight line from (x, y) to module b's centre:
  * the segment passes within 0.5 (a module's inscribed disc) of k's centre. */
-static int hides(const gw_params *p, const gw_arrays *a, int64_t k, double x, double y, int64_t b) {
+static int hides(const gw_arrays *a, int64_t k, double x, double y, int64_t b) {
     double ex = a->pos[2 * b] - x, ey = a->pos[2 * b + 1] - y;
     double kx = a->pos[2 * k] - x, ky = a->pos[2 * k + 1] - y;
     double len2 = ex * ex + ey * ey;
     double t = len2 > 0.0 ? (kx * ex + ky * ey) / len2 : 0.0;
     t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
     double dx = kx - t * ex, dy = ky - t * ey;
-    (void)p;
     return dx * dx + dy * dy < 0.25;
 }
 
@@ -791,19 +808,47 @@ static int cmp_cand(const void *x, const void *y) {
     return (a->j > b->j) - (a->j < b->j);
 }
 
-/* The camera's k nearest live modules (the looking one among them, as the KD-tree query of
- * SwarmWorld._camera has it) to each camera point cam[t] within sensor_range: idx[t * k + s]
- * in order of distance (ties: ascending module), -1 past the last. With occlusion, a module
- * hidden behind another live module (hides) is not among them. */
-int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t nl, const int64_t *looking,
-              const double *cam, int64_t k, int64_t *idx) {
-    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+/* Where the HAL records' fields lie (byte offsets from numpy's dtypes by name; the widths are
+ * checked there): hal_in's, one of its seen slots', hal_out's. */
+typedef struct {
+    int64_t in_size, now, x, y, heading, drive_status, contact, latched, n_seen, n_in, seen, seen_size,
+        rgb, id, bearing, range, inbox;
+    int64_t out_size, led, latch, arm, unlatch, camera, n_out, outbox, msg_size, msg_dst, msg_port, drive_new,
+        drive, goal_o, port, goal_x, goal_y;
+} gw_hal;
+
+static void put32(uint8_t *p, uint32_t v) { memcpy(p, &v, 4); }
+static void put16(uint8_t *p, uint16_t v) { memcpy(p, &v, 2); }
+static uint32_t get32(const uint8_t *p) {
+    uint32_t v;
+    memcpy(&v, p, 4);
+    return v;
+}
+
+/* SwarmWorld._camera on the grid c->old of this step's positions: what each live module whose
+ * camera is on (hal_out's camera 1) sees, into hal_in's n_seen and seen slots. Its k nearest
+ * live modules (itself among them, as in the KD-tree query of the Python method; k =
+ * seen_max + 2, at most the live count) to its camera point half a unit ahead, within
+ * sensor_range, in order of distance (ties: ascending module) and, with occlusion, none hidden
+ * behind a nearer live module (hides); of those, the others within the field of view, the
+ * first seen_max: LED colour, id, bearing (libm's atan2, as math.atan2 in the Python method)
+ * and range, both in thousandths. */
+static int camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H, uint8_t *hin,
+                  const uint8_t *hout) {
+    int64_t n = a->n, lives = 0;
+    for (int64_t i = 0; i < n; i++) {
+        hin[i * H->in_size + H->n_seen] = 0;
+        lives += a->alive[i] != 0;
+    }
+    if (lives < 2) return 0;
+    int64_t k = p->seen_max + 2 < lives ? p->seen_max + 2 : lives;
     double r = p->sensor_range, r2 = p->sensor_range * p->sensor_range;
     gw_cand *cand = NULL;
     int64_t cap = 0;
-    for (int64_t t = 0; t < nl; t++) {
-        int64_t l = looking[t];
-        double x = cam[2 * t], y = cam[2 * t + 1];
+    for (int64_t l = 0; l < n; l++) {
+        if (hout[l * H->out_size + H->camera] != 1 || !a->alive[l]) continue;
+        double lx = a->pos[2 * l], ly = a->pos[2 * l + 1], th = a->th[l];
+        double x = lx + 0.5 * cos(th), y = ly + 0.5 * sin(th);
         int64_t m = grid_box(c, &c->old, x - r, y - r, x + r, y + r);
         if (m < 0) {
             free(cand);
@@ -827,23 +872,183 @@ int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t nl, con
             if (d2 < r2) cand[q].d2 = d2, cand[q].j = j, q++;
         }
         qsort(cand, (size_t)q, sizeof(gw_cand), cmp_cand);
-        int64_t got = 0;
-        for (int64_t s = 0; s < q && got < k; s++) {
+        uint8_t *row = hin + l * H->in_size;
+        int64_t got = 0, seen = 0;
+        for (int64_t s = 0; s < q && got < k && seen < p->seen_max; s++) {
             int64_t j = cand[s].j;
             if (p->occlusion && j != l) {
                 int hidden = 0;
                 /* only nearer candidates can stand in the way */
                 for (int64_t u = 0; u < s && !hidden; u++) {
                     int64_t h = cand[u].j;
-                    hidden = h != l && hides(p, a, h, x, y, j);
+                    hidden = h != l && hides(a, h, x, y, j);
                 }
                 if (hidden) continue;
             }
-            idx[t * k + got++] = j;
+            got++;
+            if (j == l) continue;
+            double vx = a->pos[2 * j] - lx, vy = a->pos[2 * j + 1] - ly;
+            double bearing = wrap(atan2(vy, vx) - th);
+            if (!(fabs(bearing) <= p->fov_half)) continue;
+            uint8_t *slot = row + H->seen + seen * H->seen_size;
+            put32(slot + H->rgb, get32(hout + j * H->out_size + H->led));
+            put32(slot + H->id, (uint32_t)j);
+            put16(slot + H->bearing, (uint16_t)(int16_t)nearbyint(bearing * 1000.0));
+            double range = nearbyint(hypot(vx, vy) * 1000.0);
+            put16(slot + H->range, (uint16_t)(range < 65535.0 ? range : 65535.0));
+            seen++;
         }
-        for (; got < k; got++) idx[t * k + got] = -1;
+        row[H->n_seen] = (uint8_t)seen;
     }
     free(cand);
+    return 0;
+}
+
+/* SwarmWorld._camera alone (the grid built here). */
+int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H, uint8_t *hin,
+              const uint8_t *hout) {
+    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    return camera(c, p, a, H, hin, hout);
+}
+
+/* SwarmWorld._fill_inputs but the messages (_deliver, which empties every inbox first: n_in is
+ * set to 0 here): the clock now (ms), each module's pose in thousandths (heading wrapped to
+ * [-pi, pi)), its drive status, contacts (_contacts), latched ports (_latched_bits) and what its
+ * camera sees (camera). */
+int gw_inputs(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H, uint32_t now, uint8_t *hin,
+              const uint8_t *hout) {
+    int64_t n = a->n;
+    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
+    for (int64_t i = 0; i < n; i++) {
+        uint8_t *row = hin + i * H->in_size;
+        put32(row + H->now, now);
+        put32(row + H->x, (uint32_t)(int32_t)nearbyint(a->pos[2 * i] * 1000.0));
+        put32(row + H->y, (uint32_t)(int32_t)nearbyint(a->pos[2 * i + 1] * 1000.0));
+        put16(row + H->heading, (uint16_t)(int16_t)nearbyint(wrap(a->th[i]) * 1000.0));
+        row[H->drive_status] = (uint8_t)a->d_status[i];
+        uint8_t latched = 0, contact = 0;
+        for (int64_t q = 0; q < 4; q++)
+            if (a->link[4 * i + q] >= 0) latched |= (uint8_t)(1u << q);
+        row[H->latched] = latched;
+        row[H->n_in] = 0;
+        if (a->box[i] && a->alive[i]) {
+            int64_t o = orientation(a->th[i]);
+            for (int64_t q = 0; q < 4; q++) {
+                int64_t d = (q + o) % 4;
+                double x = a->pos[2 * i] + STEP[d][0], y = a->pos[2 * i + 1] + STEP[d][1];
+                int64_t m = grid_box(c, &c->old, x - tol, y - tol, x + tol, y + tol);
+                if (m < 0) return -1;
+                for (int64_t s = 0; s < m; s++) {
+                    int64_t j = c->buf[s];
+                    if (!(a->box[j] && a->alive[j])) continue;
+                    double dx = a->pos[2 * j] - x, dy = a->pos[2 * j + 1] - y;
+                    if (dx * dx + dy * dy < tol2) {
+                        contact |= (uint8_t)(1u << q);
+                        break;
+                    }
+                }
+            }
+        }
+        row[H->contact] = contact;
+    }
+    return camera(c, p, a, H, hin, hout);
+}
+
+/* SwarmWorld._connectors: first the unlatching (both halves of every latch a live module opens
+ * at a port of hal_out's unlatch); then, for each live square asking at a free port (latch), in
+ * module order, the square whose centre lies within touch_tol of the cell beyond that port (the
+ * nearest, from the squares before this step's latches), which consents at its facing port (arm
+ * or latch) and has that port free: the two latch. made: SwarmWorld.made (bytes). */
+int gw_connectors(gw_ctx *c, const gw_params *p, gw_arrays *a, const gw_hal *H, const uint8_t *hout,
+                  uint8_t *made) {
+    int64_t n = a->n, *link = a->link;
+    int asking = 0;
+    for (int64_t i = 0; i < n; i++) {
+        const uint8_t *o = hout + i * H->out_size;
+        if (!a->alive[i]) continue;
+        asking |= o[H->latch] != 0;
+        if (!o[H->unlatch]) continue;
+        for (int64_t q = 0; q < 4; q++) {
+            int64_t j = link[4 * i + q];
+            if (!(o[H->unlatch] & (1u << q)) || j < 0) continue;
+            for (int64_t u = 0; u < 4; u++)
+                if (link[4 * j + u] == i) made[4 * j + u] = 0, link[4 * j + u] = -1;
+            link[4 * i + q] = -1;
+            made[4 * i + q] = 0;
+        }
+    }
+    if (!asking) return 0;
+    uint8_t *sq = c->flag;
+    for (int64_t i = 0; i < n; i++) sq[i] = a->box[i] && a->alive[i];
+    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
+    for (int64_t i = 0; i < n; i++) {
+        uint8_t want = hout[i * H->out_size + H->latch];
+        if (!want || !a->alive[i]) continue;
+        for (int64_t q = 0; q < 4; q++) {
+            if (!(want & (1u << q)) || link[4 * i + q] >= 0 || !a->box[i]) continue;
+            int64_t d = imod4(q + orientation(a->th[i]));
+            double x = a->pos[2 * i] + STEP[d][0], y = a->pos[2 * i + 1] + STEP[d][1];
+            int64_t m = grid_box(c, &c->old, x - tol, y - tol, x + tol, y + tol);
+            if (m < 0) return -1;
+            int64_t j = -1;
+            double best = INFINITY;
+            for (int64_t s = 0; s < m; s++) {
+                int64_t u = c->buf[s];
+                if (!sq[u]) continue;
+                double dx = a->pos[2 * u] - x, dy = a->pos[2 * u + 1] - y;
+                double d2 = dx * dx + dy * dy;
+                if (d2 < tol2 && (d2 < best || (d2 == best && u < j))) best = d2, j = u;
+            }
+            if (j < 0) continue;
+            int64_t back = imod4((d + 2) % 4 - orientation(a->th[j]));
+            const uint8_t *oj = hout + j * H->out_size;
+            if (((oj[H->arm] | oj[H->latch]) & (1u << back)) && link[4 * j + back] < 0) {
+                link[4 * i + q] = j;
+                link[4 * j + back] = i;
+            }
+        }
+    }
+    return 0;
+}
+
+/* SwarmWorld._post_messages' first part: the messages in the live modules' outboxes (in module
+ * and outbox order) split into the wired ones whose port is latched, addressed to the latched
+ * partner at its facing port, and the radio ones (port 4 and up), as they are. With wired and
+ * radio NULL, only the counts: counts[0] every message, [1] the wired ones kept, [2] the radio
+ * ones. -2: a latch with no way back (a one-sided latch, which the checks report). */
+int gw_outbox(const gw_hal *H, const gw_arrays *a, const uint8_t *hout, uint8_t *wired, uint8_t *radio,
+              int64_t *counts) {
+    int64_t sent = 0, nw = 0, nr = 0, sz = H->msg_size;
+    for (int64_t i = 0; i < a->n; i++) {
+        const uint8_t *o = hout + i * H->out_size;
+        int64_t k = o[H->n_out];
+        if (!k || !a->alive[i]) continue;
+        for (int64_t t = 0; t < k; t++) {
+            const uint8_t *rec = o + H->outbox + t * sz;
+            int64_t port = rec[H->msg_port];
+            sent++;
+            if (port >= 4) {
+                if (radio) memcpy(radio + nr * sz, rec, (size_t)sz);
+                nr++;
+                continue;
+            }
+            int64_t j = a->link[4 * i + port];
+            if (j < 0) continue;
+            int64_t back = 0;
+            while (back < 4 && a->link[4 * j + back] != i) back++;
+            if (back == 4) return -2;
+            if (wired) {
+                uint8_t *w = wired + nw * sz;
+                memcpy(w, rec, (size_t)sz);
+                put32(w + H->msg_dst, (uint32_t)j);
+                w[H->msg_port] = (uint8_t)back;
+            }
+            nw++;
+        }
+    }
+    counts[0] = sent, counts[1] = nw, counts[2] = nr;
     return 0;
 }
 
@@ -901,13 +1106,12 @@ static void wr(uint8_t *p, int64_t w, int64_t v) {
 
 /* SwarmWorld._deliver for one part of the step's queue (m records, in queue order): a message
  * to a dead module, or a wired one whose latch no longer joins its sender to its receiver, is
- * lost; the others take the next free inbox slot of their receiver, in the inboxes at inbox
- * (module r's slot s at inbox + r * stride + s * size), and are dropped once inbox_max are
- * taken. cnt (per module, kept across the parts of a step) counts the messages that arrived;
- * *dropped counts the dropped ones. */
-void gw_deliver(const gw_msg_layout *L, int64_t m, const uint8_t *msgs, const uint8_t *alive,
-                const int64_t *link, int64_t radio, int64_t inbox_max, uint8_t *inbox, int64_t stride,
-                int64_t *cnt, int64_t *dropped) {
+ * lost; the others take the next free inbox slot of their receiver in hal_in (whose n_in are 0
+ * before the first part: gw_inputs) and are dropped once inbox_max are taken. cnt (per module,
+ * kept across the parts of a step) counts the messages that arrived; tally[0] the ones
+ * delivered, tally[1] the dropped ones. */
+void gw_deliver(const gw_msg_layout *L, const gw_hal *H, int64_t m, const uint8_t *msgs, const uint8_t *alive,
+                const int64_t *link, int64_t radio, int64_t inbox_max, uint8_t *hin, int64_t *cnt, int64_t *tally) {
     for (int64_t t = 0; t < m; t++) {
         const uint8_t *rec = msgs + t * L->size;
         int64_t r = rd(rec + L->dst_off, L->dst_w), port = rec[L->port_off];
@@ -916,10 +1120,14 @@ void gw_deliver(const gw_msg_layout *L, int64_t m, const uint8_t *msgs, const ui
             int64_t q = port < 3 ? port : 3;
             if (link[4 * r + q] != rd(rec + L->src_off, L->src_w)) continue;
         }
-        if (cnt[r] < inbox_max)
-            memcpy(inbox + r * stride + cnt[r] * L->size, rec, (size_t)L->size);
-        else
-            (*dropped)++;
+        uint8_t *row = hin + r * H->in_size;
+        if (cnt[r] < inbox_max) {
+            memcpy(row + H->inbox + cnt[r] * L->size, rec, (size_t)L->size);
+            row[H->n_in] = (uint8_t)(cnt[r] + 1);
+            tally[0]++;
+        } else {
+            tally[1]++;
+        }
         cnt[r]++;
     }
 }
@@ -961,4 +1169,77 @@ int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ms
         }
     }
     return made;
+}
+
+/* Whether two live modules overlap (collision.overlapping_pairs finds a pair; -1: no memory):
+ * the 3 x 3 cells round each module's on a grid of cell side 1.5 (at least near). */
+static int any_overlap(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
+    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    const gw_grid *g = &c->old;
+    for (int64_t i = 0; i < a->n; i++) {
+        if (!a->alive[i]) continue;
+        double x = a->pos[2 * i], y = a->pos[2 * i + 1];
+        int64_t cx = gcell(g, x), cy = gcell(g, y);
+        int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
+        for (int64_t u = cx - 1; u <= cx + 1; u++) {
+            if (u < 0 || u >= g->g) continue;
+            for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) {
+                int64_t j = g->items[k];
+                if (j > i && a->alive[j] && overlap(p, x, y, a->box[i], a->pos[2 * j], a->pos[2 * j + 1], a->box[j]))
+                    return 1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* Whether the world breaks an invariant SwarmWorld._check_world checks (the caller then runs
+ * that method to name them): two live modules overlapping; a latch not two-sided (exactly one
+ * port of the partner back), or not between squares whose faces touch; a latch the modules
+ * saw this step (before) that no construction rule made; a live module whose state is not its
+ * ledger's. */
+int gw_broken(gw_ctx *c, const gw_params *p, const gw_arrays *a, const int64_t *before, const uint8_t *made,
+              const int64_t *state, const int64_t *ledger) {
+    int64_t n = a->n;
+    for (int64_t i = 0; i < n; i++) {
+        if (a->alive[i] && state[i] != ledger[i]) return 1;
+        for (int64_t q = 0; q < 4; q++) {
+            int64_t j = a->link[4 * i + q];
+            if (j < 0) continue;
+            int back = 0;
+            for (int64_t u = 0; u < 4; u++) back += a->link[4 * j + u] == i;
+            if (back != 1) return 1;
+            if (!(a->box[i] && a->box[j])) return 1;
+            int64_t d = (q + orientation(a->th[i])) % 4;
+            double ax = fabs(a->pos[2 * i] + STEP[d][0] - a->pos[2 * j]);
+            double ay = fabs(a->pos[2 * i + 1] + STEP[d][1] - a->pos[2 * j + 1]);
+            if (!((ax > ay ? ax : ay) < p->touch_tol)) return 1;
+            if (before[4 * i + q] == j && !made[4 * i + q]) return 1;
+        }
+    }
+    return any_overlap(c, p, a);
+}
+
+/* SwarmWorld._drive_commands: the live modules whose hal_out has a new drive command (drive_new
+ * 1), in module order, through gw_drive on the grid of this step's positions (built here). */
+int gw_commands(gw_ctx *c, const gw_params *p, gw_arrays *a, const gw_hal *H, const uint8_t *hout) {
+    int64_t n = a->n, k = 0;
+    for (int64_t i = 0; i < n; i++) k += hout[i * H->out_size + H->drive_new] == 1 && a->alive[i];
+    if (!k) return 0;
+    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    int64_t *col = malloc((size_t)(6 * k) * sizeof(int64_t));
+    if (!col) return -1;
+    int64_t *idx = col, *drive = col + k, *goal_o = col + 2 * k, *port = col + 3 * k, *gx = col + 4 * k,
+            *gy = col + 5 * k;
+    int64_t t = 0;
+    for (int64_t i = 0; i < n; i++) {
+        const uint8_t *o = hout + i * H->out_size;
+        if (o[H->drive_new] != 1 || !a->alive[i]) continue;
+        idx[t] = i, drive[t] = o[H->drive], goal_o[t] = o[H->goal_o], port[t] = o[H->port];
+        gx[t] = (int32_t)get32(o + H->goal_x), gy[t] = (int32_t)get32(o + H->goal_y);
+        t++;
+    }
+    int rc = gw_drive(c, p, a, k, idx, drive, goal_o, port, gx, gy);
+    free(col);
+    return rc;
 }

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["wander", "APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
+__all__ = ["wander", "wander_turns", "APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
            "PLAN_AROUND", "GOTO_STUCK", "LEAVE_DIST", "LEAVE_STUCK"]
 
 #: The approach point lies at least this far from the docking cell (units); where a disc does
@@ -34,17 +34,25 @@ LEAVE_DIST = 1.0
 LEAVE_STUCK = 3.0
 
 
+def wander_turns(rng: np.random.Generator, p: Any, bounced: npt.NDArray[np.bool_]) -> npt.NDArray[np.float64]:
+    """The wanderers' turns this step (``bounced``: which of them bounced at the last one;
+    ``p``: the world's KinematicParams): a random walk of the heading, and a fresh random
+    heading after a bounce. Both the Python and the native world draw them here, in one call
+    for each kind and for every wanderer, so that they draw from ``rng`` in the same order."""
+    k = len(bounced)
+    turn = rng.normal(0.0, p.turn_noise * math.sqrt(p.dt), k)
+    return np.where(bounced, rng.uniform(-math.pi, math.pi, k), turn)
+
+
 def wander(rng: np.random.Generator, p: Any, wand: npt.NDArray[np.bool_], th0: npt.NDArray[np.float64],
            bounced: npt.NDArray[np.bool_], pos: npt.NDArray[np.float64], th: npt.NDArray[np.float64],
            box: npt.NDArray[np.bool_]) -> None:
-    """The wanderers' (``wand``) step into ``pos``, ``th``, ``box``: a random walk of the
-    heading ``th0`` (a fresh random heading after a bounce) and a disc's step forward at
-    ``p.speed`` (``p``: the world's KinematicParams). Both the Python and the native world
-    call it, so that they draw from ``rng`` in the same order."""
-    k = int(wand.sum())
-    turn = rng.normal(0.0, p.turn_noise * math.sqrt(p.dt), k)
-    turn = np.where(bounced[wand], rng.uniform(-math.pi, math.pi, k), turn)
-    th[wand] = th0[wand] + turn
+    """The wanderers' (``wand``) step into ``pos``, ``th``, ``box``: each turns from its heading
+    ``th0`` (:func:`wander_turns`) and steps forward as a disc at ``p.speed``, with libm's cos and
+    sin (math's; numpy's vector code may differ in the last bit), as the native world does."""
+    th[wand] = th0[wand] + wander_turns(rng, p, bounced[wand])
     box[wand] = False
-    pos[wand, 0] += p.speed * p.dt * np.cos(th[wand])
-    pos[wand, 1] += p.speed * p.dt * np.sin(th[wand])
+    heading = th[wand].tolist()
+    step = p.speed * p.dt
+    pos[wand, 0] += step * np.array([math.cos(t) for t in heading], dtype=np.float64)
+    pos[wand, 1] += step * np.array([math.sin(t) for t in heading], dtype=np.float64)

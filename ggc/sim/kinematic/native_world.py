@@ -3,14 +3,15 @@ system C compiler (cached as the simulation kernel and the controller are,
 :mod:`ggc.sim.kernel.native`) and loaded with ctypes.
 
 :class:`NativeWorld` does for a :class:`~ggc.sim.kinematic.swarm.SwarmWorld` what its Python
-methods do, in a few calls per step for all modules and no per-module Python: the drive
-commands (with the line-up of a docking approach), motion (wander, slide-clear, hold, goto with
-its path plan and the connectors' guides, leave), the rejection of moves that overlap or leave
-the arena, and the drives' progress. The results are the Python methods' exactly (the same IEEE
-double operations in the same order; tests/sim/kinematic/test_native_world.py compares every
-HAL input byte of seeded runs). The random numbers are drawn by the world's numpy generator in
-the Python methods' order, and numpy computes what it computes with its own vector code there
-(the wanderers' cos and sin), so that both paths see the same values.
+methods do, in a few calls per step for all modules and no per-module Python: the HAL's inputs
+(pose, contacts, latches, the camera), the connectors, the outboxes (wired messages to their
+partners), the drive commands (with the line-up of a docking approach), motion (wander,
+slide-clear, hold, goto with its path plan and the connectors' guides, leave), the rejection of
+moves that overlap or leave the arena, the drives' progress, broadcast expansion, delivery and
+the invariant checks. The results are the Python methods' exactly (the same IEEE double
+operations in the same order; tests/sim/kinematic/test_native_world.py compares every HAL
+input byte of seeded runs). The random numbers are drawn by the world's numpy generator in the
+Python methods' order (:func:`~ggc.sim.kinematic.drive.wander_turns`) and passed to C.
 """
 
 from __future__ import annotations
@@ -103,6 +104,43 @@ _KINDS = tuple((name, np.float64) for name in ("pos", "th", "d_goal", "d_stuck",
                                   "d_dir", "d_port"))
 
 
+class _Hal(ctypes.Structure):
+    _fields_ = [(name, _I) for name in (
+        "in_size", "now", "x", "y", "heading", "drive_status", "contact", "latched", "n_seen", "n_in", "seen",
+        "seen_size", "rgb", "id", "bearing", "range", "inbox", "out_size", "led", "latch", "arm", "unlatch",
+        "camera", "n_out", "outbox", "msg_size", "msg_dst", "msg_port", "drive_new", "drive", "goal_o", "port",
+        "goal_x", "goal_y")]
+
+
+#: The HAL fields C reads or writes, with the widths it reads or writes them with.
+_HAL_IN_FIELDS = {"now": "<u4", "x": "<i4", "y": "<i4", "heading": "<i2", "drive_status": "u1", "contact": "u1",
+                  "latched": "u1", "n_seen": "u1", "n_in": "u1"}
+_SEEN_FIELDS = {"rgb": "<u4", "id": "<u4", "bearing": "<i2", "range": "<u2"}
+_HAL_OUT_FIELDS = {"led": "<u4", "latch": "u1", "arm": "u1", "unlatch": "u1", "camera": "u1", "n_out": "u1",
+                   "drive_new": "u1", "drive": "u1", "goal_o": "u1", "port": "u1", "goal_x": "<i4", "goal_y": "<i4"}
+
+
+def _hal(hal_in: np.dtype[Any], hal_out: np.dtype[Any]) -> _Hal:
+    """Where the HAL records' fields lie, read from their dtypes by name; a field of another
+    width than C's is a :class:`NativeWorldError`."""
+    def offsets(dt: np.dtype[Any], want: dict[str, str]) -> dict[str, int]:
+        f = dt.fields
+        assert f is not None
+        for name, kind in want.items():
+            if name not in f or f[name][0] != np.dtype(kind):
+                raise NativeWorldError(f"the HAL field {name!r} is not {np.dtype(kind)} (a different ggc_hal.h)")
+        return {name: int(f[name][1]) for name in want}
+
+    fi, fo = hal_in.fields, hal_out.fields
+    assert fi is not None and fo is not None
+    seen, msg = fi["seen"][0].base, fo["outbox"][0].base
+    m = offsets(msg, {"dst": "<u4", "port": "u1"})
+    return _Hal(in_size=hal_in.itemsize, **offsets(hal_in, _HAL_IN_FIELDS), seen=int(fi["seen"][1]),
+                seen_size=seen.itemsize, **offsets(seen, _SEEN_FIELDS), inbox=int(fi["inbox"][1]), out_size=hal_out.itemsize,
+                **offsets(hal_out, _HAL_OUT_FIELDS), outbox=int(fo["outbox"][1]), msg_size=msg.itemsize,
+                msg_dst=m["dst"], msg_port=m["port"])
+
+
 class _Arrays(ctypes.Structure):
     _fields_ = [("n", _I)] + [(name, _P) for name in _ARRAYS]
 
@@ -110,15 +148,16 @@ class _Arrays(ctypes.Structure):
 _SIGNATURES: dict[str, tuple[Any, list[Any]]] = {
     "gw_new": (_P, [_I]),
     "gw_free": (None, [_P]),
-    "gw_begin": (ctypes.c_int, [_P, _P, _P]),
-    "gw_drive": (ctypes.c_int, [_P, _P, _P, _I, _P, _P, _P, _P, _P, _P]),
-    "gw_slide_dirs": (ctypes.c_int, [_P, _P, _P, _I, _P, _P]),
-    "gw_move": (ctypes.c_int, [_P, _P, _P, _P, _I, _P, _P, _P]),
-    "gw_progress": (None, [_P, _P, _P, _P]),
-    "gw_contacts": (ctypes.c_int, [_P, _P, _P, _P]),
-    "gw_camera": (ctypes.c_int, [_P, _P, _P, _I, _P, _P, _I, _P]),
+    "gw_commands": (ctypes.c_int, [_P, _P, _P, _P, _P]),
+    "gw_motion_begin": (ctypes.c_int, [_P, _P, _P, _P, _P, _P, _P]),
+    "gw_motion": (ctypes.c_int, [_P, _P, _P, _P, _I, _P, _P, _P, _P, _P, _P]),
+    "gw_inputs": (ctypes.c_int, [_P, _P, _P, _P, ctypes.c_uint32, _P, _P]),
+    "gw_camera": (ctypes.c_int, [_P, _P, _P, _P, _P, _P]),
+    "gw_connectors": (ctypes.c_int, [_P, _P, _P, _P, _P, _P]),
+    "gw_outbox": (ctypes.c_int, [_P, _P, _P, _P, _P, _P]),
+    "gw_broken": (ctypes.c_int, [_P, _P, _P, _P, _P, _P, _P]),
     "gw_overlaps": (_I, [_P, _P, _P, _I, _P]),
-    "gw_deliver": (None, [_P, _I, _P, _P, _P, _I, _I, _P, _I, _P, _P]),
+    "gw_deliver": (None, [_P, _P, _I, _P, _P, _P, _I, _I, _P, _P, _P]),
     "gw_expand": (_I, [_P, _P, _P, _P, _I, _P, _D, _P]),
 }
 
@@ -131,13 +170,25 @@ def _ptr(a: npt.NDArray[Any], dtype: Any) -> int:
     return int(a.ctypes.data)
 
 
+def _rec(a: npt.NDArray[Any]) -> int:
+    """The address of the records of the HAL array ``a`` (its dtype's layout: :func:`_hal`)."""
+    if not a.flags.c_contiguous:
+        raise NativeWorldError("a HAL array that is not contiguous")
+    return int(a.ctypes.data)
+
+
+#: The loaded libraries by name and by the ``CC`` they were looked up with ("CC=...").
 _LOADED: dict[str, ctypes.CDLL] = {}
 
 
 def load() -> ctypes.CDLL:
-    """The native world's library, built into the cache at first use. Raises
-    :class:`NativeWorldError` when there is no C compiler or the build fails, or
-    :class:`~ggc.sim.kernel.native.CompilerError` when ``CC`` names no working compiler."""
+    """The native world's library, built into the cache at first use (and looked up once per
+    process and ``CC``: a world built later does not hash the source or ask the compiler its
+    version again). Raises :class:`NativeWorldError` when there is no C compiler or the build
+    fails, or :class:`~ggc.sim.kernel.native.CompilerError` when ``CC`` names no working compiler."""
+    this = "CC=" + os.environ.get("CC", "")
+    if this in _LOADED:
+        return _LOADED[this]
     source = world_source().read_bytes()
     compiler = _compiler()
     if compiler is None:
@@ -148,6 +199,7 @@ def load() -> ctypes.CDLL:
            "flags": list(_CFLAGS), "platform": _platform()}
     name = "ggc_world_" + hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     if name in _LOADED:
+        _LOADED[this] = _LOADED[name]
         return _LOADED[name]
     cache = _cache_dir()
     usable = _prepare(cache) is None
@@ -176,7 +228,7 @@ def load() -> ctypes.CDLL:
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
-    _LOADED[name] = lib
+    _LOADED[name] = _LOADED[this] = lib
     return lib
 
 
@@ -216,11 +268,17 @@ class NativeWorld:
         if not ctx:
             raise MemoryError("the native world's context")
         self.ctx: int = ctx
+        # Scratch arrays of the motion calls.
         self._still = np.zeros(world.n, dtype=np.uint8)
+        self._busy = np.zeros(world.n, dtype=np.bool_)
+        self._wand = np.zeros(world.n, dtype=np.int64)
+        self._dirs = np.zeros(world.n, dtype=np.int64)
+        self._moved = np.zeros(world.n, dtype=np.float64)
+        self._counts = np.zeros(2, dtype=np.int64)
         inbox = world.hal_in.dtype.fields["inbox"]
         self._msg = inbox[0].base
         self._layout = _layout(self._msg)
-        self._inbox_off = int(inbox[1])
+        self._hal = _hal(world.hal_in.dtype, world.hal_out.dtype)
         self._struct = _Arrays(n=world.n)
         #: The arrays whose addresses _struct holds (kept alive while it holds them).
         self._held: dict[str, Any] = {}
@@ -245,67 +303,66 @@ class NativeWorld:
 
     def drive_commands(self, w: SwarmWorld) -> None:
         """SwarmWorld._drive_commands: the new drive commands of the live modules."""
-        out = w.hal_out
-        new = np.nonzero((out["drive_new"] == 1) & w.alive)[0]
-        if not len(new):
-            return
-        a = self._arrays(w)
-        lib, ctx, par = self.lib, self.ctx, ctypes.byref(self.params)
-        self._check(lib.gw_begin(ctx, par, ctypes.byref(a)))
-        cols = [np.ascontiguousarray(out[f][new], dtype=np.int64)
-                for f in ("drive", "goal_o", "port", "goal_x", "goal_y")]
-        self._check(lib.gw_drive(ctx, par, ctypes.byref(a), len(new), _ptr(new, np.int64),
-                                 *(_ptr(c, np.int64) for c in cols)))
+        self._check(self.lib.gw_commands(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
+                                         ctypes.byref(self._hal), _rec(w.hal_out)))
 
     def move(self, w: SwarmWorld) -> None:
-        """SwarmWorld._move and _progress: every module's motion, the rejected moves reverted."""
-        p = w.p
-        old_pos = w.pos
+        """SwarmWorld._move and _progress: every module's motion, the rejected moves reverted; the
+        random numbers drawn as the Python method draws them (the wanderers' turns, then one
+        random axis at a time for the squares that slide clear)."""
         pos, th, box = w.pos.copy(), w.th.copy(), w.box.copy()
-        docked = (w.link >= 0).any(axis=1) | ~w.alive
-        busy = (w.d_status == STATUS_BUSY) & ~docked
-        wand = busy & (w.d_mode == DRIVE_WANDER)
         lib, ctx, par = self.lib, self.ctx, ctypes.byref(self.params)
-        a = self._arrays(w, (pos, th, box))
-        self._check(lib.gw_begin(ctx, par, ctypes.byref(a)))
-        sliding = np.zeros(0, dtype=np.int64)
-        dirs = np.zeros(0, dtype=np.int64)
-        if wand.any():
-            # The wanderers' headings and steps as the Python method draws and computes them.
-            sw.wander(w.rng, p, wand, w.th, w.bounced, pos, th, box)
-            sliding = np.nonzero(wand & w.box)[0]
-            dirs = np.zeros(len(sliding), dtype=np.int64)
-            if len(sliding):
-                self._check(lib.gw_slide_dirs(ctx, par, ctypes.byref(a), len(sliding), _ptr(sliding, np.int64),
-                                              _ptr(dirs, np.int64)))
-                for t in np.nonzero(dirs == -1)[0].tolist():
-                    dirs[t] = int(w.rng.integers(0, 4))
-        self._check(lib.gw_move(ctx, par, ctypes.byref(a), _ptr(busy, np.bool_), len(sliding),
-                                _ptr(sliding, np.int64), _ptr(dirs, np.int64), _ptr(self._still, np.uint8)))
-        moved = np.hypot(*(pos - old_pos).T)
-        w.distance += moved
+        a = ctypes.byref(self._arrays(w, (pos, th, box)))
+        counts = self._counts
+        self._check(lib.gw_motion_begin(ctx, par, a, _ptr(self._busy, np.bool_), _ptr(self._wand, np.int64),
+                                        _ptr(self._dirs, np.int64), _ptr(counts, np.int64)))
+        k, randoms = int(counts[0]), int(counts[1])
+        wand, dirs = self._wand[:k], self._dirs[:k]
+        turns = sw.wander_turns(w.rng, w.p, w.bounced[wand]) if k else np.zeros(0)
+        if randoms:
+            for t in np.nonzero(dirs == -1)[0].tolist():
+                dirs[t] = int(w.rng.integers(0, 4))
+        self._check(lib.gw_motion(ctx, par, a, _ptr(self._busy, np.bool_), k, _ptr(self._wand, np.int64),
+                                  _ptr(turns, np.float64), _ptr(self._dirs, np.int64), _ptr(self._still, np.uint8),
+                                  _ptr(self._moved, np.float64), _ptr(w.distance, np.float64)))
         w.pos, w.th, w.box = pos, th, box
-        a = self._arrays(w)
-        lib.gw_progress(par, ctypes.byref(a), _ptr(busy, np.bool_), _ptr(moved, np.float64))
 
-    def contacts(self, w: SwarmWorld) -> npt.NDArray[np.uint8]:
-        """SwarmWorld._contacts: bit p of module i, i's own port p touches a square's face."""
-        contact = np.zeros(w.n, dtype=np.uint8)
-        self._check(self.lib.gw_contacts(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                         _ptr(contact, np.uint8)))
-        return contact
+    def inputs(self, w: SwarmWorld) -> None:
+        """SwarmWorld._fill_inputs but the messages (_deliver): the clock, the poses, the drive
+        status, contacts, latched ports and the camera's sightings, in hal_in; n_in 0."""
+        now = int(round(w.time * 1000.0)) & 0xFFFFFFFF
+        self._check(self.lib.gw_inputs(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
+                                       ctypes.byref(self._hal), now, _rec(w.hal_in), _rec(w.hal_out)))
 
-    def nearest_seen(self, w: SwarmWorld, looking: npt.NDArray[np.int64], cam: npt.NDArray[np.float64],
-                     k: int) -> npt.NDArray[np.int64]:
-        """The ``k`` nearest live modules to each camera point ``cam`` within the sensor range
-        (``looking``'s own among them), nearest first, -1 past the last: the KD-tree query of
-        SwarmWorld._camera; with ``params.occlusion``, none hidden behind a nearer one."""
-        idx = np.full((len(looking), k), -1, dtype=np.int64)
-        cam = np.ascontiguousarray(cam, dtype=np.float64)
+    def camera(self, w: SwarmWorld) -> None:
+        """SwarmWorld._camera: n_seen and the seen slots of hal_in."""
         self._check(self.lib.gw_camera(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                       len(looking), _ptr(looking, np.int64), _ptr(cam, np.float64), k,
-                                       _ptr(idx, np.int64)))
-        return idx
+                                       ctypes.byref(self._hal), _rec(w.hal_in), _rec(w.hal_out)))
+
+    def connectors(self, w: SwarmWorld) -> None:
+        """SwarmWorld._connectors: the latches opened and closed as hal_out asks (link, made)."""
+        self._check(self.lib.gw_connectors(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
+                                           ctypes.byref(self._hal), _rec(w.hal_out), _ptr(w.made, np.bool_)))
+
+    def outbox(self, w: SwarmWorld) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]] | None:
+        """SwarmWorld._outbox: how many messages the live modules sent, the wired ones addressed
+        to the latched partners at their facing ports, and the radio ones. None where a latch
+        has no way back (a one-sided latch: the Python method fails on it as it does)."""
+        counts = np.zeros(3, dtype=np.int64)
+        args = (ctypes.byref(self._hal), ctypes.byref(self._arrays(w)), _rec(w.hal_out))
+        if self.lib.gw_outbox(*args, None, None, _ptr(counts, np.int64)) != 0:
+            return None
+        wired, radio = np.empty(int(counts[1]), dtype=self._msg), np.empty(int(counts[2]), dtype=self._msg)
+        if len(wired) or len(radio):
+            self.lib.gw_outbox(*args, int(wired.ctypes.data), int(radio.ctypes.data), _ptr(counts, np.int64))
+        return int(counts[0]), wired, radio
+
+    def broken(self, w: SwarmWorld, before: npt.NDArray[np.int64]) -> bool:
+        """Whether the world breaks an invariant SwarmWorld._check_world checks (``before``: the
+        latches the modules saw this step)."""
+        return bool(self.lib.gw_broken(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
+                                       _ptr(before, np.int64), _ptr(w.made, np.bool_), _ptr(w.state, np.int64),
+                                       _ptr(w.ledger, np.int64)))
 
     def overlapping_pairs(self, w: SwarmWorld) -> list[tuple[int, int]]:
         """collision.overlapping_pairs over the live modules, in module ids, ascending."""
@@ -320,23 +377,20 @@ class NativeWorld:
         return [(int(a), int(b)) for a, b in pairs[:found].tolist()]
 
     def deliver(self, w: SwarmWorld, due: list[npt.NDArray[Any]]) -> None:
-        """SwarmWorld._deliver of the queued parts ``due``: every message in one pass, in the
-        order queued, copied straight into its receiver's inbox (no concatenation, no sort)."""
-        hin = w.hal_in
+        """SwarmWorld._deliver of the queued parts ``due`` into inboxes that gw_inputs emptied:
+        every message in one pass, in the order queued, copied straight into its receiver's
+        inbox (no concatenation, no sort)."""
         cnt = np.zeros(w.n, dtype=np.int64)
-        dropped = np.zeros(1, dtype=np.int64)
-        alive, link = _ptr(w.alive, np.bool_), _ptr(w.link, np.int64)
-        inbox = int(hin.ctypes.data) + self._inbox_off
+        tally = np.zeros(2, dtype=np.int64)
+        alive, link, hin = _ptr(w.alive, np.bool_), _ptr(w.link, np.int64), _rec(w.hal_in)
         for part in due:
             if not len(part):
                 continue
             part = np.ascontiguousarray(part, dtype=self._msg)
-            self.lib.gw_deliver(ctypes.byref(self._layout), len(part), int(part.ctypes.data), alive, link, RADIO,
-                                INBOX_MAX, inbox, hin.dtype.itemsize, _ptr(cnt, np.int64), _ptr(dropped, np.int64))
-        arrived = int(cnt.sum())
-        w.dropped += int(dropped[0])
-        w.delivered += arrived - int(dropped[0])
-        hin["n_in"] = np.minimum(cnt, INBOX_MAX).astype(np.uint8)
+            self.lib.gw_deliver(ctypes.byref(self._layout), ctypes.byref(self._hal), len(part), int(part.ctypes.data),
+                                alive, link, RADIO, INBOX_MAX, hin, _ptr(cnt, np.int64), _ptr(tally, np.int64))
+        w.delivered += int(tally[0])
+        w.dropped += int(tally[1])
 
     def expand(self, w: SwarmWorld, broadcasts: npt.NDArray[Any]) -> npt.NDArray[Any]:
         """The copies of SwarmWorld._expand_broadcasts: for each broadcast in turn, one to every

@@ -243,8 +243,6 @@ class SwarmWorld:
 
     def _contacts(self) -> npt.NDArray[np.uint8]:
         """Bit p of module i: i's own port p touches a square module's face."""
-        if self.native is not None:
-            return self.native.contacts(self)
         n = self.n
         contact = np.zeros(n, dtype=np.uint8)
         sq = np.nonzero(self.box & self.alive)[0]
@@ -265,6 +263,10 @@ class SwarmWorld:
         return bits
 
     def _fill_inputs(self) -> None:
+        if self.native is not None:
+            self.native.inputs(self)
+            self._deliver()
+            return
         hin = self.hal_in
         hin["now"] = np.uint32(int(round(self.time * 1000.0)) & 0xFFFFFFFF)
         hin["x"] = np.round(self.pos[:, 0] * 1000.0).astype(np.int32)
@@ -277,26 +279,32 @@ class SwarmWorld:
         self._deliver()
 
     def _camera(self) -> None:
+        """What each live module whose camera is on sees: of its SEEN_MAX + 2 nearest live
+        modules (itself among them) to its camera point, half a unit ahead, within the sensor
+        range, the others in its field of view, the first SEEN_MAX. The native world finds the
+        same nearest in its grid (and, with occlusion, none hidden behind another). The angles
+        are libm's (math), as the native world's are: numpy's vector cos, sin and arctan2 may
+        differ from them in the last bit."""
+        if self.native is not None:
+            self.native.camera(self)
+            return
         hin = self.hal_in
         hin["n_seen"] = 0
         looking = np.nonzero((self.hal_out["camera"] == 1) & self.alive)[0]
         others = np.nonzero(self.alive)[0]
         if not len(looking) or len(others) < 2:
             return
-        fwd = np.stack([np.cos(self.th[looking]), np.sin(self.th[looking])], axis=1)
+        ths = self.th[looking].tolist()
+        fwd = np.array([[math.cos(t), math.sin(t)] for t in ths], dtype=np.float64).reshape(-1, 2)
         cam = self.pos[looking] + 0.5 * fwd
         k = min(SEEN_MAX + 2, len(others))
-        if self.native is not None:
-            # The same k nearest from the grid (and, with occlusion, none hidden behind another).
-            near = self.native.nearest_seen(self, looking, cam, k)
-            found = near >= 0
-            j = np.where(found, near, looking[:, None])
-        else:
-            dist, idx = cKDTree(self.pos[others]).query(cam, k=k, distance_upper_bound=self.p.sensor_range)
-            found = np.isfinite(dist.reshape(len(looking), k))
-            j = others[np.minimum(idx.reshape(len(looking), k), len(others) - 1)]
+        dist, idx = cKDTree(self.pos[others]).query(cam, k=k, distance_upper_bound=self.p.sensor_range)
+        found = np.isfinite(dist.reshape(len(looking), k))
+        j = others[np.minimum(idx.reshape(len(looking), k), len(others) - 1)]
         v = self.pos[j] - self.pos[looking][:, None, :]
-        bearing = _wrap(np.arctan2(v[..., 1], v[..., 0]) - self.th[looking][:, None])
+        angle = np.array([math.atan2(y, x) for x, y in zip(v[..., 0].ravel().tolist(), v[..., 1].ravel().tolist())],
+                         dtype=np.float64).reshape(found.shape)
+        bearing = _wrap(angle - self.th[looking][:, None])
         ok = found & (j != looking[:, None]) & (np.abs(bearing) <= self.p.fov / 2)
         rank = np.cumsum(ok, axis=1) - 1
         ok &= rank < SEEN_MAX
@@ -398,6 +406,9 @@ class SwarmWorld:
 
     # -- 4. connectors ----------------------------------------------------------------------
     def _connectors(self) -> None:
+        if self.native is not None:
+            self.native.connectors(self)
+            return
         out = self.hal_out
         for i in np.nonzero((out["unlatch"] != 0) & self.alive)[0].tolist():
             for p in range(4):
@@ -429,29 +440,14 @@ class SwarmWorld:
 
     # -- 5. messages ------------------------------------------------------------------------
     def _post_messages(self) -> None:
-        out = self.hal_out
-        senders = np.nonzero((out["n_out"] > 0) & self.alive)[0]
-        if not len(senders):
-            return
-        counts = out["n_out"][senders].astype(np.int64)
-        rows = np.repeat(senders, counts)
-        cols = np.concatenate([np.arange(c) for c in counts.tolist()])
-        msgs = out["outbox"][rows, cols].copy()
-        self.sent += len(msgs)
-        wired = msgs["port"] < 4
-        if wired.any():
-            w = msgs[wired]
-            src = rows[wired]
-            j = self.link[src, w["port"].astype(np.int64)]
-            ok = j >= 0
-            w, src, j = w[ok], src[ok], j[ok]
-            q = np.array([int(np.nonzero(self.link[jj] == ss)[0][0]) for jj, ss in zip(j.tolist(), src.tolist())],
-                         dtype=np.int64)
-            w["dst"] = j.astype(np.uint32)
-            w["port"] = q.astype(np.uint8) if len(q) else w["port"]
-            if len(w):
-                self._queue[self.steps + 1].append(w)
-        radio = msgs[~wired]
+        """The messages of this step's outboxes into the queue: the wired ones for the next
+        step, the radio ones (broadcasts expanded, each lost with probability ``loss``)
+        ``latency`` later."""
+        parts = self.native.outbox(self) if self.native is not None else None
+        sent, wired, radio = parts if parts is not None else self._outbox()
+        self.sent += sent
+        if len(wired):
+            self._queue[self.steps + 1].append(wired)
         if len(radio):
             radio = self._expand_broadcasts(radio)
             if self.loss > 0 and len(radio):
@@ -461,6 +457,27 @@ class SwarmWorld:
             if len(radio):
                 radio["port"] = RADIO
                 self._queue[self.steps + 1 + self.latency_steps].append(radio)
+
+    def _outbox(self) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
+        """How many messages the live modules sent (in module and outbox order), the wired ones
+        whose port is latched (addressed to the partner at its facing port) and the radio ones."""
+        out = self.hal_out
+        senders = np.nonzero((out["n_out"] > 0) & self.alive)[0]
+        counts = out["n_out"][senders].astype(np.int64)
+        rows = np.repeat(senders, counts)
+        cols = np.concatenate([np.arange(c) for c in counts.tolist()]) if len(senders) else np.zeros(0, np.int64)
+        msgs = out["outbox"][rows, cols].copy()
+        wired = msgs["port"] < 4
+        w = msgs[wired]
+        src = rows[wired]
+        j = self.link[src, w["port"].astype(np.int64)]
+        ok = j >= 0
+        w, src, j = w[ok], src[ok], j[ok]
+        q = np.array([int(np.nonzero(self.link[jj] == ss)[0][0]) for jj, ss in zip(j.tolist(), src.tolist())],
+                     dtype=np.int64)
+        w["dst"] = j.astype(np.uint32)
+        w["port"] = q.astype(np.uint8)
+        return len(msgs), w, msgs[~wired]
 
     def _expand_broadcasts(self, radio: npt.NDArray[Any]) -> npt.NDArray[Any]:
         """The unicasts, then for each broadcast in turn a copy to every live module within
@@ -728,6 +745,8 @@ class SwarmWorld:
         pair's new states only at the next)."""
         if self.check == "off":
             return
+        if self.native is not None and not self.native.broken(self, before):
+            return  # else the checks below name what is broken
         if self.native is not None:
             for a, b in self.native.overlapping_pairs(self):
                 self._violation("overlap", (a, b))

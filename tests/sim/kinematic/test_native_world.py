@@ -116,3 +116,56 @@ def test_occlusion_needs_the_native_world(hexapod, monkeypatch) -> None:
     monkeypatch.setenv("GGC_SIM_PYTHON", "1")
     with pytest.raises(ValueError, match="occlusion"):
         SwarmWorld(hexapod, 4, KinematicParams(occlusion=True), 1)
+
+
+def _breaches(w: SwarmWorld, before: np.ndarray) -> tuple[list[object], list[object]]:
+    """What the native world's checks and the Python ones find in ``w`` as it is."""
+    found = []
+    for native in (w.native, None):
+        keep, w.native = w.native, native
+        w.violations = []
+        w._check_world(before)
+        found.append(list(w.violations))
+        w.native = keep
+    return found[0], found[1]
+
+
+def test_the_native_checks_find_what_the_python_ones_find(hexapod) -> None:
+    """Each invariant broken on purpose in a seeded world with latched pairs: the native world's
+    check (which runs the Python one to name the breaches) reports what the Python one does."""
+    w = SwarmWorld(hexapod, 120, KinematicParams(arena=24.0), 5, CONFIG, check="record")
+    assert w.native is not None
+    before = w.link.copy()
+    while not (w.made & (w.link == before)).any():
+        before = w.link.copy()
+        w.step()
+    assert _breaches(w, before) == ([], [])
+    i, p = (int(x[0]) for x in np.nonzero(w.made & (w.link == before) & (w.link >= 0)))
+    j = int(w.link[i, p])
+    q = int(np.nonzero(w.link[j] == i)[0][0])
+    free = np.nonzero((w.link < 0).all(axis=1) & ~w.box)[0]
+    a, b = int(free[0]), int(free[1])
+
+    def overlap() -> None:
+        w.pos[b] = w.pos[a] + 0.3
+
+    def one_sided() -> None:
+        w.link[j, q] = -1
+
+    def apart() -> None:
+        w.pos[j] += 0.05
+
+    def unmade() -> None:
+        w.made[i, p] = False
+
+    def ledger() -> None:
+        w.ledger[a] += 1
+
+    for corrupt in (overlap, one_sided, apart, unmade, ledger):
+        saved = {name: getattr(w, name).copy() for name in ("pos", "link", "made", "ledger")}
+        corrupt()
+        native, python = _breaches(w, before)
+        assert native == python and native, corrupt.__name__
+        for name, arr in saved.items():
+            getattr(w, name)[...] = arr
+    assert _breaches(w, before) == ([], [])
