@@ -14,7 +14,9 @@ steps (so that seeds, structures and docking attempts are under way), then S tim
 steps, warm-ups and repeats shrink at the big sizes (see ``_plan``). Reported: the median
 steps/s by wall clock and by CPU time (``time.process_time``, less noisy on a loaded machine),
 the median ×real time at dt 0.1 s, and the process's peak RSS. ``--profile`` prints the top
-functions of one timed run of each case (cProfile, own time).
+functions of one timed run of each case (cProfile, own time); ``--parts`` the CPU time per step
+of each part of the firmware worlds' step (``SwarmWorld.step``'s calls, timed one by one in
+one run after the warm-up: the timing adds a few µs per part).
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 ENGINES = ("world", "swarm-python", "swarm", "swarm-nocheck")
+#: The parts of SwarmWorld.step that --parts times (the controller's step as "controller").
+PARTS = ("_fill_inputs", "controller", "_check_applications", "_connectors", "_post_messages", "_drive_commands",
+         "_move", "_check_world")
 
 
 def _plan(n: int, steps: int, warmup: int, repeats: int) -> tuple[int, int, int]:
@@ -79,10 +84,41 @@ def _world(engine: str, grammar: str, n: int, seed: int, radio_range: float | No
     return w
 
 
+def parts(w: Any, steps: int) -> dict[str, float]:
+    """CPU µs per step of each of PARTS over ``steps`` steps of the SwarmWorld ``w`` (its
+    methods wrapped in this instance only), and "step": the whole step."""
+    spent = dict.fromkeys(PARTS, 0.0)
+
+    def timed(name: str, f: Any) -> Any:
+        def call(*args: Any) -> Any:
+            t = time.process_time()
+            try:
+                return f(*args)
+            finally:
+                spent[name] += time.process_time() - t
+        return call
+
+    for name in PARTS:
+        if name != "controller":
+            setattr(w, name, timed(name, getattr(w, name)))
+    ctl = w.ctl
+    w.ctl = type("Timed", (), {"step_all": staticmethod(timed("controller", ctl.step_all))})()
+    t0 = time.process_time()
+    for _ in range(steps):
+        w.step()
+    total = time.process_time() - t0
+    w.ctl = ctl
+    for name in PARTS:
+        w.__dict__.pop(name, None)
+    return {"step": total / steps * 1e6, **{k: v / steps * 1e6 for k, v in spent.items()}}
+
+
 def run_case(engine: str, grammar: str, n: int, steps: int, warmup: int, repeats: int,
-             profile: bool, radio_range: float | None = None) -> dict[str, Any]:
-    """One case in this process: medians over ``repeats`` seeds."""
+             profile: bool, radio_range: float | None = None, timing: bool = False) -> dict[str, Any]:
+    """One case in this process: medians over ``repeats`` seeds (and with ``timing``, the parts
+    of one more run of the first seed's world)."""
     wall, cpu = [], []
+    split: dict[str, float] = {}
     largest = 0
     top = ""
     for r in range(repeats):
@@ -104,7 +140,9 @@ def run_case(engine: str, grammar: str, n: int, steps: int, warmup: int, repeats
             out.seek(0)
             top = out.read()
         largest = max(largest, int(w.largest()))
-    return {"engine": engine, "n": n, "steps": steps, "warmup": warmup, "repeats": repeats,
+        if timing and r == 0 and engine != "world":
+            split = parts(w, steps)
+    return {"parts": split if timing and engine != "world" else {},"engine": engine, "n": n, "steps": steps, "warmup": warmup, "repeats": repeats,
             "wall": statistics.median(wall), "cpu": statistics.median(cpu), "largest": largest,
             "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, "profile": top}
 
@@ -119,12 +157,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--engines", default=",".join(ENGINES))
     ap.add_argument("--radio-range", type=float, default=None)
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--parts", action="store_true", help="the CPU time of each part of the firmware worlds' step")
     ap.add_argument("--case", help=argparse.SUPPRESS)  # one case, run in a child process
     args = ap.parse_args(argv)
     if args.case:
         engine, n, steps, warmup, repeats = args.case.split(":")
         print(json.dumps(run_case(engine, args.grammar, int(n), int(steps), int(warmup), int(repeats),
-                                  args.profile, args.radio_range)))
+                                  args.profile, args.radio_range, args.parts)))
         return 0
     load = os.getloadavg()
     radio = "whole arena" if args.radio_range is None else f"{args.radio_range:g}"
@@ -138,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
                    "--case", f"{engine}:{n}:{steps}:{warmup}:{repeats}"]
             if args.profile:
                 cmd.append("--profile")
+            if args.parts:
+                cmd.append("--parts")
             if args.radio_range is not None:
                 cmd += ["--radio-range", str(args.radio_range)]
             proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -149,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['wall'] * 0.1:>8.2f} {r['largest']:>7} {r['rss_mb']:>8.0f}")
             if args.profile:
                 print(r["profile"])
+            if r["parts"]:
+                print(" " * 15 + "µs/step: " + ", ".join(f"{k.lstrip('_')} {v:.0f}" for k, v in r["parts"].items()))
             sys.stdout.flush()
     return 0
 

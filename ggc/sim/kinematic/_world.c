@@ -59,17 +59,19 @@ typedef struct {
     double base[2], goal[2];
 } gw_plan;
 
-/* A uniform grid of cell side h over [0, side]^2 (points outside fall in the border cells). */
+/* A uniform grid of cell side h over [0, side]^2 (points outside fall in the border cells);
+ * saved: a copy of the positions it was built from (grid_of). */
 typedef struct {
-    double h;
-    int64_t g, cap, cells_cap;
+    double h, inv, side;
+    int64_t g, cap, cells_cap, saved_n;
     int64_t *start, *items, *cell;
+    double *saved;
 } gw_grid;
 
 typedef struct {
     int64_t n;
     gw_plan *plans;
-    gw_grid old, moved;
+    gw_grid old, moved, radio;
     int64_t *buf, buf_cap;
     uint8_t *flag;
 } gw_ctx;
@@ -78,6 +80,7 @@ static int64_t clampi(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : 
 
 /* numpy's float remainder (npy_divmod): the sign of the divisor. */
 static double pymod(double a, double b) {
+    if (b > 0.0 && a > 0.0 && a < b) return a; /* fmod's result, without the call */
     double m = fmod(a, b);
     if (m != 0.0) {
         if ((b < 0) != (m < 0)) m += b;
@@ -116,6 +119,7 @@ static void grid_free(gw_grid *g) {
     free(g->start);
     free(g->items);
     free(g->cell);
+    free(g->saved);
 }
 
 void gw_free(gw_ctx *c) {
@@ -124,6 +128,7 @@ void gw_free(gw_ctx *c) {
     free(c->plans);
     grid_free(&c->old);
     grid_free(&c->moved);
+    grid_free(&c->radio);
     free(c->buf);
     free(c->flag);
     free(c);
@@ -135,7 +140,9 @@ void gw_drop_plan(gw_ctx *c, int64_t i) {
 }
 
 static int64_t gcell(const gw_grid *g, double x) {
-    double f = floor(x / g->h);
+    /* x / h truncated (floor for the non-negative: the others are in the first cell), without
+       a call to floor: the cells only sort candidates, which every caller tests exactly */
+    double f = x * g->inv;
     if (!(f >= 0.0)) return 0;
     if (f >= (double)(g->g - 1)) return g->g - 1;
     return (int64_t)f;
@@ -144,6 +151,7 @@ static int64_t gcell(const gw_grid *g, double x) {
 /* Bin the n points (all of them) by cell; ascending module order within a cell. */
 static int grid_build(gw_grid *g, double h, double side, const double *pos, int64_t n) {
     g->h = h;
+    g->inv = 1.0 / h;
     int64_t gg = (int64_t)floor(side / h) + 1;
     if (gg < 1) gg = 1;
     g->g = gg;
@@ -173,6 +181,22 @@ static int grid_build(gw_grid *g, double h, double side, const double *pos, int6
     for (int64_t i = 0; i < n; i++) g->items[g->start[g->cell[i]]++] = i;
     for (int64_t k = cells; k > 0; k--) g->start[k] = g->start[k - 1];
     g->start[0] = 0;
+    return 0;
+}
+
+/* The grid g of cell side h of the n positions pos, built again only when they are not the
+ * ones it was built from (compared byte for byte: the world's step asks for the grid of the
+ * same positions several times, and a caller may have moved a module in place meanwhile). */
+static int grid_of(gw_grid *g, double h, double side, const double *pos, int64_t n) {
+    size_t bytes = (size_t)(2 * n) * sizeof(double);
+    if (g->saved && g->saved_n == n && g->h == h && g->side == side && memcmp(g->saved, pos, bytes) == 0)
+        return 0;
+    g->saved_n = -1;
+    if (grid_build(g, h, side, pos, n) != 0) return -1;
+    double *copy = realloc(g->saved, bytes ? bytes : 1);
+    if (!copy) return -1;
+    memcpy(copy, pos, bytes);
+    g->saved = copy, g->saved_n = n, g->side = side;
     return 0;
 }
 
@@ -743,7 +767,7 @@ void gw_progress(const gw_params *p, gw_arrays *a, const uint8_t *busy, const do
  * which the caller draws: counts[1] of them). */
 int gw_motion_begin(gw_ctx *c, const gw_params *p, const gw_arrays *a, uint8_t *busy, int64_t *wand,
                     int64_t *dir, int64_t *counts) {
-    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
     int64_t k = 0, r = 0;
     for (int64_t i = 0; i < a->n; i++) {
         int docked = !a->alive[i];
@@ -907,7 +931,7 @@ static int camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ha
 /* SwarmWorld._camera alone (the grid built here). */
 int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H, uint8_t *hin,
               const uint8_t *hout) {
-    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
     return camera(c, p, a, H, hin, hout);
 }
 
@@ -918,7 +942,7 @@ int gw_camera(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H
 int gw_inputs(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H, uint32_t now, uint8_t *hin,
               const uint8_t *hout) {
     int64_t n = a->n;
-    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
     double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
     for (int64_t i = 0; i < n; i++) {
         uint8_t *row = hin + i * H->in_size;
@@ -981,7 +1005,7 @@ int gw_connectors(gw_ctx *c, const gw_params *p, gw_arrays *a, const gw_hal *H, 
     if (!asking) return 0;
     uint8_t *sq = c->flag;
     for (int64_t i = 0; i < n; i++) sq[i] = a->box[i] && a->alive[i];
-    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
     double tol = p->touch_tol, tol2 = p->touch_tol * p->touch_tol;
     for (int64_t i = 0; i < n; i++) {
         uint8_t want = hout[i * H->out_size + H->latch];
@@ -1055,7 +1079,7 @@ int gw_outbox(const gw_hal *H, const gw_arrays *a, const uint8_t *hout, uint8_t 
 /* collision.overlapping_pairs over the live modules: up to cap pairs (i < j, ascending) into
  * pairs[2 * t]; how many there are (more than cap: call again with room for them all). */
 int64_t gw_overlaps(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t cap, int64_t *pairs) {
-    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
     const gw_grid *g = &c->old;
     int64_t found = 0;
     for (int64_t i = 0; i < a->n; i++) {
@@ -1132,15 +1156,27 @@ void gw_deliver(const gw_msg_layout *L, const gw_hal *H, int64_t m, const uint8_
     }
 }
 
-/* SwarmWorld._expand_broadcasts' copies: for each of the nb broadcast records in turn, one copy
- * (its dst set) to every live module within range of its sender (range < 0: every live
- * module) but the sender, in module order. With out NULL, only how many; else into out. */
-int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_msg_layout *L, int64_t nb,
-                  const uint8_t *bc, double range, uint8_t *out) {
-    int64_t made = 0;
-    if (range >= 0 && grid_build(&c->old, range > 1.5 ? range : 1.5, p->side, a->pos, a->n) != 0) return -1;
-    for (int64_t b = 0; b < nb; b++) {
-        const uint8_t *rec = bc + b * L->size;
+/* SwarmWorld._expand_broadcasts: of the nr radio records, the unicasts (dst not broadcast), in
+ * order, then for each broadcast in turn one copy (its dst set) to every live module within
+ * range of its sender (range < 0: every live module) but the sender, in module order. With out
+ * NULL, only how many; else into out. */
+int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_msg_layout *L, int64_t nr,
+                  const uint8_t *radio, int64_t broadcast, double range, uint8_t *out) {
+    int64_t made = 0, nb = 0;
+    for (int64_t b = 0; b < nr; b++) {
+        const uint8_t *rec = radio + b * L->size;
+        if (rd(rec + L->dst_off, L->dst_w) == broadcast) {
+            nb++;
+            continue;
+        }
+        if (out) memcpy(out + made * L->size, rec, (size_t)L->size);
+        made++;
+    }
+    if (!nb) return made;
+    if (range >= 0 && grid_of(&c->radio, range > 1.5 ? range : 1.5, p->side, a->pos, a->n) != 0) return -1;
+    for (int64_t b = 0; b < nr; b++) {
+        const uint8_t *rec = radio + b * L->size;
+        if (rd(rec + L->dst_off, L->dst_w) != broadcast) continue;
         int64_t s = rd(rec + L->src_off, L->src_w);
         if (range < 0) {
             for (int64_t j = 0; j < a->n; j++) {
@@ -1154,7 +1190,7 @@ int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ms
             continue;
         }
         double x = a->pos[2 * s], y = a->pos[2 * s + 1];
-        int64_t m = grid_box(c, &c->old, x - range, y - range, x + range, y + range);
+        int64_t m = grid_box(c, &c->radio, x - range, y - range, x + range, y + range);
         if (m < 0) return -1;
         qsort(c->buf, (size_t)m, sizeof(int64_t), cmp_i64);
         for (int64_t t = 0; t < m; t++) {
@@ -1174,7 +1210,7 @@ int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ms
 /* Whether two live modules overlap (collision.overlapping_pairs finds a pair; -1: no memory):
  * the 3 x 3 cells round each module's on a grid of cell side 1.5 (at least near). */
 static int any_overlap(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
-    if (grid_build(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
     const gw_grid *g = &c->old;
     for (int64_t i = 0; i < a->n; i++) {
         if (!a->alive[i]) continue;
@@ -1226,7 +1262,7 @@ int gw_commands(gw_ctx *c, const gw_params *p, gw_arrays *a, const gw_hal *H, co
     int64_t n = a->n, k = 0;
     for (int64_t i = 0; i < n; i++) k += hout[i * H->out_size + H->drive_new] == 1 && a->alive[i];
     if (!k) return 0;
-    if (grid_build(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
+    if (grid_of(&c->old, 1.5, p->side, a->pos, n) != 0) return -1;
     int64_t *col = malloc((size_t)(6 * k) * sizeof(int64_t));
     if (!col) return -1;
     int64_t *idx = col, *drive = col + k, *goal_o = col + 2 * k, *port = col + 3 * k, *gx = col + 4 * k,

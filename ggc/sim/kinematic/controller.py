@@ -201,6 +201,16 @@ def check_assemblable(tables: dict[str, Any]) -> None:
 
 
 _LOADED: dict[str, Controller] = {}
+#: The compiler per ``CC`` and ``PATH``, looked up once per process (``cc --version`` is a
+#: subprocess, and a controller is loaded for every world a test or a benchmark builds).
+_COMPILERS: dict[tuple[str, str], _Compiler | None] = {}
+
+
+def _compiler_once() -> _Compiler | None:
+    key = (os.environ.get("CC", ""), os.environ.get("PATH", ""))
+    if key not in _COMPILERS:
+        _COMPILERS[key] = _compiler()
+    return _COMPILERS[key]
 
 
 def load_controller(directory: str | Path) -> Controller:
@@ -212,7 +222,7 @@ def load_controller(directory: str | Path) -> Controller:
         texts = {name: (folder / name).read_bytes() for name in (*_SOURCES, *_HEADERS, "firmware.json")}
     except OSError as exc:
         raise ControllerError(f"{folder} lacks a firmware file: {exc}") from exc
-    compiler = _compiler()
+    compiler = _compiler_once()
     if compiler is None:
         raise ControllerError("no C compiler (cc, gcc, clang) on PATH: the controller cannot be built")
     key = {"format": _FORMAT,

@@ -33,6 +33,7 @@ from ggc.sim.kernel.native import _cache_dir, _compiler, _platform, _prepare, _u
 from ggc.sim.kinematic import drive as sw
 from ggc.sim.kinematic.collision import _EPS, NEAR, R_DISC
 from ggc.sim.kinematic.controller import (
+    BROADCAST,
     DRIVE_GOTO,
     DRIVE_HOLD,
     DRIVE_LEAVE,
@@ -158,7 +159,7 @@ _SIGNATURES: dict[str, tuple[Any, list[Any]]] = {
     "gw_broken": (ctypes.c_int, [_P, _P, _P, _P, _P, _P, _P]),
     "gw_overlaps": (_I, [_P, _P, _P, _I, _P]),
     "gw_deliver": (None, [_P, _P, _I, _P, _P, _P, _I, _I, _P, _P, _P]),
-    "gw_expand": (_I, [_P, _P, _P, _P, _I, _P, _D, _P]),
+    "gw_expand": (_I, [_P, _P, _P, _P, _I, _P, _I, _D, _P]),
 }
 
 
@@ -392,14 +393,14 @@ class NativeWorld:
         w.delivered += int(tally[0])
         w.dropped += int(tally[1])
 
-    def expand(self, w: SwarmWorld, broadcasts: npt.NDArray[Any]) -> npt.NDArray[Any]:
-        """The copies of SwarmWorld._expand_broadcasts: for each broadcast in turn, one to every
-        live module within ``radio_range`` of its sender (every live module without a range)
-        but the sender, in module order."""
-        b = np.ascontiguousarray(broadcasts, dtype=self._msg)
+    def expand(self, w: SwarmWorld, radio: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        """SwarmWorld._expand_broadcasts: the unicasts of ``radio``, then for each broadcast in
+        turn one copy to every live module within ``radio_range`` of its sender (every live
+        module without a range) but the sender, in module order."""
+        b = np.ascontiguousarray(radio, dtype=self._msg)
         r = -1.0 if w.radio_range is None else float(w.radio_range)
         args = (self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)), ctypes.byref(self._layout),
-                len(b), int(b.ctypes.data), r)
+                len(b), int(b.ctypes.data), BROADCAST, r)
         count = int(self.lib.gw_expand(*args, None))
         self._check(0 if count >= 0 else -1)
         out = np.empty(count, dtype=self._msg)

@@ -484,13 +484,13 @@ class SwarmWorld:
         ``radio_range`` of its sender (every live module without a range) but the sender, in
         module order. Linear in the copies made: one repeat for all broadcasts, and with a range
         the candidates from one KD-tree ball query, kept by the exact distance test."""
+        if self.native is not None:
+            return self.native.expand(self, radio)
         bcast = radio["dst"] == BROADCAST
         uni: npt.NDArray[Any] = radio[~bcast]
         if not bcast.any():
             return uni
         b = radio[bcast]
-        if self.native is not None:
-            return np.concatenate([uni, self.native.expand(self, b)])
         src = b["src"].astype(np.int64)
         to = np.nonzero(self.alive)[0]
         if self.radio_range is None:
