@@ -73,7 +73,8 @@ typedef struct {
     gw_plan *plans;
     gw_grid old, moved, radio;
     int64_t *buf, buf_cap;
-    uint8_t *flag;
+    uint8_t *flag, *mark;
+    int64_t *rev; /* n: the moves one round of the rejection reverted */
 } gw_ctx;
 
 static int64_t clampi(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
@@ -106,9 +107,13 @@ gw_ctx *gw_new(int64_t n) {
     c->n = n;
     c->plans = calloc((size_t)(n > 0 ? n : 1), sizeof(gw_plan));
     c->flag = calloc((size_t)(n > 0 ? n : 1), 1);
-    if (!c->plans || !c->flag) {
+    c->mark = calloc((size_t)(n > 0 ? n : 1), 1);
+    c->rev = calloc((size_t)(n > 0 ? n : 1), sizeof(int64_t));
+    if (!c->plans || !c->flag || !c->mark || !c->rev) {
         free(c->plans);
         free(c->flag);
+        free(c->mark);
+        free(c->rev);
         free(c);
         return NULL;
     }
@@ -131,6 +136,8 @@ void gw_free(gw_ctx *c) {
     grid_free(&c->radio);
     free(c->buf);
     free(c->flag);
+    free(c->mark);
+    free(c->rev);
     free(c);
 }
 
@@ -630,37 +637,64 @@ static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *sti
     return 0;
 }
 
-/* Modules among the live ones whose move (new vs old) conflicts (collision.conflicts). */
-static int conflicts(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *movers,
-                     uint8_t *bad, int64_t *any) {
+/* Whether mover i's proposal leaves the arena or overlaps a live module's (on the grid
+ * c->moved of the proposals). */
+static int conflict(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i) {
+    double x = a->npos[2 * i], y = a->npos[2 * i + 1];
+    double half = a->nbox[i] ? 0.5 : p->r_disc;
+    if (x < half - p->eps || x > p->side - half + p->eps || y < half - p->eps || y > p->side - half + p->eps)
+        return 1;
+    const gw_grid *g = &c->moved;
+    int64_t cx = gcell(g, x), cy = gcell(g, y);
+    int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
+    for (int64_t u = cx - 1; u <= cx + 1; u++) {
+        if (u < 0 || u >= g->g) continue;
+        for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) {
+            int64_t j = g->items[k];
+            if (j == i || !a->alive[j]) continue;
+            if (overlap(p, x, y, a->nbox[i], a->npos[2 * j], a->npos[2 * j + 1], a->nbox[j])) return 1;
+        }
+    }
+    return 0;
+}
+
+/* One round of collision.reject_overlapping_moves: bad[i], mover i's move conflicts with the
+ * proposals as they are (*any: some does). The first round (nrev < 0) tests every mover; a
+ * later one only the movers round the nrev moves the last round reverted (rev), since no
+ * other mover's neighbourhood changed and none of them conflicted then. */
+static int conflicts(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *movers, uint8_t *bad,
+                     const int64_t *rev, int64_t nrev, int64_t *any) {
     int64_t n = a->n;
     if (grid_build(&c->moved, 1.5, p->side, a->npos, n) != 0) return -1;
     *any = 0;
-    for (int64_t i = 0; i < n; i++) {
-        bad[i] = 0;
-        if (!movers[i]) continue;
-        double x = a->npos[2 * i], y = a->npos[2 * i + 1];
-        double half = a->nbox[i] ? 0.5 : p->r_disc;
-        if (x < half - p->eps || x > p->side - half + p->eps || y < half - p->eps
-            || y > p->side - half + p->eps) {
-            bad[i] = 1;
-            *any = 1;
-            continue;
-        }
-        const gw_grid *g = &c->moved;
-        int64_t cx = gcell(g, x), cy = gcell(g, y);
-        for (int64_t u = cx - 1; u <= cx + 1 && !bad[i]; u++) {
+    memset(bad, 0, (size_t)n);
+    if (nrev < 0) {
+        for (int64_t i = 0; i < n; i++)
+            if (movers[i] && conflict(c, p, a, i)) bad[i] = 1, *any = 1;
+        return 0;
+    }
+    const gw_grid *g = &c->moved;
+    for (int64_t t = 0; t < nrev; t++) {
+        int64_t r = rev[t];
+        int64_t cx = gcell(g, a->npos[2 * r]), cy = gcell(g, a->npos[2 * r + 1]);
+        int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
+        for (int64_t u = cx - 1; u <= cx + 1; u++) {
             if (u < 0 || u >= g->g) continue;
-            int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
             for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) {
-                int64_t j = g->items[k];
-                if (j == i || !a->alive[j]) continue;
-                if (overlap(p, x, y, a->nbox[i], a->npos[2 * j], a->npos[2 * j + 1], a->nbox[j])) {
-                    bad[i] = 1;
-                    *any = 1;
-                    break;
-                }
+                int64_t i = g->items[k];
+                if (!movers[i] || c->mark[i]) continue;
+                c->mark[i] = 1;
+                if (conflict(c, p, a, i)) bad[i] = 1, *any = 1;
             }
+        }
+    }
+    for (int64_t t = 0; t < nrev; t++) {
+        int64_t r = rev[t];
+        int64_t cx = gcell(g, a->npos[2 * r]), cy = gcell(g, a->npos[2 * r + 1]);
+        int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
+        for (int64_t u = cx - 1; u <= cx + 1; u++) {
+            if (u < 0 || u >= g->g) continue;
+            for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) c->mark[g->items[k]] = 0;
         }
     }
     return 0;
@@ -714,10 +748,12 @@ static int moves(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *bus
                                     || a->nbox[i] != a->box[i]);
         a->bounced[i] = 0;
     }
+    int64_t nrev = -1;
     for (int round = 0; round < 64; round++) {
         int64_t any = 0;
-        if (conflicts(c, p, a, movers, bad, &any) != 0) return -1;
+        if (conflicts(c, p, a, movers, bad, c->rev, nrev, &any) != 0) return -1;
         if (!any) break;
+        nrev = 0;
         for (int64_t i = 0; i < n; i++) {
             if (!bad[i]) continue;
             a->npos[2 * i] = a->pos[2 * i];
@@ -726,6 +762,7 @@ static int moves(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *bus
             if (a->box[i]) a->nth[i] = a->th[i];
             movers[i] = 0;
             a->bounced[i] = 1;
+            c->rev[nrev++] = i;
         }
     }
     return 0;
@@ -1207,22 +1244,38 @@ int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ms
     return made;
 }
 
-/* Whether two live modules overlap (collision.overlapping_pairs finds a pair; -1: no memory):
- * the 3 x 3 cells round each module's on a grid of cell side 1.5 (at least near). */
+/* Whether two live modules overlap (collision.overlapping_pairs finds a pair; -1: no memory),
+ * on a grid of cell side 1.5 (at least near): each pair of modules in the same cell or in
+ * neighbouring cells once (a cell and the four of its neighbours that come after it). */
 static int any_overlap(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
     if (grid_of(&c->old, 1.5, p->side, a->pos, a->n) != 0) return -1;
     const gw_grid *g = &c->old;
-    for (int64_t i = 0; i < a->n; i++) {
-        if (!a->alive[i]) continue;
-        double x = a->pos[2 * i], y = a->pos[2 * i + 1];
-        int64_t cx = gcell(g, x), cy = gcell(g, y);
-        int64_t v0 = clampi(cy - 1, 0, g->g - 1), v1 = clampi(cy + 1, 0, g->g - 1);
-        for (int64_t u = cx - 1; u <= cx + 1; u++) {
-            if (u < 0 || u >= g->g) continue;
-            for (int64_t k = g->start[u * g->g + v0]; k < g->start[u * g->g + v1 + 1]; k++) {
-                int64_t j = g->items[k];
-                if (j > i && a->alive[j] && overlap(p, x, y, a->box[i], a->pos[2 * j], a->pos[2 * j + 1], a->box[j]))
-                    return 1;
+    int64_t G = g->g;
+    for (int64_t cx = 0; cx < G; cx++) {
+        for (int64_t cy = 0; cy < G; cy++) {
+            int64_t k = cx * G + cy, s0 = g->start[k], s1 = g->start[k + 1];
+            if (s0 == s1) continue;
+            /* after this cell: the rest of it and the next in its column, then the next column's three */
+            int64_t same_end = cy + 1 < G ? g->start[k + 2] : s1;
+            int64_t n0 = 0, n1 = 0;
+            if (cx + 1 < G) {
+                n0 = g->start[(cx + 1) * G + (cy > 0 ? cy - 1 : 0)];
+                n1 = g->start[(cx + 1) * G + (cy + 1 < G ? cy + 1 : G - 1) + 1];
+            }
+            for (int64_t s = s0; s < s1; s++) {
+                int64_t i = g->items[s];
+                if (!a->alive[i]) continue;
+                double x = a->pos[2 * i], y = a->pos[2 * i + 1];
+                for (int64_t t = s + 1; t < same_end; t++) {
+                    int64_t j = g->items[t];
+                    if (a->alive[j] && overlap(p, x, y, a->box[i], a->pos[2 * j], a->pos[2 * j + 1], a->box[j]))
+                        return 1;
+                }
+                for (int64_t t = n0; t < n1; t++) {
+                    int64_t j = g->items[t];
+                    if (a->alive[j] && overlap(p, x, y, a->box[i], a->pos[2 * j], a->pos[2 * j + 1], a->box[j]))
+                        return 1;
+                }
             }
         }
     }

@@ -269,34 +269,54 @@ class NativeWorld:
         if not ctx:
             raise MemoryError("the native world's context")
         self.ctx: int = ctx
-        # Scratch arrays of the motion calls.
+        # Scratch arrays of the motion calls, and their addresses.
         self._still = np.zeros(world.n, dtype=np.uint8)
         self._busy = np.zeros(world.n, dtype=np.bool_)
         self._wand = np.zeros(world.n, dtype=np.int64)
         self._dirs = np.zeros(world.n, dtype=np.int64)
         self._moved = np.zeros(world.n, dtype=np.float64)
-        self._counts = np.zeros(2, dtype=np.int64)
+        self._counts = np.zeros(3, dtype=np.int64)
+        self._scratch = {name: _ptr(getattr(self, "_" + name), kind) for name, kind in (
+            ("still", np.uint8), ("busy", np.bool_), ("wand", np.int64), ("dirs", np.int64), ("moved", np.float64),
+            ("counts", np.int64))}
         inbox = world.hal_in.dtype.fields["inbox"]
         self._msg = inbox[0].base
         self._layout = _layout(self._msg)
         self._hal = _hal(world.hal_in.dtype, world.hal_out.dtype)
         self._struct = _Arrays(n=world.n)
-        #: The arrays whose addresses _struct holds (kept alive while it holds them).
-        self._held: dict[str, Any] = {}
+        # The structs C reads, passed by reference (built once: they live as long as this object).
+        self._par, self._hal_ref, self._msg_ref = (ctypes.byref(self.params), ctypes.byref(self._hal),
+                                                   ctypes.byref(self._layout))
+        self._a = ctypes.byref(self._struct)
+        #: The arrays whose addresses _struct holds, in _KINDS' order (kept alive while it holds them).
+        self._held: list[Any] = [None] * len(_KINDS)
+        #: The other arrays C reads, by name: the array and its address (looked up again only
+        #: when the world holds another array under the name).
+        self._known: dict[str, tuple[Any, int]] = {}
         weakref.finalize(self, self.lib.gw_free, ctypes.c_void_p(ctx))
 
-    def _arrays(self, w: SwarmWorld, new: tuple[Any, Any, Any] | None = None) -> _Arrays:
-        """The world's arrays for C; an address is looked up again only when the world holds
-        another array under the name (most are updated in place)."""
-        a = self._struct
-        for name, kind in _KINDS:
+    def _arrays(self, w: SwarmWorld, new: tuple[Any, Any, Any] | None = None) -> Any:
+        """The world's arrays for C (a reference to the struct); an address is looked up again
+        only when the world holds another array under the name (most are updated in place)."""
+        a, held = self._struct, self._held
+        for t, (name, kind) in enumerate(_KINDS):
             arr = getattr(w, name)
-            if self._held.get(name) is not arr:
+            if held[t] is not arr:
                 setattr(a, name, _ptr(arr, kind))
-                self._held[name] = arr
+                held[t] = arr
         if new is not None:
             a.npos, a.nth, a.nbox = _ptr(new[0], np.float64), _ptr(new[1], np.float64), _ptr(new[2], np.bool_)
-        return a
+        return self._a
+
+    def _at(self, w: SwarmWorld, name: str, kind: Any) -> int:
+        """The address of the world's array ``name`` (of ``kind``; a HAL array with kind None)."""
+        arr = getattr(w, name)
+        known = self._known.get(name)
+        if known is not None and known[0] is arr:
+            return known[1]
+        ptr = _rec(arr) if kind is None else _ptr(arr, kind)
+        self._known[name] = (arr, ptr)
+        return ptr
 
     def _check(self, rc: int) -> None:
         if rc != 0:
@@ -304,71 +324,68 @@ class NativeWorld:
 
     def drive_commands(self, w: SwarmWorld) -> None:
         """SwarmWorld._drive_commands: the new drive commands of the live modules."""
-        self._check(self.lib.gw_commands(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                         ctypes.byref(self._hal), _rec(w.hal_out)))
+        self._check(self.lib.gw_commands(self.ctx, self._par, self._arrays(w), self._hal_ref,
+                                         self._at(w, "hal_out", None)))
 
     def move(self, w: SwarmWorld) -> None:
         """SwarmWorld._move and _progress: every module's motion, the rejected moves reverted; the
         random numbers drawn as the Python method draws them (the wanderers' turns, then one
         random axis at a time for the squares that slide clear)."""
         pos, th, box = w.pos.copy(), w.th.copy(), w.box.copy()
-        lib, ctx, par = self.lib, self.ctx, ctypes.byref(self.params)
-        a = ctypes.byref(self._arrays(w, (pos, th, box)))
-        counts = self._counts
-        self._check(lib.gw_motion_begin(ctx, par, a, _ptr(self._busy, np.bool_), _ptr(self._wand, np.int64),
-                                        _ptr(self._dirs, np.int64), _ptr(counts, np.int64)))
-        k, randoms = int(counts[0]), int(counts[1])
+        lib, ctx, par, at = self.lib, self.ctx, self._par, self._scratch
+        a = self._arrays(w, (pos, th, box))
+        self._check(lib.gw_motion_begin(ctx, par, a, at["busy"], at["wand"], at["dirs"], at["counts"]))
+        k, randoms = int(self._counts[0]), int(self._counts[1])
         wand, dirs = self._wand[:k], self._dirs[:k]
         turns = sw.wander_turns(w.rng, w.p, w.bounced[wand]) if k else np.zeros(0)
         if randoms:
             for t in np.nonzero(dirs == -1)[0].tolist():
                 dirs[t] = int(w.rng.integers(0, 4))
-        self._check(lib.gw_motion(ctx, par, a, _ptr(self._busy, np.bool_), k, _ptr(self._wand, np.int64),
-                                  _ptr(turns, np.float64), _ptr(self._dirs, np.int64), _ptr(self._still, np.uint8),
-                                  _ptr(self._moved, np.float64), _ptr(w.distance, np.float64)))
+        self._check(lib.gw_motion(ctx, par, a, at["busy"], k, at["wand"], _ptr(turns, np.float64), at["dirs"],
+                                  at["still"], at["moved"], self._at(w, "distance", np.float64)))
         w.pos, w.th, w.box = pos, th, box
 
     def inputs(self, w: SwarmWorld) -> None:
         """SwarmWorld._fill_inputs but the messages (_deliver): the clock, the poses, the drive
         status, contacts, latched ports and the camera's sightings, in hal_in; n_in 0."""
         now = int(round(w.time * 1000.0)) & 0xFFFFFFFF
-        self._check(self.lib.gw_inputs(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                       ctypes.byref(self._hal), now, _rec(w.hal_in), _rec(w.hal_out)))
+        self._check(self.lib.gw_inputs(self.ctx, self._par, self._arrays(w), self._hal_ref, now,
+                                       self._at(w, "hal_in", None), self._at(w, "hal_out", None)))
 
     def camera(self, w: SwarmWorld) -> None:
         """SwarmWorld._camera: n_seen and the seen slots of hal_in."""
-        self._check(self.lib.gw_camera(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                       ctypes.byref(self._hal), _rec(w.hal_in), _rec(w.hal_out)))
+        self._check(self.lib.gw_camera(self.ctx, self._par, self._arrays(w), self._hal_ref,
+                                       self._at(w, "hal_in", None), self._at(w, "hal_out", None)))
 
     def connectors(self, w: SwarmWorld) -> None:
         """SwarmWorld._connectors: the latches opened and closed as hal_out asks (link, made)."""
-        self._check(self.lib.gw_connectors(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                           ctypes.byref(self._hal), _rec(w.hal_out), _ptr(w.made, np.bool_)))
+        self._check(self.lib.gw_connectors(self.ctx, self._par, self._arrays(w), self._hal_ref,
+                                           self._at(w, "hal_out", None), self._at(w, "made", np.bool_)))
 
     def outbox(self, w: SwarmWorld) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]] | None:
         """SwarmWorld._outbox: how many messages the live modules sent, the wired ones addressed
         to the latched partners at their facing ports, and the radio ones. None where a latch
         has no way back (a one-sided latch: the Python method fails on it as it does)."""
-        counts = np.zeros(3, dtype=np.int64)
-        args = (ctypes.byref(self._hal), ctypes.byref(self._arrays(w)), _rec(w.hal_out))
-        if self.lib.gw_outbox(*args, None, None, _ptr(counts, np.int64)) != 0:
+        counts, at = self._counts, self._scratch["counts"]
+        args = (self._hal_ref, self._arrays(w), self._at(w, "hal_out", None))
+        if self.lib.gw_outbox(*args, None, None, at) != 0:
             return None
         wired, radio = np.empty(int(counts[1]), dtype=self._msg), np.empty(int(counts[2]), dtype=self._msg)
         if len(wired) or len(radio):
-            self.lib.gw_outbox(*args, int(wired.ctypes.data), int(radio.ctypes.data), _ptr(counts, np.int64))
+            self.lib.gw_outbox(*args, _rec(wired), _rec(radio), at)
         return int(counts[0]), wired, radio
 
     def broken(self, w: SwarmWorld, before: npt.NDArray[np.int64]) -> bool:
         """Whether the world breaks an invariant SwarmWorld._check_world checks (``before``: the
         latches the modules saw this step)."""
-        return bool(self.lib.gw_broken(self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)),
-                                       _ptr(before, np.int64), _ptr(w.made, np.bool_), _ptr(w.state, np.int64),
-                                       _ptr(w.ledger, np.int64)))
+        return bool(self.lib.gw_broken(self.ctx, self._par, self._arrays(w), _ptr(before, np.int64),
+                                       self._at(w, "made", np.bool_), _ptr(w.state, np.int64),
+                                       self._at(w, "ledger", np.int64)))
 
     def overlapping_pairs(self, w: SwarmWorld) -> list[tuple[int, int]]:
         """collision.overlapping_pairs over the live modules, in module ids, ascending."""
         pairs = np.zeros((16, 2), dtype=np.int64)
-        args = (self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)))
+        args = (self.ctx, self._par, self._arrays(w))
         found = int(self.lib.gw_overlaps(*args, len(pairs), _ptr(pairs, np.int64)))
         if found > len(pairs):
             pairs = np.zeros((found, 2), dtype=np.int64)
@@ -382,14 +399,15 @@ class NativeWorld:
         every message in one pass, in the order queued, copied straight into its receiver's
         inbox (no concatenation, no sort)."""
         cnt = np.zeros(w.n, dtype=np.int64)
-        tally = np.zeros(2, dtype=np.int64)
-        alive, link, hin = _ptr(w.alive, np.bool_), _ptr(w.link, np.int64), _rec(w.hal_in)
+        tally = self._counts
+        tally[:] = 0
+        at = (self._at(w, "alive", np.bool_), self._at(w, "link", np.int64), RADIO, INBOX_MAX,
+              self._at(w, "hal_in", None), _ptr(cnt, np.int64), self._scratch["counts"])
         for part in due:
             if not len(part):
                 continue
             part = np.ascontiguousarray(part, dtype=self._msg)
-            self.lib.gw_deliver(ctypes.byref(self._layout), ctypes.byref(self._hal), len(part), int(part.ctypes.data),
-                                alive, link, RADIO, INBOX_MAX, hin, _ptr(cnt, np.int64), _ptr(tally, np.int64))
+            self.lib.gw_deliver(self._msg_ref, self._hal_ref, len(part), _rec(part), *at)
         w.delivered += int(tally[0])
         w.dropped += int(tally[1])
 
@@ -399,11 +417,10 @@ class NativeWorld:
         module without a range) but the sender, in module order."""
         b = np.ascontiguousarray(radio, dtype=self._msg)
         r = -1.0 if w.radio_range is None else float(w.radio_range)
-        args = (self.ctx, ctypes.byref(self.params), ctypes.byref(self._arrays(w)), ctypes.byref(self._layout),
-                len(b), int(b.ctypes.data), BROADCAST, r)
+        args = (self.ctx, self._par, self._arrays(w), self._msg_ref, len(b), _rec(b), BROADCAST, r)
         count = int(self.lib.gw_expand(*args, None))
         self._check(0 if count >= 0 else -1)
         out = np.empty(count, dtype=self._msg)
         if count:
-            self._check(0 if self.lib.gw_expand(*args, int(out.ctypes.data)) == count else -1)
+            self._check(0 if self.lib.gw_expand(*args, _rec(out)) == count else -1)
         return out

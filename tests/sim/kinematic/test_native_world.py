@@ -1,7 +1,8 @@
 """The native world (ggc/sim/kinematic/_world.c) gives exactly what the firmware world's Python
 methods give: a seeded world run with the native path and one with the Python path (``native``
 None) have byte-identical HAL inputs and outputs at every step and the same final state, with
-whole-arena radio, with loss, latency and range, and in a crowded arena with modules killed."""
+whole-arena radio, with loss, latency and range, and in a crowded arena with modules killed;
+and its invariant checks find what the Python ones find."""
 
 from __future__ import annotations
 
@@ -169,3 +170,40 @@ def test_the_native_checks_find_what_the_python_ones_find(hexapod) -> None:
         for name, arr in saved.items():
             getattr(w, name)[...] = arr
     assert _breaches(w, before) == ([], [])
+
+
+def test_a_wired_message_on_a_one_sided_latch_fails_as_in_python(hexapod) -> None:
+    """The native outbox hands a latch with no way back to the Python method, which fails on it
+    (the checks report the latch itself)."""
+    for native in (True, False):
+        w = SwarmWorld(hexapod, 4, KinematicParams(arena=12.0), 1, CONFIG)
+        if not native:
+            w.native = None
+        w.link[0, 1] = 2  # 2 has no port back to 0
+        w.hal_out["n_out"][0] = 1
+        w.hal_out["outbox"][0, 0]["port"] = 1
+        with pytest.raises(IndexError):
+            w._post_messages()
+
+
+def test_the_native_overlap_check_finds_every_overlap(hexapod) -> None:
+    """Random poses (discs and squares, some dead): the native world reports a broken world
+    exactly where collision.overlapping_pairs finds a pair (pairs across the borders of the
+    grid's cells in every direction)."""
+    from ggc.sim.kinematic.collision import overlapping_pairs
+
+    w = SwarmWorld(hexapod, 60, KinematicParams(arena=16.0), 3, CONFIG)
+    assert w.native is not None
+    rng = np.random.default_rng(7)
+    found = {True: 0, False: 0}
+    for _ in range(400):
+        # a jittered lattice 2 units apart: near neighbours overlap now and then
+        lattice = 1.0 + 2.0 * np.stack(np.divmod(rng.permutation(64)[:60], 8), axis=1)
+        w.pos[:] = lattice + rng.uniform(-1.0, 1.0, (60, 2)) * rng.choice([0.2, 0.35, 0.5])
+        w.box[:] = rng.random(60) < 0.5
+        w.alive[:] = rng.random(60) < 0.9
+        live = np.nonzero(w.alive)[0]
+        expect = bool(overlapping_pairs(w.pos[live], w.box[live]))
+        assert w.native.broken(w, w.link.copy()) == expect
+        found[expect] += 1
+    assert min(found.values()) > 20
