@@ -1016,6 +1016,7 @@ int gw_inputs(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_hal *H
     return camera(c, p, a, H, hin, hout);
 }
 
+/* -- connectors and outboxes -------------------------------------------------------------- */
 /* SwarmWorld._connectors: first the unlatching (both halves of every latch a live module opens
  * at a port of hal_out's unlatch); then, for each live square asking at a free port (latch), in
  * module order, the square whose centre lies within touch_tol of the cell beyond that port (the
@@ -1244,6 +1245,7 @@ int64_t gw_expand(gw_ctx *c, const gw_params *p, const gw_arrays *a, const gw_ms
     return made;
 }
 
+/* -- the invariant checks ----------------------------------------------------------------- */
 /* Whether two live modules overlap (collision.overlapping_pairs finds a pair; -1: no memory),
  * on a grid of cell side 1.5 (at least near): each pair of modules in the same cell or in
  * neighbouring cells once (a cell and the four of its neighbours that come after it). */
@@ -1309,6 +1311,7 @@ int gw_broken(gw_ctx *c, const gw_params *p, const gw_arrays *a, const int64_t *
     return any_overlap(c, p, a);
 }
 
+/* -- drive commands from the HAL ---------------------------------------------------------- */
 /* SwarmWorld._drive_commands: the live modules whose hal_out has a new drive command (drive_new
  * 1), in module order, through gw_drive on the grid of this step's positions (built here). */
 int gw_commands(gw_ctx *c, const gw_params *p, gw_arrays *a, const gw_hal *H, const uint8_t *hout) {
