@@ -35,6 +35,9 @@ typedef struct {
     /* the camera */
     double sensor_range, fov_half;
     int64_t seen_max, occlusion;
+    /* the corridor line-up and the growing plan window (drive.py, planning.py) */
+    double plan_widest, line_far;
+    int64_t line_k, line_legs, line_tries;
 } gw_params;
 
 /* The world's arrays (numpy's, owned by Python; bool arrays are bytes). */
@@ -48,6 +51,9 @@ typedef struct {
     int64_t *d_mode, *d_status, *d_o, *d_phase, *d_blocked, *d_from, *d_dir, *d_port;
     double *d_goal, *d_stuck, *d_slid, *d_reach;
     uint8_t *bounced;
+    /* the corridor line-up's further legs (n x (line_legs - 1), row-major) */
+    int64_t *d_bends, *d_leg, *d_bend_dir;
+    double *d_bend_len;
 } gw_arrays;
 
 typedef struct {
@@ -228,8 +234,11 @@ static int footprint_clear(gw_ctx *c, const gw_params *p, const gw_arrays *a, in
 }
 
 /* -- path plans (planning.py) ------------------------------------------------------------- */
+/* plan_path(ap, window, obstacles, side) of SwarmWorld._plan: the window round the module, ap
+ * and the obstacles within plan_around of ap, widened by extra on every side; win: that window
+ * before widening (min x, min y, max x, max y). */
 static int plan_path(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *still,
-                     int64_t i, const double ap[2], gw_plan *out) {
+                     int64_t i, const double ap[2], double extra, gw_plan *out, double win[4]) {
     const double *here = a->pos + 2 * i;
     double mn[2] = {fmin(here[0], ap[0]), fmin(here[1], ap[1])};
     double mx[2] = {fmax(here[0], ap[0]), fmax(here[1], ap[1])};
@@ -245,6 +254,8 @@ static int plan_path(gw_ctx *c, const gw_params *p, const gw_arrays *a, const ui
             mx[0] = fmax(mx[0], ox), mx[1] = fmax(mx[1], oy);
         }
     }
+    win[0] = mn[0], win[1] = mn[1], win[2] = mx[0], win[3] = mx[1];
+    for (int d = 0; d < 2; d++) mn[d] = mn[d] - extra, mx[d] = mx[d] + extra;
     double lo[2], hi[2], base[2];
     int64_t klo[2], nxy[2];
     for (int d = 0; d < 2; d++) {
@@ -357,6 +368,24 @@ static int waypoint(const gw_params *p, const gw_plan *pl, const double at[2], d
     return 1;
 }
 
+/* SwarmWorld._plan: the plan to ap, its window grown until it holds a way to module i or
+ * covers the arena (or reaches plan_widest). */
+static int plan_grown(gw_ctx *c, const gw_params *p, const gw_arrays *a, const uint8_t *still, int64_t i,
+                      const double ap[2], gw_plan *out) {
+    double win[4], extra = 0.0, wp[2];
+    const double here[2] = {a->pos[2 * i], a->pos[2 * i + 1]};
+    if (plan_path(c, p, a, still, i, ap, 0.0, out, win) != 0) return -1;
+    while (!waypoint(p, out, here, wp) && extra < p->plan_widest) {
+        double lim = p->side - p->r_disc;
+        if (win[0] - extra - p->plan_margin <= p->r_disc && win[1] - extra - p->plan_margin <= p->r_disc
+            && win[2] + extra + p->plan_margin >= lim && win[3] + extra + p->plan_margin >= lim)
+            break;
+        extra = extra == 0.0 ? p->plan_margin : 2.0 * extra;
+        if (plan_path(c, p, a, still, i, ap, extra, out, win) != 0) return -1;
+    }
+    return 0;
+}
+
 /* -- drive commands ----------------------------------------------------------------------- */
 static int inside(const gw_params *p, double x, double y, double half) {
     return x >= half && y >= half && x <= p->side - half && y <= p->side - half;
@@ -422,6 +451,272 @@ static int line_up(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i,
     return 0;
 }
 
+/* SwarmWorld._corner: corner k of module i's slide into xy. */
+static void corner(const gw_params *p, const gw_arrays *a, int64_t i, int64_t k, double xy[2]) {
+    xy[0] = a->d_goal[2 * i], xy[1] = a->d_goal[2 * i + 1];
+    if (k == 0) return;
+    int64_t f = a->d_from[i], b = p->line_legs - 1;
+    xy[0] = a->d_goal[2 * i] + a->d_reach[i] * STEP[f][0];
+    xy[1] = a->d_goal[2 * i + 1] + a->d_reach[i] * STEP[f][1];
+    for (int64_t j = 0; j < k - 1; j++) {
+        int64_t d = a->d_bend_dir[i * b + j];
+        double len = a->d_bend_len[i * b + j];
+        xy[0] = xy[0] + len * STEP[d][0];
+        xy[1] = xy[1] + len * STEP[d][1];
+    }
+}
+
+static int64_t leg_dir(const gw_params *p, const gw_arrays *a, int64_t i, int64_t k) {
+    return k == 0 ? a->d_from[i] : a->d_bend_dir[i * (p->line_legs - 1) + k - 1];
+}
+
+/* The slide lattice round (cx, cy) (SwarmWorld._lattice): size x size points of spacing
+ * approach_step, x major; sqf[e]: a square (module i) may stand there, disc[e]: a disc fits. */
+typedef struct {
+    int64_t k, size, cells;
+    uint8_t *sqf, *disc, *reach;
+    int64_t *level, *steps, *par, *queue, *front, *next;
+    int64_t nfound, *found; /* candidate cells, in order */
+} gw_lattice;
+
+static void lattice_free(gw_lattice *L) {
+    free(L->sqf), free(L->disc), free(L->reach), free(L->level), free(L->steps), free(L->par);
+    free(L->queue), free(L->front), free(L->next), free(L->found);
+}
+
+static int lattice(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i, double cx, double cy,
+                   gw_lattice *L) {
+    double h = p->approach_step;
+    int64_t k = p->line_k, size = 2 * k + 1, cells = size * size;
+    memset(L, 0, sizeof(*L));
+    L->k = k, L->size = size, L->cells = cells;
+    L->sqf = malloc((size_t)cells), L->disc = malloc((size_t)cells), L->reach = calloc((size_t)cells, 1);
+    L->level = malloc((size_t)cells * sizeof(int64_t)), L->steps = malloc((size_t)cells * sizeof(int64_t));
+    L->par = malloc((size_t)cells * 3 * sizeof(int64_t)), L->queue = malloc((size_t)cells * sizeof(int64_t));
+    L->front = malloc((size_t)cells * sizeof(int64_t)), L->next = malloc((size_t)cells * sizeof(int64_t));
+    L->found = malloc((size_t)cells * 3 * sizeof(int64_t));
+    if (!L->sqf || !L->disc || !L->reach || !L->level || !L->steps || !L->par || !L->queue || !L->front || !L->next
+        || !L->found)
+        return -1;
+    double w = p->line_far + 1.5;
+    int64_t m = grid_box(c, &c->old, cx - w, cy - w, cx + w, cy + w);
+    if (m < 0) return -1;
+    int64_t q = 0;
+    for (int64_t t = 0; t < m; t++) {
+        int64_t j = c->buf[t];
+        if (a->box[j] && a->alive[j] && j != i && fmax(fabs(a->pos[2 * j] - cx), fabs(a->pos[2 * j + 1] - cy)) <= w)
+            c->buf[q++] = j;
+    }
+    for (int64_t u = 0; u < size; u++) {
+        double px = cx + h * (double)(u - k);
+        for (int64_t v = 0; v < size; v++) {
+            double py = cy + h * (double)(v - k);
+            int sfree = inside(p, px, py, 0.5), dfree = inside(p, px, py, p->line_half);
+            for (int64_t t = 0; t < q && (sfree || dfree); t++) {
+                double dx = fabs(a->pos[2 * c->buf[t]] - px), dy = fabs(a->pos[2 * c->buf[t] + 1] - py);
+                if (dx < p->line_beside && dy < p->line_beside) sfree = 0;
+                double ex = fmax(dx - 0.5, 0.0), ey = fmax(dy - 0.5, 0.0);
+                if (ex * ex + ey * ey < p->plan_clear2) dfree = 0;
+            }
+            L->sqf[u * size + v] = (uint8_t)sfree;
+            L->disc[u * size + v] = (uint8_t)dfree;
+        }
+    }
+    return 0;
+}
+
+/* SwarmWorld._reached: reach[e] for the disc points connected to the ones already in reach
+ * (the seeds, which the caller set in reach and queue[0 .. qt)). */
+static void reached(gw_lattice *L, int64_t qt) {
+    static const int64_t DU[4] = {1, -1, 0, 0}, DV[4] = {0, 0, 1, -1};
+    int64_t size = L->size, qh = 0;
+    while (qh < qt) {
+        int64_t e = L->queue[qh++], u = e / size, v = e % size;
+        for (int s = 0; s < 4; s++) {
+            int64_t uu = u + DU[s], vv = v + DV[s];
+            if (uu < 0 || uu >= size || vv < 0 || vv >= size) continue;
+            int64_t ee = uu * size + vv;
+            if (L->disc[ee] && !L->reach[ee]) L->reach[ee] = 1, L->queue[qt++] = ee;
+        }
+    }
+}
+
+/* Seed the flood with the disc points of the lattice's border; how many. */
+static int64_t border_seeds(gw_lattice *L) {
+    int64_t qt = 0, size = L->size;
+    for (int64_t u = 0; u < size; u++)
+        for (int64_t v = 0; v < size; v++) {
+            int64_t e = u * size + v;
+            if ((u == 0 || v == 0 || u == size - 1 || v == size - 1) && L->disc[e] && !L->reach[e])
+                L->reach[e] = 1, L->queue[qt++] = e;
+        }
+    return qt;
+}
+
+static int cmp_found(const void *x, const void *y) {
+    const int64_t *a = x, *b = y;
+    for (int t = 0; t < 3; t++)
+        if (a[t] != b[t]) return a[t] < b[t] ? -1 : 1;
+    return 0;
+}
+
+/* SwarmWorld._slides: the slides from the centre to the points in reach, found[3 t + 2] their
+ * end cells in order (fewest legs, fewest steps, order found); par[3 e ..] the parent cell,
+ * direction and steps of each cell reached. */
+static void slides(const gw_params *p, gw_lattice *L, const int64_t dirs[4]) {
+    int64_t size = L->size, k = L->k, centre = k * size + k, nf = 1, order = 0;
+    for (int64_t e = 0; e < L->cells; e++) L->level[e] = -1;
+    L->level[centre] = 0, L->steps[centre] = 0;
+    L->front[0] = centre;
+    L->nfound = 0;
+    for (int64_t legs = 1; legs <= p->line_legs; legs++) {
+        int64_t nn = 0;
+        for (int64_t f = 0; f < nf; f++) {
+            int64_t from = L->front[f], fa = from / size, fb = from % size;
+            for (int e = 0; e < 4; e++) {
+                int64_t d = dirs[e], sa = (int64_t)STEP[d][0], sb = (int64_t)STEP[d][1];
+                for (int64_t t = 1;; t++) {
+                    int64_t u = fa + t * sa, v = fb + t * sb;
+                    if (!(u >= 0 && u < size && v >= 0 && v < size && L->sqf[u * size + v])) break;
+                    int64_t cell = u * size + v;
+                    if (L->level[cell] >= 0 && L->level[cell] < legs) break;
+                    if (L->level[cell] < 0) {
+                        L->level[cell] = legs;
+                        L->steps[cell] = L->steps[from] + t;
+                        L->par[3 * cell] = from, L->par[3 * cell + 1] = d, L->par[3 * cell + 2] = t;
+                        L->next[nn++] = cell;
+                        if (L->reach[cell]) {
+                            int64_t *r = L->found + 3 * L->nfound++;
+                            r[0] = legs * (L->cells + 1) + L->steps[cell], r[1] = order++, r[2] = cell;
+                        }
+                    }
+                }
+            }
+        }
+        memcpy(L->front, L->next, (size_t)nn * sizeof(int64_t));
+        nf = nn;
+    }
+    qsort(L->found, (size_t)L->nfound, 3 * sizeof(int64_t), cmp_found);
+}
+
+/* SwarmWorld._corridor: 1 with module i's line-up set (and, when out is not NULL, its plan in
+ * *out), 0 when there is none (the line-up as it was), -1 when memory runs out. still: the
+ * plans' obstacles; NULL: worked out here from the drive arrays as they are now. */
+static int corridor(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *still, int64_t i, gw_plan *out) {
+    double h = p->approach_step;
+    int64_t nb = p->line_legs - 1;
+    const double gx0 = a->d_goal[2 * i], gy0 = a->d_goal[2 * i + 1];
+    int64_t axis = imod4(a->d_port[i] + a->d_o[i]);
+    int64_t side[2] = {(axis + 1) % 4, (axis + 3) % 4};
+    double rx = a->pos[2 * i] - gx0, ry = a->pos[2 * i + 1] - gy0;
+    double k0 = -(STEP[side[0]][0] * rx + STEP[side[0]][1] * ry);
+    double k1 = -(STEP[side[1]][0] * rx + STEP[side[1]][1] * ry);
+    if (k1 < k0) {
+        int64_t t = side[0];
+        side[0] = side[1], side[1] = t;
+    }
+    const int64_t dirs[4] = {(axis + 2) % 4, side[0], side[1], axis};
+    gw_lattice L;
+    uint8_t *own = NULL;
+    int64_t *saved_dir = malloc((size_t)(nb > 0 ? nb : 1) * sizeof(int64_t));
+    double *saved_len = malloc((size_t)(nb > 0 ? nb : 1) * sizeof(double));
+    int rc = -1;
+    if (lattice(c, p, a, i, gx0, gy0, &L) != 0 || !saved_dir || !saved_len) goto done;
+    rc = 0;
+    int64_t size = L.size, k = L.k;
+    if (!L.sqf[k * size + k]) goto done;
+    /* the points a disc reaches from the module: from those within lookahead of it on both
+       axes, or where there are none, from the lattice's border */
+    int64_t qt = 0;
+    for (int64_t u = 0; u < size; u++)
+        for (int64_t v = 0; v < size; v++) {
+            int64_t e = u * size + v;
+            int near = fabs((gx0 + h * (double)(u - k)) - a->pos[2 * i]) <= p->lookahead
+                       && fabs((gy0 + h * (double)(v - k)) - a->pos[2 * i + 1]) <= p->lookahead;
+            if (near && L.disc[e]) L.reach[e] = 1, L.queue[qt++] = e;
+        }
+    if (qt == 0) qt = border_seeds(&L);
+    reached(&L, qt);
+    slides(p, &L, dirs);
+    if (!still) {
+        rc = -1;
+        own = malloc((size_t)(a->n > 0 ? a->n : 1));
+        if (!own) goto done;
+        rc = 0;
+        for (int64_t j = 0; j < a->n; j++)
+            own[j] = (uint8_t)(a->alive[j] && (a->box[j] || a->d_mode[j] == p->stop || a->d_status[j] != p->busy));
+        still = own;
+    }
+    int64_t saved_from = a->d_from[i], saved_bends = a->d_bends[i], saved_leg = a->d_leg[i];
+    double saved_reach = a->d_reach[i];
+    for (int64_t j = 0; j < nb; j++) saved_dir[j] = a->d_bend_dir[i * nb + j], saved_len[j] = a->d_bend_len[i * nb + j];
+    const double here[2] = {a->pos[2 * i], a->pos[2 * i + 1]};
+    for (int64_t s = 0; s < L.nfound && s < p->line_tries; s++) {
+        /* the legs from the docking cell out, into queue (direction, steps pairs) */
+        int64_t np_ = 0, centre = k * size + k;
+        for (int64_t e = L.found[3 * s + 2]; e != centre; e = L.par[3 * e]) np_++;
+        int64_t at = np_;
+        for (int64_t e = L.found[3 * s + 2]; e != centre; e = L.par[3 * e]) {
+            at--;
+            L.queue[2 * at] = L.par[3 * e + 1], L.queue[2 * at + 1] = L.par[3 * e + 2];
+        }
+        a->d_from[i] = L.queue[0];
+        a->d_reach[i] = h * (double)L.queue[1];
+        a->d_bends[i] = a->d_leg[i] = np_ - 1;
+        for (int64_t j = 1; j < np_; j++) {
+            a->d_bend_dir[i * nb + j - 1] = L.queue[2 * j];
+            a->d_bend_len[i * nb + j - 1] = h * (double)L.queue[2 * j + 1];
+        }
+        double ap[2], wp[2];
+        corner(p, a, i, a->d_bends[i] + 1, ap);
+        gw_plan tmp = {0};
+        if (plan_grown(c, p, a, still, i, ap, &tmp) != 0) {
+            free(tmp.dist);
+            rc = -1;
+            goto done;
+        }
+        if (waypoint(p, &tmp, here, wp)) {
+            if (out) {
+                free(out->dist);
+                *out = tmp;
+            } else {
+                free(tmp.dist);
+            }
+            rc = 1;
+            goto done;
+        }
+        free(tmp.dist);
+    }
+    a->d_from[i] = saved_from, a->d_reach[i] = saved_reach, a->d_bends[i] = saved_bends, a->d_leg[i] = saved_leg;
+    for (int64_t j = 0; j < nb; j++) a->d_bend_dir[i * nb + j] = saved_dir[j], a->d_bend_len[i * nb + j] = saved_len[j];
+done:
+    lattice_free(&L);
+    free(own), free(saved_dir), free(saved_len);
+    return rc;
+}
+
+/* SwarmWorld._escape: the direction in which square i leaves a pocket, -1 when none, -2 when
+ * memory runs out. */
+static int64_t escape(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t i) {
+    gw_lattice L;
+    int64_t d = -2;
+    if (lattice(c, p, a, i, a->pos[2 * i], a->pos[2 * i + 1], &L) == 0) {
+        d = -1;
+        if (L.sqf[L.k * L.size + L.k]) {
+            static const int64_t dirs[4] = {0, 1, 2, 3};
+            reached(&L, border_seeds(&L));
+            slides(p, &L, dirs);
+            if (L.nfound > 0) {
+                int64_t e = L.found[2], centre = L.k * L.size + L.k;
+                while (L.par[3 * e] != centre) e = L.par[3 * e];
+                d = L.par[3 * e + 1];
+            }
+        }
+    }
+    lattice_free(&L);
+    return d;
+}
+
 /* Build the grid of this step's positions (every module): motion's neighbour queries. */
 int gw_begin(gw_ctx *c, const gw_params *p, const gw_arrays *a) {
     return grid_build(&c->old, 1.5, p->side, a->pos, a->n);
@@ -439,6 +734,8 @@ int gw_drive(gw_ctx *c, const gw_params *p, gw_arrays *a, int64_t k, const int64
         a->d_blocked[i] = 0;
         a->d_stuck[i] = 0.0;
         a->d_slid[i] = 0.0;
+        a->d_bends[i] = 0;
+        a->d_leg[i] = 0;
         gw_drop_plan(c, i);
         if (mode == p->hold || mode == p->go) a->d_o[i] = imod4(goal_o[t]);
         a->d_port[i] = imod4(port[t]);
@@ -447,13 +744,16 @@ int gw_drive(gw_ctx *c, const gw_params *p, gw_arrays *a, int64_t k, const int64
             a->d_goal[2 * i] = x, a->d_goal[2 * i + 1] = y;
             int64_t dir = 0;
             double reach = 0.0;
-            int got = inside(p, x, y, 0.5) ? line_up(c, p, a, i, &dir, &reach) : 0;
+            int in = inside(p, x, y, 0.5);
+            int got = in ? line_up(c, p, a, i, &dir, &reach) : 0;
             if (got < 0) return -1;
-            if (!got) {
-                a->d_status[i] = p->failed;
-            } else {
+            if (got) {
                 a->d_from[i] = dir;
                 a->d_reach[i] = reach;
+            } else {
+                got = in ? corridor(c, p, a, NULL, i, NULL) : 0;
+                if (got < 0) return -1;
+                if (!got) a->d_status[i] = p->failed;
             }
         } else if (mode == p->leave) {
             a->d_dir[i] = (imod4(a->d_port[i] + orientation(a->th[i])) + 2) % 4;
@@ -486,6 +786,22 @@ int gw_slide_dirs(gw_ctx *c, const gw_params *p, const gw_arrays *a, int64_t k, 
         if (a->bounced[i] || q == 0) {
             dir[t] = -1;
             continue;
+        }
+        int64_t out = escape(c, p, a, i);
+        if (out == -2) return -1;
+        if (out >= 0) {
+            dir[t] = out;
+            continue;
+        }
+        /* escape used c->buf: the squares round it again */
+        m = grid_box(c, &c->old, x - 1.5, y - 1.5, x + 1.5, y + 1.5);
+        if (m < 0) return -1;
+        q = 0;
+        for (int64_t s = 0; s < m; s++) {
+            int64_t j = c->buf[s];
+            if (j != i && a->box[j] && a->alive[j]
+                && fmax(fabs(a->pos[2 * j] - x), fabs(a->pos[2 * j + 1] - y)) < 1.5)
+                c->buf[q++] = j;
         }
         qsort(c->buf, (size_t)q, sizeof(int64_t), cmp_i64);
         double sx = 0.0, sy = 0.0;
@@ -527,20 +843,26 @@ static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *sti
     double hx = a->pos[2 * i], hy = a->pos[2 * i + 1];
     double target_th = heading_of(a->d_o[i]);
     if (a->d_phase[i] == 0) {
-        int64_t f = a->d_from[i];
-        double ap[2] = {a->d_goal[2 * i] + a->d_reach[i] * STEP[f][0],
-                        a->d_goal[2 * i + 1] + a->d_reach[i] * STEP[f][1]};
+        double ap[2];
+        corner(p, a, i, a->d_bends[i] + 1, ap);
         if (hypot(hx - ap[0], hy - ap[1]) <= p->approach_tol) {
             a->d_phase[i] = 1;
             gw_drop_plan(c, i);
             return 0;
         }
         gw_plan *pl = &c->plans[i];
+        double here[2] = {hx, hy}, wp[2];
         if (pl->dist == NULL || a->d_blocked[i] >= p->replan_blocked) {
-            if (plan_path(c, p, a, still, i, ap, pl) != 0) return -1;
+            int first = pl->dist == NULL;
+            if (plan_grown(c, p, a, still, i, ap, pl) != 0) return -1;
+            if (first && !waypoint(p, pl, here, wp)) {
+                /* the approach point is out of reach (SwarmWorld._goto): another line-up */
+                int got = corridor(c, p, a, still, i, pl);
+                if (got < 0) return -1;
+                if (got) corner(p, a, i, a->d_bends[i] + 1, ap);
+            }
             a->d_blocked[i] = 0;
         }
-        double here[2] = {hx, hy}, wp[2];
         if (!waypoint(p, pl, here, wp)) wp[0] = ap[0], wp[1] = ap[1];
         double vx = wp[0] - hx, vy = wp[1] - hy;
         if (a->box[i] && !footprint_clear(c, p, a, i, hx, hy, 0)) {
@@ -577,12 +899,21 @@ static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *sti
         }
     } else {
         align(c, p, a, i);
-        double vx = a->d_goal[2 * i] - hx, vy = a->d_goal[2 * i + 1] - hy;
         a->nth[i] = target_th;
         a->nbox[i] = 1;
-        /* Onto the slide's axis first (SwarmWorld._goto): a square sliding in diagonally from
+        /* leg by leg along a corridor, outermost first (SwarmWorld._goto) */
+        int64_t k = a->d_leg[i];
+        double to[2];
+        for (;;) {
+            corner(p, a, i, k, to);
+            if (!(k > 0 && hx == to[0] && hy == to[1])) break;
+            k--;
+        }
+        a->d_leg[i] = k;
+        double vx = to[0] - hx, vy = to[1] - hy;
+        /* Onto the leg's axis first (SwarmWorld._goto): a square sliding in diagonally from
            the approach point hits the modules on either side of a docking cell in a pocket. */
-        const double *out = STEP[a->d_from[i]];
+        const double *out = STEP[leg_dir(p, a, i, k)];
         double along = vx * out[0] + vy * out[1];
         double ax = vx - along * out[0], ay = vy - along * out[1];
         double off = hypot(ax, ay);
@@ -598,8 +929,8 @@ static int go_to(gw_ctx *c, const gw_params *p, gw_arrays *a, const uint8_t *sti
         }
         double dist = hypot(vx, vy);
         if (dist <= p->speed * dt) {
-            a->npos[2 * i] = a->d_goal[2 * i];
-            a->npos[2 * i + 1] = a->d_goal[2 * i + 1];
+            a->npos[2 * i] = to[0];
+            a->npos[2 * i + 1] = to[1];
         } else {
             a->npos[2 * i] = hx + p->speed * dt * vx / dist;
             a->npos[2 * i + 1] = hy + p->speed * dt * vy / dist;

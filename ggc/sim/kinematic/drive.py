@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = ["wander", "APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROACH_TOL", "TOUCH_TOL", "REPLAN_BLOCKED",
-           "PLAN_AROUND", "GOTO_STUCK", "LEAVE_DIST", "LEAVE_STUCK"]
+           "PLAN_AROUND", "GOTO_STUCK", "LEAVE_DIST", "LEAVE_STUCK", "LINE_FAR", "LINE_LEGS", "LINE_TRIES"]
 
 #: The approach point lies at least this far from the docking cell (units); where a disc does
 #: not fit there, it moves out in steps of APPROACH_STEP, to at most APPROACH_FAR (the last
@@ -20,6 +20,15 @@ __all__ = ["wander", "APPROACH_OFFSET", "APPROACH_STEP", "APPROACH_FAR", "APPROA
 APPROACH_OFFSET = 1.25
 APPROACH_STEP = 0.25
 APPROACH_FAR = 4.0
+#: Where no straight line-up exists (a docking cell at the end of a corridor one module wide,
+#: which a compact layout makes), the slide follows the corridor: a polyline of at most
+#: LINE_LEGS axis moves on a lattice of spacing APPROACH_STEP within LINE_FAR (units, per
+#: axis) of the docking cell, to a point where a disc fits and from where a disc can leave;
+#: at most LINE_TRIES such points are checked against a path plan, nearest first
+#: (:meth:`SwarmWorld._corridor`).
+LINE_FAR = 8.0
+LINE_LEGS = 4
+LINE_TRIES = 8
 #: How close to the approach point counts as there (units).
 APPROACH_TOL = 0.2
 #: Faces this close count as touching (units).

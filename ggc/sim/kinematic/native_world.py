@@ -45,7 +45,7 @@ from ggc.sim.kinematic.controller import (
     STATUS_FAILED,
 )
 from ggc.sim.kinematic.neighbours import ALIGN_TOL
-from ggc.sim.kinematic.planning import _PATCH, LOOKAHEAD, PLAN_CLEAR, PLAN_H, PLAN_MARGIN
+from ggc.sim.kinematic.planning import _PATCH, LOOKAHEAD, PLAN_CLEAR, PLAN_H, PLAN_MARGIN, PLAN_WIDEST
 
 #: A :class:`~ggc.sim.kinematic.swarm.SwarmWorld` (which imports this module).
 SwarmWorld = Any
@@ -76,7 +76,8 @@ class _Params(ctypes.Structure):
         "touch_tol", "align_tol", "approach_offset", "approach_step", "approach_far_tol", "line_half",
         "line_beside", "goto_stuck", "leave_dist", "leave_stuck")] + [(name, _I) for name in (
         "replan_blocked", "patch", "stop", "wander", "hold", "go", "leave", "busy", "done", "failed")] + [
-        ("sensor_range", _D), ("fov_half", _D), ("seen_max", _I), ("occlusion", _I)]
+        ("sensor_range", _D), ("fov_half", _D), ("seen_max", _I), ("occlusion", _I)] + [
+        ("plan_widest", _D), ("line_far", _D), ("line_k", _I), ("line_legs", _I), ("line_tries", _I)]
 
 
 class _Layout(ctypes.Structure):
@@ -93,14 +94,14 @@ def _layout(msg: np.dtype[Any]) -> _Layout:
 
 _ARRAYS = ("pos", "th", "box", "alive", "link", "npos", "nth", "nbox", "d_mode", "d_status", "d_o",
            "d_phase", "d_blocked", "d_from", "d_dir", "d_port", "d_goal", "d_stuck", "d_slid", "d_reach",
-           "bounced")
+           "bounced", "d_bends", "d_leg", "d_bend_dir", "d_bend_len")
 
 
 #: The world's arrays C reads, with their element types.
 _KINDS = tuple((name, np.float64) for name in ("pos", "th", "d_goal", "d_stuck", "d_slid", "d_reach")) + tuple(
     (name, np.bool_) for name in ("box", "alive", "bounced")) + tuple(
     (name, np.int64) for name in ("link", "d_mode", "d_status", "d_o", "d_phase", "d_blocked", "d_from",
-                                  "d_dir", "d_port"))
+                                  "d_dir", "d_port", "d_bends", "d_leg", "d_bend_dir")) + (("d_bend_len", np.float64),)
 
 
 class _Arrays(ctypes.Structure):
@@ -211,7 +212,10 @@ class NativeWorld:
             leave_stuck=sw.LEAVE_STUCK, replan_blocked=sw.REPLAN_BLOCKED, patch=_PATCH, stop=DRIVE_STOP,
             wander=DRIVE_WANDER, hold=DRIVE_HOLD, go=DRIVE_GOTO, leave=DRIVE_LEAVE, busy=STATUS_BUSY,
             done=STATUS_DONE, failed=STATUS_FAILED, sensor_range=p.sensor_range, fov_half=p.fov / 2,
-            seen_max=SEEN_MAX, occlusion=int(p.occlusion))
+            seen_max=SEEN_MAX, occlusion=int(p.occlusion),
+            # the corridor line-up and the growing plan window (SwarmWorld._corridor, _plan)
+            plan_widest=PLAN_WIDEST, line_far=sw.LINE_FAR, line_k=int(round(sw.LINE_FAR / sw.APPROACH_STEP)),
+            line_legs=sw.LINE_LEGS, line_tries=sw.LINE_TRIES)
         ctx = self.lib.gw_new(world.n)
         if not ctx:
             raise MemoryError("the native world's context")

@@ -16,7 +16,7 @@ import numpy as np
 from ggc.sim.kinematic.collision import R_DISC
 from ggc.sim.kinematic.state import F64
 
-__all__ = ["PLAN_H", "PLAN_CLEAR", "PLAN_MARGIN", "LOOKAHEAD", "PathField", "plan_path"]
+__all__ = ["PLAN_H", "PLAN_CLEAR", "PLAN_MARGIN", "PLAN_WIDEST", "LOOKAHEAD", "PathField", "plan_path"]
 
 #: Spacing of the lattice on which an approaching module plans its path round a structure,
 #: and the clearance (beyond touching) the plan keeps from structure modules (units).
@@ -24,6 +24,11 @@ PLAN_H = 0.5
 PLAN_CLEAR = 0.08
 #: Margin of the planning window round the structure, the mover and the approach point.
 PLAN_MARGIN = 2.5
+#: Where a plan's window holds no way to the mover, the window grows on every side by
+#: PLAN_MARGIN, then twice that, and so on up to PLAN_WIDEST (units), or until it covers the
+#: arena: a way round a long structure, or round another structure that lies between, leaves
+#: the first window (:meth:`SwarmWorld._plan`).
+PLAN_WIDEST = 40.0
 #: How far ahead along its plan an approaching module steers (units).
 LOOKAHEAD = 1.0
 #: Half-width (lattice steps) of the patch an obstacle can block: a blocked point is closer

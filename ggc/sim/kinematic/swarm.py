@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy.ndimage import label  # type: ignore[import-untyped]
 from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
 from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
 from scipy.spatial import cKDTree  # type: ignore[import-untyped]
@@ -71,6 +72,9 @@ from ggc.sim.kinematic.drive import (
     GOTO_STUCK,
     LEAVE_DIST,
     LEAVE_STUCK,
+    LINE_FAR,
+    LINE_LEGS,
+    LINE_TRIES,
     PLAN_AROUND,
     REPLAN_BLOCKED,
     TOUCH_TOL,
@@ -79,7 +83,7 @@ from ggc.sim.kinematic.drive import (
 from ggc.sim.kinematic.native_world import NativeWorld
 from ggc.sim.kinematic.neighbours import CellIndex, align_target
 from ggc.sim.kinematic.params import KinematicParams
-from ggc.sim.kinematic.planning import PLAN_CLEAR, PathField, plan_path
+from ggc.sim.kinematic.planning import LOOKAHEAD, PLAN_CLEAR, PLAN_MARGIN, PLAN_WIDEST, PathField, plan_path
 
 __all__ = ["SwarmWorld", "InvariantError", "Breach", "APPROACH_OFFSET"]
 
@@ -173,6 +177,13 @@ class SwarmWorld:
         self.d_from = np.zeros(n, dtype=np.int64)
         self.d_dir = np.zeros(n, dtype=np.int64)
         self.d_port = np.zeros(n, dtype=np.int64)
+        #: GOTO along a corridor (:meth:`_corridor`): the slide's further legs outward from the
+        #: first (d_from, d_reach), d_bends of them, each a world direction and a length; d_leg:
+        #: the leg the slide is on (0: the last, into the docking cell).
+        self.d_bends = np.zeros(n, dtype=np.int64)
+        self.d_leg = np.zeros(n, dtype=np.int64)
+        self.d_bend_dir = np.zeros((n, LINE_LEGS - 1), dtype=np.int64)
+        self.d_bend_len = np.zeros((n, LINE_LEGS - 1))
         self.bounced = np.zeros(n, dtype=bool)
         self.plans: dict[int, PathField] = {}
         #: The cell list of this step's positions, for motion's neighbour queries.
@@ -510,6 +521,8 @@ class SwarmWorld:
             self.d_blocked[i] = 0
             self.d_stuck[i] = 0.0
             self.d_slid[i] = 0.0
+            self.d_bends[i] = 0
+            self.d_leg[i] = 0
             self.plans.pop(i, None)
             if mode in (DRIVE_HOLD, DRIVE_GOTO):
                 self.d_o[i] = int(out["goal_o"][i]) % 4
@@ -517,11 +530,12 @@ class SwarmWorld:
             if mode == DRIVE_GOTO:
                 goal = np.array([out["goal_x"][i], out["goal_y"][i]], dtype=np.float64) / 1000.0
                 self.d_goal[i] = goal
-                line = self._line_up(i) if self._inside(goal, 0.5) else None
-                if line is None:
-                    self.d_status[i] = STATUS_FAILED
-                else:
+                inside = self._inside(goal, 0.5)
+                line = self._line_up(i) if inside else None
+                if line is not None:
                     self.d_from[i], self.d_reach[i] = line
+                elif not inside or self._corridor(i) is None:
+                    self.d_status[i] = STATUS_FAILED
             elif mode == DRIVE_LEAVE:
                 self.d_dir[i] = (int((self.d_port[i] + _orientation(self.th[i:i + 1])[0]) % 4) + 2) % 4
 
@@ -529,8 +543,46 @@ class SwarmWorld:
         return bool(np.all(pt >= half) and np.all(pt <= self.side - half))
 
     def _approach_point(self, i: int) -> F64:
-        """Where module i lines up for its docking cell (:meth:`_line_up`)."""
-        return np.asarray(self.d_goal[i] + self.d_reach[i] * _STEP[self.d_from[i]], dtype=np.float64)
+        """Where module i lines up for its docking cell (:meth:`_line_up`, :meth:`_corridor`)."""
+        return self._corner(i, int(self.d_bends[i]) + 1)
+
+    def _corner(self, i: int, k: int) -> F64:
+        """Corner k of module i's slide: 0 the docking cell, 1 the end of the first leg (the
+        one into the cell), ..., d_bends + 1 the approach point."""
+        if k == 0:
+            return np.asarray(self.d_goal[i], dtype=np.float64)
+        c = self.d_goal[i] + self.d_reach[i] * _STEP[self.d_from[i]]
+        for j in range(k - 1):
+            c = c + self.d_bend_len[i, j] * _STEP[self.d_bend_dir[i, j]]
+        return np.asarray(c, dtype=np.float64)
+
+    def _leg_dir(self, i: int, k: int) -> int:
+        """The world direction of leg k of module i's slide, from its inner end outwards."""
+        return int(self.d_from[i]) if k == 0 else int(self.d_bend_dir[i, k - 1])
+
+    def _plan(self, i: int, ap: F64) -> PathField:
+        """Module i's path plan to ``ap`` round the square modules and the ones standing still.
+        Its window covers the module, ``ap`` and the obstacles within PLAN_AROUND of ``ap``;
+        where it holds no way to the module (a long structure, or another one between), it
+        grows (PLAN_MARGIN, then doubling, to PLAN_WIDEST) until it does or covers the arena."""
+        here = self.pos[i]
+        still = self.box | (self.d_mode == DRIVE_STOP) | (self.d_status != STATUS_BUSY)
+        obstacles = self.pos[still & self.alive & (np.arange(self.n) != i)].reshape(-1, 2)
+        # The window covers the obstacles round the goal as well: a structure wider than
+        # the margin round the module and the goal could not be planned round.
+        near = obstacles[np.abs(obstacles - ap).max(axis=1) <= PLAN_AROUND]
+        window = np.vstack([here[None, :], near])
+        plan = plan_path(ap, window, obstacles, self.side)
+        pts = np.vstack([window, ap[None, :]])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        extra = 0.0
+        while plan.waypoint(here) is None and extra < PLAN_WIDEST:
+            if bool(np.all(lo - extra - PLAN_MARGIN <= R_DISC) and np.all(hi + extra + PLAN_MARGIN >= self.side - R_DISC)):
+                break  # the window covers the arena already
+            extra = PLAN_MARGIN if extra == 0.0 else 2.0 * extra
+            plan = plan_path(ap, np.vstack([window, (lo - extra)[None, :], (hi + extra)[None, :]]), obstacles,
+                             self.side)
+        return plan
 
     def _line_up(self, i: int) -> tuple[int, float] | None:
         """Where module i lines up for its docking cell: the world direction (0-3) from the cell
@@ -565,6 +617,134 @@ class SwarmWorld:
                     if not np.any((gap ** 2).sum(axis=1) < (R_DISC + PLAN_CLEAR) ** 2):
                         return d, reach
                 reach += APPROACH_STEP
+        return None
+
+    def _lattice(self, i: int, centre: F64) -> tuple[F64, F64, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """The slide lattice round ``centre``: spacing APPROACH_STEP, LINE_FAR (units) each way
+        on both axes. Its x and y coordinates, where a square (module i) may stand on it (inside
+        the arena, clear of every other square module, as :meth:`_line_up`'s corridor), and where
+        a disc fits with the path plans' clearance (as :meth:`_line_up`'s approach point)."""
+        h = APPROACH_STEP
+        k = int(round(LINE_FAR / h))
+        sq = self.pos[self.box & self.alive & (np.arange(self.n) != i)]
+        sq = sq[np.abs(sq - centre).max(axis=1) <= LINE_FAR + 1.5]
+        off = h * np.arange(-k, k + 1)
+        gx, gy = centre[0] + off, centre[1] + off
+        dx = np.abs(sq[:, 0, None] - gx[None, :])
+        dy = np.abs(sq[:, 1, None] - gy[None, :])
+        beside = 1.0 - TOUCH_TOL
+        sq_hit = ((dx < beside)[:, :, None] & (dy < beside)[:, None, :]).any(axis=0)
+        ex, ey = np.maximum(dx - 0.5, 0.0), np.maximum(dy - 0.5, 0.0)
+        disc_hit = ((ex ** 2)[:, :, None] + (ey ** 2)[:, None, :] < (R_DISC + PLAN_CLEAR) ** 2).any(axis=0)
+
+        def within(v: F64, half: float) -> npt.NDArray[np.bool_]:
+            return np.asarray((v >= half) & (v <= self.side - half))
+
+        sq_free = within(gx, 0.5)[:, None] & within(gy, 0.5)[None, :] & ~sq_hit
+        disc = within(gx, R_DISC + PLAN_CLEAR)[:, None] & within(gy, R_DISC + PLAN_CLEAR)[None, :] & ~disc_hit
+        return gx, gy, sq_free, disc
+
+    @staticmethod
+    def _reached(disc: npt.NDArray[np.bool_], seeds: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+        """The points of ``disc`` connected (4-neighbours within ``disc``) to one of ``seeds``."""
+        parts, _ = label(disc)
+        return np.asarray(disc & np.isin(parts, parts[seeds & disc]))
+
+    @staticmethod
+    def _border(size: int) -> npt.NDArray[np.bool_]:
+        edge = np.zeros((size, size), dtype=bool)
+        edge[[0, -1], :] = True
+        edge[:, [0, -1]] = True
+        return edge
+
+    @staticmethod
+    def _slides(free: npt.NDArray[np.bool_], goal: npt.NDArray[np.bool_], dirs: list[int]) -> list[list[tuple[int, int]]]:
+        """The slides from the lattice's centre to points of ``goal``, through points of ``free``:
+        each a list of legs (world direction, lattice steps) from the centre out, fewest legs
+        first (at most LINE_LEGS), then the fewest steps, then the order found (the legs out of
+        each point in the order ``dirs``)."""
+        size = len(free)
+        k = size // 2
+        ok, want = free.tolist(), goal.tolist()
+        level = [[-1] * size for _ in range(size)]
+        steps = [[0] * size for _ in range(size)]
+        parent: dict[tuple[int, int], tuple[int, int, int, int]] = {}
+        level[k][k] = 0
+        frontier = [(k, k)]
+        found: list[tuple[int, int, int]] = []
+        for legs in range(1, LINE_LEGS + 1):
+            nxt: list[tuple[int, int]] = []
+            here: list[tuple[int, int, int]] = []
+            for a, b in frontier:
+                for d in dirs:
+                    sa, sb = int(_STEP[d][0]), int(_STEP[d][1])
+                    t = 1
+                    while True:
+                        u, v = a + t * sa, b + t * sb
+                        if not (0 <= u < size and 0 <= v < size and ok[u][v]):
+                            break
+                        if 0 <= level[u][v] < legs:
+                            break  # reached with fewer legs: its own moves cover the rest
+                        if level[u][v] < 0:
+                            level[u][v] = legs
+                            steps[u][v] = steps[a][b] + t
+                            parent[(u, v)] = (a, b, d, t)
+                            nxt.append((u, v))
+                            if want[u][v]:
+                                here.append((steps[u][v], u, v))
+                        t += 1
+            here.sort(key=lambda c: c[0])
+            found += here
+            frontier = nxt
+        paths = []
+        for _, u, v in found:
+            path: list[tuple[int, int]] = []
+            q = (u, v)
+            while q != (k, k):
+                a, b, d, t = parent[q]
+                path.append((d, t))
+                q = (a, b)
+            path.reverse()
+            paths.append(path)
+        return paths
+
+    def _corridor(self, i: int) -> PathField | None:
+        """A line-up that follows a corridor, where :meth:`_line_up` finds none (a docking cell
+        at the end of a corridor one module wide, or round a bend of it) or its approach point
+        is out of the module's reach: the slide is a polyline of axis moves on the slide lattice
+        round the docking cell (:meth:`_lattice`, :meth:`_slides`) from an approach point where
+        a disc fits and that a disc can reach from the module without touching a square module;
+        of those, the first (at most LINE_TRIES) whose path plan reaches the module. Sets the
+        module's line-up and returns that plan, or returns None and leaves the line-up as it
+        was."""
+        goal = self.d_goal[i]
+        axis = (int(self.d_port[i]) + int(self.d_o[i])) % 4
+        side = [(axis + 1) % 4, (axis + 3) % 4]
+        side.sort(key=lambda d: -float(_STEP[d] @ (self.pos[i] - goal)))
+        gx, gy, free, disc = self._lattice(i, goal)
+        size = len(gx)
+        if not free[size // 2, size // 2]:
+            return None
+        # The points a disc can reach from the module: those connected to the points within
+        # LOOKAHEAD of it on both axes (it may stand inside a pocket), or, where there are none
+        # (it stands beyond the lattice), to the lattice's border.
+        seeds = disc & (np.abs(gx - self.pos[i, 0]) <= LOOKAHEAD)[:, None] & (
+            np.abs(gy - self.pos[i, 1]) <= LOOKAHEAD)[None, :]
+        if not seeds.any():
+            seeds = self._border(size)
+        saved = (int(self.d_from[i]), float(self.d_reach[i]), int(self.d_bends[i]), int(self.d_leg[i]),
+                 self.d_bend_dir[i].copy(), self.d_bend_len[i].copy())
+        h = APPROACH_STEP
+        for path in self._slides(free, self._reached(disc, seeds), [(axis + 2) % 4, *side, axis])[:LINE_TRIES]:
+            self.d_from[i], self.d_reach[i] = path[0][0], h * path[0][1]
+            self.d_bends[i] = self.d_leg[i] = len(path) - 1
+            for j, (d, t) in enumerate(path[1:]):
+                self.d_bend_dir[i, j], self.d_bend_len[i, j] = d, h * t
+            plan = self._plan(i, self._approach_point(i))
+            if plan.waypoint(self.pos[i]) is not None:
+                return plan
+        self.d_from[i], self.d_reach[i], self.d_bends[i], self.d_leg[i] = saved[:4]
+        self.d_bend_dir[i], self.d_bend_len[i] = saved[4], saved[5]
         return None
 
     def _align(self, i: int) -> None:
@@ -631,10 +811,23 @@ class SwarmWorld:
         if self.bounced[i] or not len(near):
             d = int(self.rng.integers(0, 4))
         else:
-            d = int(np.argmax(_STEP @ (self.pos[i] - self.pos[near].mean(axis=0))))
+            d = self._escape(i)
+            if d < 0:
+                d = int(np.argmax(_STEP @ (self.pos[i] - self.pos[near].mean(axis=0))))
         pos[i] = self.pos[i] + self.p.speed * self.p.dt * _STEP[d]
         th[i] = self.th[i]
         box[i] = True
+
+    def _escape(self, i: int) -> int:
+        """The world direction in which square i leaves a pocket (-1: none): the first leg of
+        the slide (:meth:`_slides`, legs out in the order N E S W) to the nearest point where a
+        disc fits and from where a disc reaches the slide lattice's border (the open world
+        beyond), rather than into a dead end of the corridor it is in."""
+        gx, _, free, disc = self._lattice(i, self.pos[i])
+        if not free[len(gx) // 2, len(gx) // 2]:
+            return -1
+        paths = self._slides(free, self._reached(disc, self._border(len(gx))), [0, 1, 2, 3])
+        return paths[0][0][0] if paths else -1
 
     def _goto(self, i: int, pos: F64, th: F64, box: npt.NDArray[np.bool_]) -> None:
         p = self.p
@@ -648,12 +841,15 @@ class SwarmWorld:
                 self.plans.pop(i, None)
                 return
             if i not in self.plans or self.d_blocked[i] >= REPLAN_BLOCKED:
-                still = self.box | (self.d_mode == DRIVE_STOP) | (self.d_status != STATUS_BUSY)
-                obstacles = self.pos[still & self.alive & (np.arange(self.n) != i)].reshape(-1, 2)
-                # The window covers the obstacles round the goal as well: a structure wider than
-                # the margin round the module and the goal could not be planned round.
-                near = obstacles[np.abs(obstacles - ap).max(axis=1) <= PLAN_AROUND]
-                self.plans[i] = plan_path(ap, np.vstack([here[None, :], near]), obstacles, self.side)
+                plan = self._plan(i, ap)
+                if i not in self.plans and plan.waypoint(here) is None:
+                    # The approach point is out of reach (in a pocket whose mouth is narrower
+                    # than a disc, or where the plan's lattice finds no way between a structure
+                    # and a wall): another line-up, once per GOTO.
+                    other = self._corridor(i)
+                    if other is not None:
+                        plan, ap = other, self._approach_point(i)
+                self.plans[i] = plan
                 self.d_blocked[i] = 0
             wp = self.plans[i].waypoint(here)
             if wp is None:
@@ -685,20 +881,26 @@ class SwarmWorld:
                 th[i] = self.th[i] + math.copysign(p.turn_rate * dt, err)
         else:
             self._align(i)
-            v = self.d_goal[i] - here
             th[i] = target_th
             box[i] = True
-            # Onto the slide's axis first: the approach point is reached within APPROACH_TOL,
+            # A slide along a corridor goes leg by leg, outermost first, each to its inner end.
+            k = int(self.d_leg[i])
+            while k > 0 and bool(np.all(here == self._corner(i, k))):
+                k -= 1
+            self.d_leg[i] = k
+            to = self._corner(i, k)
+            v = to - here
+            # Onto the leg's axis first: the approach point is reached within APPROACH_TOL,
             # and a square sliding in diagonally from there hits the modules on either side
             # of a docking cell in a pocket (as wide as the square).
-            out = _STEP[self.d_from[i]]
+            out = _STEP[self._leg_dir(i, k)]
             across = v - float(v @ out) * out
             off = float(np.hypot(*across))
             if off > 1e-9:
                 pos[i] = here + (across if off <= p.speed * dt else p.speed * dt * across / off)
                 return
             dist = float(np.hypot(*v))
-            pos[i] = self.d_goal[i] if dist <= p.speed * dt else here + p.speed * dt * v / dist
+            pos[i] = to if dist <= p.speed * dt else here + p.speed * dt * v / dist
 
     def _progress(self, moved: F64, busy: npt.NDArray[np.bool_]) -> None:
         dt = self.p.dt

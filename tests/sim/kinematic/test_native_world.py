@@ -116,3 +116,27 @@ def test_occlusion_needs_the_native_world(hexapod, monkeypatch) -> None:
     monkeypatch.setenv("GGC_SIM_PYTHON", "1")
     with pytest.raises(ValueError, match="occlusion"):
         SwarmWorld(hexapod, 4, KinematicParams(occlusion=True), 1)
+
+
+def test_snake20_corridor_line_ups_are_byte_identical(tmp_path) -> None:
+    """snake20's compact layout has docking cells at the end of corridors one module wide
+    (seed 3 lines up along a bent corridor first at step 3008): the corridor line-ups, the
+    grown plan windows and the slides leg by leg are the same in both worlds."""
+    rs = compile_source(str(GRAMMARS / "snakes.gg"), "snake20").ruleset
+    for name, text in firmware_files(rs, "snakes.gg").items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    ctl = load_controller(tmp_path)
+    native = SwarmWorld(ctl, 20, KinematicParams(), 3, Config())
+    python = SwarmWorld(ctl, 20, KinematicParams(), 3, Config())
+    python.native = None
+    legs: set[int] = set()
+    for _ in range(3400):
+        native.step()
+        python.step()
+        assert native.hal_in.tobytes() == python.hal_in.tobytes(), f"step {native.steps}"
+        assert native.hal_out.tobytes() == python.hal_out.tobytes(), f"step {native.steps}"
+        legs |= set(python.d_leg[(python.d_mode == DRIVE_GOTO) & (python.d_phase == 2)].tolist())
+    _same_state(native, python)
+    for name in ("d_bends", "d_leg", "d_bend_dir", "d_bend_len"):
+        assert np.array_equal(getattr(native, name), getattr(python, name)), name
+    assert legs >= {0, 1}  # a slide along a bent corridor, leg by leg
