@@ -38,6 +38,10 @@ HAL_H = r"""#ifndef GGC_HAL_H
                               * the last stretch slid straight, along the axis of own port `port`
                               * or, where that is blocked, across it; FAILED when neither is free */
 #define GGC_DRIVE_LEAVE 4u   /* back away from own port `port` until clear of the structure */
+#define GGC_DRIVE_CARRY 5u   /* a structure's pilot: carry the whole structure rigidly (every latch
+                              * kept) until this module stands at (goal_x, goal_y) facing goal_o,
+                              * the last stretch slid along the axis of own port `port`; only the
+                              * pilot's command moves the structure; FAILED when blocked too long */
 
 /* Progress of the running drive command. */
 #define GGC_STATUS_BUSY 0u
@@ -86,8 +90,8 @@ typedef struct {
     uint8_t drive_new;            /* 1: start the drive command below (else keep the running one) */
     uint8_t drive;                /* GGC_DRIVE_* */
     uint8_t goal_o;               /* orientation for HOLD and GOTO: world direction 0-3 (N E S W) of the N port */
-    uint8_t port;                 /* GOTO: the own port that docks (the approach runs along its axis);
-                                   * LEAVE: the own port to back away from */
+    uint8_t port;                 /* GOTO, CARRY: the own port that docks (the approach runs along its
+                                   * axis); LEAVE: the own port to back away from */
     uint8_t latch;                /* bit p: close the connector at own port p */
     uint8_t arm;                  /* bit p: let a partner close the connector at own port p */
     uint8_t unlatch;              /* bit p: open the connector at own port p */
@@ -135,6 +139,9 @@ CONTROLLER_H = r"""#ifndef GGC_CONTROLLER_H
 #define GGC_MSG_COMPLETE 12u    /* port, flooded: the target is complete */
 #define GGC_MSG_CLAIM 13u       /* radio broadcast: a seed's position (its target's room is taken) */
 #define GGC_MSG_DOCK_BUSY 14u   /* radio: the growth point holds its port for another requester */
+#define GGC_MSG_HOLD 15u        /* port, flooded from a pilot: hold still, the structure is to move */
+#define GGC_MSG_HELD 16u        /* port, towards the pilot: all beyond this port hold (or refuse) */
+#define GGC_MSG_RELEASE 17u     /* port, flooded from the pilot: the move is over */
 
 #define GGC_CLAIMS 4u           /* claims a free module remembers */
 
@@ -189,6 +196,10 @@ typedef struct {
                                   /* duplicates are dropped) */
     uint32_t pend_partner;        /* APPROACH: the growth point */
     uint32_t res_for;             /* growth point: the requester the reserved port is for */
+    uint32_t hold_by;             /* the pilot this module holds still for (itself when piloting;
+                                   * GGC_BROADCAST: none) */
+    uint32_t hold_until;          /* a member's hold ends then unless released before */
+    uint32_t next_join;           /* a docked module whose state has a join: next try at piloting */
     uint16_t state;
     uint16_t seq;                 /* docking request sequence number */
     uint16_t relay_seq;
@@ -205,6 +216,10 @@ typedef struct {
     uint8_t complete;             /* 1: the target is complete */
     uint8_t leave_port;
     uint8_t started;              /* 0 until the first step */
+    uint8_t joins;                /* 1: the rule set has a join (a construction of two structures) */
+    uint8_t pilot;                /* GGC_PILOT_*: this module pilots its structure to a join */
+    uint8_t hold_parent;          /* the port the pilot's HOLD came in by (4: the pilot itself) */
+    uint8_t hold_wait;            /* bit p: the HELD answer still awaited from port p */
 } ggc_module_t;
 
 #define GGC_PEND_NONE 0u
@@ -212,6 +227,11 @@ typedef struct {
 #define GGC_PEND_INIT 2u          /* sent PROPOSE on pend_port */
 #define GGC_PEND_COMMIT 3u        /* sent COMMIT on pend_port: apply at the next step */
 #define GGC_PEND_RESP 4u          /* sent ACCEPT on pend_port: waiting for COMMIT */
+
+#define GGC_PILOT_NONE 0u
+#define GGC_PILOT_LOCK 1u         /* sent HOLD: waiting for every member's HELD */
+#define GGC_PILOT_SEEK 2u         /* the structure holds: asking by radio for a join's offer */
+#define GGC_PILOT_CARRY 3u        /* carrying the structure to the offered pose, to latch at pend_port */
 
 /* The defaults docs/firmware.md lists. */
 void ggc_default_config(ggc_config_t *cfg);
@@ -460,7 +480,7 @@ static void applied(ggc_module_t *m, ggc_hal_out_t *out, unsigned e, uint8_t por
 
 static int busy(const ggc_module_t *m)
 {
-    return m->pend != GGC_PEND_NONE || m->res_port != NO_PORT;
+    return m->pend != GGC_PEND_NONE || m->res_port != NO_PORT || m->hold_by != GGC_BROADCAST;
 }
 
 static int32_t absdiff(int32_t a, int32_t b)
@@ -617,6 +637,14 @@ static void on_request(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
     }
     m->relay_src = who;
     m->relay_seq = seq;
+    if (msg->data[9] != 0u) {
+        /* A pilot's request (for a join), heard by radio by every module in range: a module of
+         * a structure whose state fits offers; no one relays it or answers busy. */
+        if (!free_here) {
+            (void)offer(m, out, in, who, their);
+        }
+        return;
+    }
     if (offer(m, out, in, who, their)) {
         return;
     }
@@ -643,6 +671,8 @@ static void cancel(ggc_module_t *m, ggc_hal_out_t *out, uint32_t to)
     (void)send(m, out, GGC_RADIO, to, GGC_MSG_DOCK_CANCEL);
 }
 
+static void pilot_offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, const ggc_msg_t *msg);
+
 static void on_offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, const ggc_msg_t *msg)
 {
     uint16_t rule = get16(msg->data + 8), their = get16(msg->data + 10);
@@ -650,6 +680,10 @@ static void on_offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in
     ggc_entry_t x;
     if (m->pend == GGC_PEND_JOIN && m->pend_partner == msg->src) {
         return;   /* a second offer for the approach under way (it asked twice) */
+    }
+    if (m->pilot != GGC_PILOT_NONE) {
+        pilot_offer(m, out, in, msg);
+        return;
     }
     if (m->mode != GGC_MODE_WANDER || m->pend != GGC_PEND_NONE || m->latched != 0u) {
         cancel(m, out, msg->src);
@@ -678,6 +712,225 @@ static void give_up_approach(ggc_module_t *m, ggc_hal_out_t *out, uint32_t now)
 {
     cancel(m, out, m->pend_partner);
     become_free(m, out, GGC_MODE_WANDER, now);
+}
+
+
+/* -- joins: a pilot carries its structure to another structure's offer -------------------- */
+
+/* The longest a join attempt holds a structure: the lock, the search, the carry. */
+static uint32_t hold_span(const ggc_module_t *m)
+{
+    return 2u * m->cfg.lock_time + m->cfg.linger + m->cfg.approach_time;
+}
+
+/* Whether this module's state has a join (a construction with a module of another structure)
+ * at a free port with known ports. */
+static int can_pilot(const ggc_module_t *m)
+{
+    unsigned i, end = ggc_end_entry((ggc_state_t)m->state);
+    ggc_entry_t x;
+    if (m->state == GGC_FREE_STATE) {
+        return 0;
+    }
+    for (i = ggc_first_entry((ggc_state_t)m->state); i < end; i++) {
+        x = ggc_entry(i);
+        if (!x.connected && x.action == GGC_ACTION_CONNECT && x.partner != GGC_FREE_STATE && x.own_port < 4u
+            && x.partner_port < 4u && !(m->latched & BIT(x.own_port))) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Send a message naming `pilot` on every engaged port but `except`. */
+static void flood_pilot(ggc_module_t *m, ggc_hal_out_t *out, uint8_t type, uint8_t except, uint32_t pilot)
+{
+    uint8_t p;
+    uint8_t *d;
+    for (p = 0; p < 4u; p++) {
+        if (p != except && (m->latched & BIT(p)) && (d = send(m, out, p, GGC_BROADCAST, type)) != 0) {
+            put32(d, pilot);
+        }
+    }
+}
+
+static void held_reply(ggc_module_t *m, ggc_hal_out_t *out, uint8_t port, uint32_t pilot, uint8_t ok)
+{
+    uint8_t *d = send(m, out, port, GGC_BROADCAST, GGC_MSG_HELD);
+    if (d != 0) {
+        put32(d, pilot);
+        d[4] = ok;
+    }
+}
+
+static void unhold(ggc_module_t *m)
+{
+    m->hold_by = GGC_BROADCAST;
+    m->hold_wait = 0u;
+    m->hold_parent = NO_PORT;
+}
+
+/* The pilot ends its attempt (joined or not): its structure is released, nothing else
+ * changes (a join is applied only when the connector closes, on both sides at once). */
+static void end_pilot(ggc_module_t *m, ggc_hal_out_t *out, uint8_t except)
+{
+    flood_pilot(m, out, GGC_MSG_RELEASE, except, m->id);
+    m->pilot = GGC_PILOT_NONE;
+    unhold(m);
+}
+
+static void abort_pilot(ggc_module_t *m, ggc_hal_out_t *out, uint32_t now)
+{
+    if (m->pend == GGC_PEND_JOIN) {
+        cancel(m, out, m->pend_partner);
+        m->pend = GGC_PEND_NONE;
+    }
+    if (m->pilot == GGC_PILOT_CARRY) {
+        drive(out, GGC_DRIVE_STOP);
+    }
+    end_pilot(m, out, NO_PORT);
+    m->next_join = now + between(m, 0u, 2u * m->cfg.linger);
+}
+
+/* A docked module whose state has a join locks its structure: HOLD floods over the latched
+ * ports, and every member answers HELD towards the pilot once all beyond it hold. */
+static void start_pilot(ggc_module_t *m, ggc_hal_out_t *out, uint32_t now)
+{
+    m->pilot = GGC_PILOT_LOCK;
+    m->hold_by = m->id;
+    m->hold_parent = NO_PORT;
+    m->hold_wait = m->latched;
+    m->pend_until = now + m->cfg.lock_time;
+    flood_pilot(m, out, GGC_MSG_HOLD, NO_PORT, m->id);
+}
+
+static void on_hold(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg, uint32_t now)
+{
+    uint32_t pilot = get32(msg->data);
+    uint8_t p = msg->port;
+    if (m->hold_by == pilot) {
+        held_reply(m, out, p, pilot, 1u);    /* reached again round a cycle: nothing beyond */
+        return;
+    }
+    if (busy(m) || m->complete || m->mode != GGC_MODE_DOCKED) {
+        held_reply(m, out, p, pilot, 0u);    /* in a handshake, a reservation or another hold */
+        return;
+    }
+    m->hold_by = pilot;
+    m->hold_parent = p;
+    m->hold_until = now + hold_span(m);
+    m->hold_wait = (uint8_t)(m->latched & (uint8_t)~BIT(p));
+    flood_pilot(m, out, GGC_MSG_HOLD, p, pilot);
+    if (m->hold_wait == 0u) {
+        held_reply(m, out, p, pilot, 1u);
+    }
+}
+
+/* The lock failed beyond this module (a refusal, a vanished member): the pilot gives up. */
+static void hold_failed(ggc_module_t *m, ggc_hal_out_t *out, uint32_t now)
+{
+    m->hold_wait = 0u;
+    if (m->pilot == GGC_PILOT_LOCK) {
+        abort_pilot(m, out, now);
+    } else if (m->hold_parent < 4u) {
+        held_reply(m, out, m->hold_parent, m->hold_by, 0u);
+    }
+}
+
+static void on_held(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg, uint32_t now)
+{
+    uint8_t p = msg->port;
+    if (m->hold_by != get32(msg->data) || !(m->hold_wait & BIT(p))) {
+        return;
+    }
+    if (msg->data[4] == 0u) {
+        hold_failed(m, out, now);
+        return;
+    }
+    m->hold_wait = (uint8_t)(m->hold_wait & (uint8_t)~BIT(p));
+    if (m->hold_wait != 0u) {
+        return;
+    }
+    if (m->pilot == GGC_PILOT_LOCK) {
+        /* Every member holds: ask by radio for an offer. */
+        m->pilot = GGC_PILOT_SEEK;
+        m->pend_until = now + m->cfg.linger;
+        m->wait_until = now;
+    } else if (m->hold_parent < 4u) {
+        held_reply(m, out, m->hold_parent, m->hold_by, 1u);
+    }
+}
+
+static void on_release(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg)
+{
+    uint32_t pilot = get32(msg->data);
+    if (m->hold_by == pilot && m->pilot == GGC_PILOT_NONE) {
+        unhold(m);
+        flood_pilot(m, out, GGC_MSG_RELEASE, msg->port, pilot);
+    }
+}
+
+/* An offer to a pilot: taken while it seeks, declined otherwise. */
+static void pilot_offer(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in, const ggc_msg_t *msg)
+{
+    uint16_t rule = get16(msg->data + 8), their = get16(msg->data + 10);
+    int e = -1;
+    ggc_entry_t x;
+    if (m->pilot == GGC_PILOT_SEEK) {
+        e = ggc_accept((ggc_state_t)m->state, rule, msg->data[12], (ggc_state_t)their);
+    }
+    if (e < 0 || (x = ggc_entry((unsigned)e)).own_port >= 4u || x.connected || (m->latched & BIT(x.own_port))) {
+        cancel(m, out, msg->src);
+        return;
+    }
+    m->pilot = GGC_PILOT_CARRY;
+    m->pend = GGC_PEND_JOIN;
+    m->pend_entry = (uint16_t)e;
+    m->pend_port = x.own_port;
+    m->pend_partner = msg->src;
+    m->pend_until = in->now + m->cfg.approach_time;
+    m->latch_tries = 0u;
+    out->goal_x = (int32_t)get32(msg->data);
+    out->goal_y = (int32_t)get32(msg->data + 4);
+    out->goal_o = msg->data[13];
+    out->port = x.own_port;
+    drive(out, GGC_DRIVE_CARRY);
+}
+
+/* The pilot's step: the lock's and the search's deadlines, the requests, the carry, the latch. */
+static void pilot_step(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in)
+{
+    uint8_t *d;
+    if (m->pilot == GGC_PILOT_CARRY) {
+        if (out->drive_new != 0u) {
+            return;                 /* the carry starts at this step: its status is not in yet */
+        }
+        if (after(in->now, m->pend_until) || in->drive_status == GGC_STATUS_FAILED) {
+            abort_pilot(m, out, in->now);
+        } else if (in->drive_status == GGC_STATUS_DONE) {
+            if (!(in->contact & BIT(m->pend_port)) || m->latch_tries >= 5u) {
+                abort_pilot(m, out, in->now);
+            } else {
+                out->latch = BIT(m->pend_port);
+                m->latch_tries = (uint8_t)(m->latch_tries + 1u);
+            }
+        }
+        return;
+    }
+    if (after(in->now, m->pend_until)) {
+        abort_pilot(m, out, in->now);   /* no lock, or no offer, in time */
+        return;
+    }
+    if (m->pilot == GGC_PILOT_SEEK && after(in->now, m->wait_until)
+        && (d = send(m, out, GGC_RADIO, GGC_BROADCAST, GGC_MSG_DOCK_REQ)) != 0) {
+        m->seq = (uint16_t)(m->seq + 1u);
+        put32(d, m->id);
+        put16(d + 4, m->seq);
+        put16(d + 6, m->state);
+        d[8] = 0u;
+        d[9] = 1u;                  /* a pilot asks: not relayed */
+        m->wait_until = in->now + m->cfg.offer_wait;
+    }
 }
 
 /* -- rules between docked modules: the port handshake ------------------------------------- */
@@ -779,8 +1032,8 @@ static void grown(ggc_module_t *m, uint32_t now)
 
 static void start_decomposing(ggc_module_t *m, ggc_hal_out_t *out, uint8_t except)
 {
-    if (m->mode != GGC_MODE_DOCKED || m->complete) {
-        return;
+    if (m->mode != GGC_MODE_DOCKED || m->complete || m->hold_by != GGC_BROADCAST) {
+        return;                     /* a held structure moves as it is (see docs/firmware.md) */
     }
     m->mode = GGC_MODE_DECOMPOSING;
     flood(m, out, GGC_MSG_DECOMPOSE, except, 0);
@@ -805,6 +1058,8 @@ static void on_asa(ggc_module_t *m, ggc_hal_out_t *out, const ggc_msg_t *msg)
 void ggc_init(ggc_module_t *m, uint32_t id, uint32_t seed, const ggc_config_t *cfg)
 {
     uint8_t p;
+    unsigned e;
+    ggc_entry_t x;
     m->cfg = *cfg;
     m->rng = seed ^ 0x9E3779B9u;
     if (m->rng == 0u) {
@@ -845,6 +1100,20 @@ void ggc_init(ggc_module_t *m, uint32_t id, uint32_t seed, const ggc_config_t *c
     m->complete = 0u;
     m->leave_port = 0u;
     m->started = 0u;
+    m->hold_by = GGC_BROADCAST;
+    m->hold_until = 0u;
+    m->next_join = 0u;
+    m->pilot = GGC_PILOT_NONE;
+    m->hold_parent = NO_PORT;
+    m->hold_wait = 0u;
+    m->joins = 0u;
+    for (e = 0u; e < GGC_NUM_ENTRIES; e++) {
+        x = ggc_entry(e);
+        if (!x.connected && x.action == GGC_ACTION_CONNECT && x.own != GGC_FREE_STATE
+            && x.partner != GGC_FREE_STATE) {
+            m->joins = 1u;
+        }
+    }
 }
 
 static void latch_events(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *in)
@@ -857,11 +1126,17 @@ static void latch_events(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t
     for (p = 0; p < 4u; p++) {
         if (gone & BIT(p)) {
             m->nb_state[p] = GGC_NO_STATE;
+            if (m->hold_wait & BIT(p)) {
+                hold_failed(m, out, in->now);   /* a member vanished before it answered */
+            }
             if ((m->pend == GGC_PEND_INIT || m->pend == GGC_PEND_RESP || m->pend == GGC_PEND_COMMIT)
                 && m->pend_port == p) {
                 m->pend = GGC_PEND_NONE;   /* the partner vanished: nothing was applied */
             }
         }
+    }
+    if (gone != 0u && m->pilot != GGC_PILOT_NONE) {
+        abort_pilot(m, out, in->now);   /* the structure changed under its pilot: no join */
     }
     for (p = 0; p < 4u; p++) {
         if (!(newly & BIT(p))) {
@@ -873,6 +1148,9 @@ static void latch_events(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t
             m->mode = GGC_MODE_DOCKED;
             m->next_edge = in->now + between(m, 0u, 2u * m->cfg.edge_period);
             applied(m, out, m->pend_entry, p, in->now);
+            if (m->pilot != GGC_PILOT_NONE) {
+                end_pilot(m, out, p);   /* joined: the pilot's structure is released */
+            }
         } else if (m->res_port == p) {
             m->res_port = NO_PORT;
             if (was_free) {
@@ -986,6 +1264,21 @@ static void on_message(ggc_module_t *m, ggc_hal_out_t *out, const ggc_hal_in_t *
     case GGC_MSG_CLAIM:
         on_claim(m, in, msg);
         break;
+    case GGC_MSG_HOLD:
+        if (wired) {
+            on_hold(m, out, msg, in->now);
+        }
+        break;
+    case GGC_MSG_HELD:
+        if (wired) {
+            on_held(m, out, msg, in->now);
+        }
+        break;
+    case GGC_MSG_RELEASE:
+        if (wired) {
+            on_release(m, out, msg);
+        }
+        break;
     case GGC_MSG_COMPLETE:
         if (!m->complete) {
             m->complete = 1u;
@@ -1094,6 +1387,9 @@ void ggc_step(ggc_module_t *m, const ggc_hal_in_t *in, ggc_hal_out_t *out)
     if (m->res_port != NO_PORT && after(in->now, m->res_until)) {
         m->res_port = NO_PORT;
     }
+    if (m->hold_by != GGC_BROADCAST && m->pilot == GGC_PILOT_NONE && after(in->now, m->hold_until)) {
+        unhold(m);                  /* no RELEASE came (lost with the pilot): hold no longer */
+    }
     for (k = 0; k < GGC_CLAIMS; k++) {
         if (m->claim_t[k] != 0u && after(in->now, m->claim_t[k] + 3u * m->cfg.claim_period)) {
             m->claim_t[k] = 0u;   /* not heard again: the seed is gone */
@@ -1142,6 +1438,12 @@ void ggc_step(ggc_module_t *m, const ggc_hal_in_t *in, ggc_hal_out_t *out)
                 && (d = send(m, out, GGC_RADIO, GGC_BROADCAST, GGC_MSG_ASA)) != 0) {
                 put32(d, (uint32_t)m->size);
             }
+        }
+        if (m->pilot != GGC_PILOT_NONE) {
+            pilot_step(m, out, in);
+        } else if (m->joins && m->mode == GGC_MODE_DOCKED && !busy(m) && !m->complete && m->latched != 0u
+                   && after(in->now, m->next_join) && can_pilot(m)) {
+            start_pilot(m, out, in->now);
         }
         if (!busy(m) && !m->complete && m->latched != 0u && after(in->now, m->next_edge)) {
             try_edge_rule(m, out, in->now);

@@ -63,7 +63,8 @@ def docking_tables(rs: RuleSet, embedding: Embedding) -> DockingTables:
     docks.
 
     Raises :class:`GgcError` ``no-provenance`` for a construction rule that does not say which
-    target edge it builds, and ``unsupported-rule`` for one that joins two structures.
+    target edge it builds, and ``unsupported-rule`` for one that joins two structures (the firmware world,
+    engine ``kinematic``, carries joins out).
     """
     shared = rule_tables(rs)
     node_index = {v: i for i, v in enumerate(rs.target.nodes)}
@@ -71,6 +72,15 @@ def docking_tables(rs: RuleSet, embedding: Embedding) -> DockingTables:
     join: list[list[tuple[int, int, int, float]]] = [[] for _ in rs.labels]
     seed_rules: list[tuple[int, int, float]] = []
     inner: dict[tuple[int, int], list[tuple[int, bool]]] = {}
+    for i, r in enumerate(rs.rules):
+        a, b = shared.lhs[i]
+        if r.kind is RuleKind.CONSTRUCT and a != free and b != free:
+            # Before any other refusal: a join is what this engine cannot do whatever its ports.
+            raise GgcError(Diagnostic(
+                f"rule r{r.id} joins two structures ({r.lhs[0]} and {r.lhs[1]}); engine "
+                "kinematic-reference keeps structures stationary and only docks free modules, "
+                "engine kinematic (the firmware world) carries joins out", UNSUPPORTED_RULE,
+                hint="use --engine kinematic"))
     for i, r in enumerate(rs.rules):
         a, b = shared.lhs[i]
         if r.kind is RuleKind.CONSTRUCT:
@@ -85,13 +95,8 @@ def docking_tables(rs: RuleSet, embedding: Embedding) -> DockingTables:
                 seed_rules.append((i, d_uv, float(r.weight)))
             elif b == free:
                 join[a].append((i, 0, d_uv, float(r.weight)))
-            elif a == free:
-                join[b].append((i, 1, (d_uv + 2) % 4, float(r.weight)))
             else:
-                raise GgcError(Diagnostic(
-                    f"rule r{r.id} joins two structures ({r.lhs[0]} and {r.lhs[1]}); the "
-                    "kinematic engine keeps structures stationary and only docks free "
-                    "modules", UNSUPPORTED_RULE))
+                join[b].append((i, 1, (d_uv + 2) % 4, float(r.weight)))
         else:
             inner.setdefault((a, b), []).append((i, False))
             if a != b:

@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import NO_PROVENANCE, UNSUPPORTED_RULE
+from ggc.errorcodes import NO_PROVENANCE
 from ggc.sim.kernel.native import (
     CompilerError,
     _cache_dir,
@@ -40,7 +40,7 @@ from ggc.sim.kernel.native import (
 
 __all__ = ["MSG", "SIGHTING", "HAL_IN", "HAL_OUT", "Config", "Controller", "ControllerError",
            "load_controller", "check_assemblable", "RADIO", "BROADCAST", "SEEN_MAX", "INBOX_MAX",
-           "OUTBOX_MAX", "DRIVE_STOP", "DRIVE_WANDER", "DRIVE_HOLD", "DRIVE_GOTO", "DRIVE_LEAVE",
+           "OUTBOX_MAX", "DRIVE_STOP", "DRIVE_WANDER", "DRIVE_HOLD", "DRIVE_GOTO", "DRIVE_LEAVE", "DRIVE_CARRY",
            "STATUS_BUSY", "STATUS_DONE", "STATUS_FAILED", "MODE_NAMES"]
 
 RADIO = 4
@@ -48,7 +48,7 @@ BROADCAST = 0xFFFFFFFF
 SEEN_MAX = 4
 INBOX_MAX = 8
 OUTBOX_MAX = 8
-DRIVE_STOP, DRIVE_WANDER, DRIVE_HOLD, DRIVE_GOTO, DRIVE_LEAVE = range(5)
+DRIVE_STOP, DRIVE_WANDER, DRIVE_HOLD, DRIVE_GOTO, DRIVE_LEAVE, DRIVE_CARRY = range(6)
 STATUS_BUSY, STATUS_DONE, STATUS_FAILED = range(3)
 #: GGC_MODE_* by number.
 MODE_NAMES = ("wander", "stationary", "approach", "docked", "decomposing", "leaving")
@@ -170,29 +170,19 @@ class Controller:
 
 
 def check_assemblable(tables: dict[str, Any]) -> None:
-    """Raise a :class:`~ggc.diagnostics.GgcError` naming the first construction rule of
-    ``tables`` (firmware.json's document) that the protocol cannot carry out, rather than let a
-    world stall on it:
-
-    * ``unsupported-rule``: a construction whose two sides are both in structures (a join, as
-      in grammars/klavins.gg). Only a free module asks to dock and drives to the offered pose;
-      a structure would have to drive as a whole, keeping every latch, and the HAL's drive
-      primitives move one module (structures stay where they are, as in the Python world);
-    * ``no-provenance``: a construction without ports (a hand-written rule that does not say
-      which target edge it builds): the growth point cannot compute a docking pose."""
-    free = int(tables["free_state"])
+    """Raise a :class:`~ggc.diagnostics.GgcError` (``no-provenance``) naming the first
+    construction rule of ``tables`` (firmware.json's document) that the protocol cannot carry
+    out, rather than let a world stall on it: a construction without ports (a hand-written rule
+    that does not say which target edge it builds, nor its ports), for which the growth point
+    cannot compute a docking pose. Joins of two structures (as in grammars/klavins.gg) are
+    carried out: the pilot of one structure carries it to the other's offer (docs/firmware.md,
+    "Joining two structures")."""
     labels = {int(s["code"]): str(s["label"]) for s in tables.get("states", [])}
     built = [e for e in tables["entries"] if e["action"] == "connect" and not e["connected"] and e["role"] == 0]
 
     def names(e: dict[str, Any]) -> str:
         return f"{labels.get(int(e['own']), e['own'])} and {labels.get(int(e['partner']), e['partner'])}"
 
-    for e in built:
-        if int(e["own"]) != free and int(e["partner"]) != free:
-            raise GgcError(Diagnostic(
-                f"rule r{e['rule']} joins two structures ({names(e)}); the module controller docks "
-                "only free modules (a structure cannot drive to a docking pose), so it would "
-                "never fire", UNSUPPORTED_RULE))
     for e in built:
         if e["own_port"] is None or e["partner_port"] is None:
             raise GgcError(Diagnostic(

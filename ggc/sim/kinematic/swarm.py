@@ -46,6 +46,7 @@ from ggc.sim.kinematic.collision import (
 )
 from ggc.sim.kinematic.controller import (
     BROADCAST,
+    DRIVE_CARRY,
     DRIVE_GOTO,
     DRIVE_HOLD,
     DRIVE_LEAVE,
@@ -80,13 +81,30 @@ from ggc.sim.kinematic.native_world import NativeWorld
 from ggc.sim.kinematic.neighbours import CellIndex, align_target
 from ggc.sim.kinematic.params import KinematicParams
 from ggc.sim.kinematic.planning import PLAN_CLEAR, PathField, plan_path
+from ggc.sim.kinematic.rigid import move_rigidly, plan_carry
 
-__all__ = ["SwarmWorld", "InvariantError", "Breach", "APPROACH_OFFSET"]
+__all__ = ["SwarmWorld", "InvariantError", "Breach", "Carry", "APPROACH_OFFSET"]
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 
 _STEP = np.array(STEP, dtype=np.float64)
+
+
+@dataclass(frozen=True, slots=True)
+class Carry:
+    """A pilot's CARRY command: its goal (the docking cell, units), the orientation it must
+    reach (0-3), its docking port; the waypoints still ahead (None: not planned yet), how far
+    the structure has turned towards the next quarter turn (rad), the steps it has been
+    blocked since it last moved and how long it has been blocked in all (s)."""
+
+    goal: tuple[float, float]
+    o: int
+    port: int
+    path: tuple[tuple[float, float], ...] | None = None
+    turned: float = 0.0
+    blocked: int = 0
+    stuck: float = 0.0
 
 
 class InvariantError(AssertionError):
@@ -204,6 +222,13 @@ class SwarmWorld:
         self.native: NativeWorld | None = None if os.environ.get("GGC_SIM_PYTHON") == "1" else NativeWorld(self)
         if params.occlusion and self.native is None:
             raise ValueError("camera occlusion needs the native world (GGC_SIM_PYTHON=1 is set)")
+        # -- joins: the structures their pilots carry (_move_structures) --
+        #: pilot -> its running CARRY command.
+        self.carries: dict[int, Carry] = {}
+        #: Whether the rule set has a join (a construction of two non-free states): only then
+        #: can a CARRY command come.
+        self.joins = any(e["action"] == "connect" and not e["connected"] and e["own"] != t["free_state"]
+                         and e["partner"] != t["free_state"] for e in t["entries"])
 
     # -- the step ---------------------------------------------------------------------------
     def step(self) -> None:
@@ -221,6 +246,7 @@ class SwarmWorld:
         self._post_messages()
         self._drive_commands()
         self._move()
+        self._move_structures()
         self._check_world(before)
 
     def kill(self, i: int) -> None:
@@ -620,6 +646,114 @@ class SwarmWorld:
         self.distance += moved
         self.pos, self.th, self.box = pos, th, box
         self._progress(moved, busy)
+
+    # -- 6b. joins: a pilot carries its whole structure ------------------------------------
+    def _move_structures(self) -> None:
+        """The CARRY commands (a structure's pilot drives the whole structure to a docking pose,
+        docs/firmware.md "Joining two structures"): each pilot's structure (the modules latched
+        to it, directly or not) turns a quarter turn about the pilot once it could have turned
+        that far at ``turn_rate``, until the pilot faces the goal orientation, then slides at
+        ``speed`` along a path planned round the modules that stand still to the approach point
+        on the docking port's axis and along the axis into the docking cell. Every move is
+        rigid (:func:`~ggc.sim.kinematic.rigid.move_rigidly`: every latch kept, none onto
+        another module or out of the arena); a structure blocked ``REPLAN_BLOCKED`` steps plans
+        again, one blocked ``GOTO_STUCK`` seconds in all, or with no free way, reports FAILED.
+        Only the pilot's command moves a structure."""
+        if not self.joins:
+            return
+        out = self.hal_out
+        for i in np.nonzero((out["drive_new"] == 1) & (out["drive"] == DRIVE_CARRY) & self.alive)[0].tolist():
+            goal = (float(out["goal_x"][i]) / 1000.0, float(out["goal_y"][i]) / 1000.0)
+            self.carries[i] = Carry(goal, int(out["goal_o"][i]) % 4, int(out["port"][i]) % 4)
+        for i in sorted(self.carries):
+            if not self.alive[i] or self.d_mode[i] != DRIVE_CARRY or self.d_status[i] != STATUS_BUSY:
+                del self.carries[i]
+                continue
+            self.carries[i] = self._carry(i, self.carries[i])
+
+    def _members(self, i: int) -> I64:
+        """Module i and every module latched to it, directly or not, ascending."""
+        seen = {i}
+        todo = [i]
+        while todo:
+            for j in self.link[todo.pop()].tolist():
+                if j >= 0 and j not in seen:
+                    seen.add(j)
+                    todo.append(j)
+        return np.array(sorted(seen), dtype=np.int64)
+
+    def _carry(self, i: int, c: Carry) -> Carry:
+        """One step of pilot i's CARRY ``c``; returns its new progress."""
+        p = self.p
+        members = self._members(i)
+        o = int(_orientation(self.th[i:i + 1])[0])
+        if o != c.o:
+            turned = c.turned + p.turn_rate * p.dt
+            if turned < math.pi / 2:
+                return replace(c, turned=turned)
+            # The N port's world direction falls by one per counter-clockwise quarter turn.
+            k = 1 if (o - c.o) % 4 in (1, 2) else -1
+            if self._carry_to(members, None, k, i):
+                return replace(c, turned=0.0)
+            return self._carry_blocked(i, replace(c, turned=turned))
+        if c.path is None or c.blocked >= REPLAN_BLOCKED:
+            path = self._plan_carry(i, c, members)
+            if path is None:
+                self.d_status[i] = STATUS_FAILED
+                return c
+            c = replace(c, path=path, blocked=0)
+        assert c.path is not None
+        if not c.path:
+            self.d_status[i] = STATUS_DONE
+            return c
+        v = np.array(c.path[0]) - self.pos[i]
+        dist = float(np.hypot(*v))
+        step = p.speed * p.dt
+        if dist <= step:
+            if self._carry_to(members, v, 0, i):
+                rest = c.path[1:]
+                if not rest:
+                    self.d_status[i] = STATUS_DONE
+                return replace(c, path=rest, blocked=0)
+        elif self._carry_to(members, step * v / dist, 0, i):
+            return replace(c, blocked=0)
+        return self._carry_blocked(i, replace(c, blocked=c.blocked + 1))
+
+    def _plan_carry(self, i: int, c: Carry, members: I64) -> tuple[tuple[float, float], ...] | None:
+        """The waypoints of pilot i's carry (:func:`~ggc.sim.kinematic.rigid.plan_carry`) round
+        the modules that stand still; the goal is first made exactly the cell beside the square
+        module it faces (the connectors' guides). None: no way is free."""
+        axis = (c.port + c.o) % 4
+        goal = np.array(c.goal)
+        face = goal + _STEP[axis]
+        near = np.nonzero(self.alive & self.box & (np.abs(self.pos - face).max(axis=1) < 0.25))[0]
+        near = near[~np.isin(near, members)]
+        if len(near):
+            goal = self.pos[int(near[0])] - _STEP[axis]
+        still = self.alive & (self.box | (self.d_mode == DRIVE_STOP) | (self.d_status != STATUS_BUSY))
+        path = plan_carry(self.pos, self.box, still, members, i, goal, _STEP[(axis + 2) % 4], self.side)
+        if path is None:
+            return None
+        return tuple((float(x), float(y)) for x, y in path)
+
+    def _carry_to(self, members: I64, shift: F64 | None, turns: int, pivot: int) -> bool:
+        """Move ``members`` rigidly (a quarter turn about ``pivot`` or a translation); whether
+        the move was made."""
+        mv = move_rigidly(self.pos, self.th, self.box, self.alive, members, self.side, shift, turns, pivot)
+        if mv is None:
+            return False
+        pos, th = self.pos.copy(), self.th.copy()
+        moved = np.hypot(*(mv.pos - pos[members]).T)
+        pos[members], th[members] = mv.pos, mv.th
+        self.pos, self.th = pos, th
+        self.distance[members] += moved
+        return True
+
+    def _carry_blocked(self, i: int, c: Carry) -> Carry:
+        stuck = c.stuck + self.p.dt
+        if stuck >= GOTO_STUCK:
+            self.d_status[i] = STATUS_FAILED
+        return replace(c, stuck=stuck)
 
     def _slide_clear(self, i: int, pos: F64, th: F64, box: npt.NDArray[np.bool_]) -> None:
         """A wandering square that cannot turn into a disc where it is (a failed approach or

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ggc.commands.main import main
 from ggc.pipeline import compile_source
 from ggc.sim.kinematic.controller import (
     DRIVE_HOLD,
@@ -123,3 +124,95 @@ def test_a_lost_offer_is_offered_again_to_the_same_requester_only(snake):
     again = _ask(snake, mods, 2400, 9, 2)  # 9 asks again: its offer was lost
     assert len(again) == 1 and again[0]["dst"] == 9
     assert bytes(again[0]["data"]) == bytes(first[0]["data"])  # the same port, pose and rule
+
+
+HOLD, HELD, RELEASE, PROPOSE, ACCEPT, REFUSE = 15, 16, 17, 5, 6, 7
+
+
+@pytest.fixture(scope="module")
+def klavins(tmp_path_factory) -> Controller:
+    folder = tmp_path_factory.mktemp("fw-klavins")
+    # The command's rule set: the grammar written by hand (compile_source builds the target's).
+    assert main(["firmware", str(GRAMMARS / "klavins.gg"), "-o", str(folder), "-q"]) == 0
+    return load_controller(folder)
+
+
+class One:
+    """One module stepped by hand: its inbox for the next step, its outbox after it."""
+
+    def __init__(self, ctl: Controller, mods: np.ndarray) -> None:
+        self.ctl, self.mods = ctl, mods
+        self.hin, self.hout = np.zeros(1, HAL_IN), np.zeros(1, HAL_OUT)
+        self.hin["x"], self.hin["y"] = 5000, 5000
+        #: What the step that docked it sent (:func:`_docked`).
+        self.sent: list = []
+
+    def step(self, now: int, *msgs: tuple[int, int, list[int]]) -> list:
+        """Step at ``now`` with messages (type, port, payload) from module 9; what it sent."""
+        self.hin["now"] = now
+        self.hin["n_in"] = len(msgs)
+        for k, (kind, port, data) in enumerate(msgs):
+            m = self.hin["inbox"][0, k]
+            m["src"], m["dst"], m["port"], m["type"] = 9, 0, port, kind
+            m["data"][:] = 0
+            m["data"][:len(data)] = data
+            self.hin["inbox"][0, k] = m
+        self.ctl.step_all(self.mods, self.hin, self.hout)
+        out = self.hout[0]
+        return [m.copy() for m in out["outbox"][:out["n_out"]]]
+
+
+def _docked(ctl: Controller, state: int) -> tuple[One, int]:
+    """A module docked by the seed rule (a free module 9 latched at its armed port) in
+    ``state``, and that port; ``sent`` holds what it sent at the step it docked."""
+    for seed in range(1, 200):
+        mods = np.zeros(ctl.module_size, dtype=np.uint8)
+        ctl.init(mods, np.array([seed], dtype=np.uint32), Config(claim_period=None))
+        one = One(ctl, mods)
+        one.step(100)
+        if one.hout["mode"][0] != STATIONARY:
+            continue
+        one.step(200, (DOCK_REQ, RADIO, request_payload(9, 1)))
+        port = int(one.hout["arm"][0]).bit_length() - 1
+        one.hin["latched"] = 1 << port
+        one.sent = one.step(300)
+        assert one.hout["applied_rule"][0] == 1
+        if one.hout["state"][0] == state:
+            return one, port
+    raise AssertionError(f"no seed docks in state {state}")
+
+
+def test_a_held_member_takes_part_in_no_handshake_until_released(klavins):
+    one, port = _docked(klavins, 1)            # p: no join of its own
+    pilot = (9).to_bytes(4, "little")
+    sent = one.step(400, (HOLD, port, list(pilot)))
+    held = [m for m in sent if m["type"] == HELD]
+    # Nothing beyond it: it answers HELD ok towards the pilot at once.
+    assert len(held) == 1 and held[0]["port"] == port and list(held[0]["data"][:5]) == [*pilot, 1]
+    destroy = [2, 0, 2, 0, 1]                  # PROPOSE r2 (p - q => A A), my state q, my role 1
+    assert [m["type"] for m in one.step(500, (PROPOSE, port, destroy))] == [REFUSE]
+    assert one.step(600, (RELEASE, port, list(pilot))) == []   # nothing beyond it to tell
+    assert [m["type"] for m in one.step(700, (PROPOSE, port, destroy))] == [ACCEPT]
+
+
+def test_a_docked_module_with_a_join_pilots_its_structure(klavins):
+    one, port = _docked(klavins, 2)            # q: the join q q => r - r is its own
+    me = [0, 0, 0, 0]  # its id, 0
+    hold = [m for m in one.sent if m["type"] == HOLD]
+    assert len(hold) == 1 and hold[0]["port"] == port and list(hold[0]["data"][:4]) == me
+    # Locked: it asks every module in range for a join's offer, a request no one relays.
+    sent = one.step(400, (HELD, port, [*me, 1]))
+    req = [m for m in sent if m["type"] == DOCK_REQ]
+    assert len(req) == 1 and req[0]["dst"] == 0xFFFFFFFF and req[0]["port"] == RADIO
+    assert req[0]["data"][6] == 2 and req[0]["data"][9] == 1
+    # The pilot is busy: its pair cannot break up meanwhile.
+    assert [m["type"] for m in one.step(500, (PROPOSE, port, [2, 0, 1, 0, 0]))] == [REFUSE]
+
+
+def test_a_refused_lock_releases_the_structure(klavins):
+    one, port = _docked(klavins, 2)
+    me = [0, 0, 0, 0]  # its id, 0
+    sent = one.step(400, (HELD, port, [*me, 0]))
+    assert [m["type"] for m in sent] == [RELEASE] and list(sent[0]["data"][:4]) == me
+    # No longer busy: the pair's reversal is accepted.
+    assert [m["type"] for m in one.step(500, (PROPOSE, port, [2, 0, 1, 0, 0]))] == [ACCEPT]

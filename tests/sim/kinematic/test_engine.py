@@ -104,8 +104,10 @@ def test_a_controller_that_does_not_compile_is_a_located_error(monkeypatch: pyte
     assert exc.value.diagnostics[0].code == "controller-build"
 
 
-def test_a_join_the_protocol_cannot_carry_out_is_a_located_error(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["simulate", str(GRAMMARS / "klavins.gg"), "--engine", "kinematic", "--max-time", "10"]) == 1
+def test_a_join_runs_in_the_firmware_world_and_is_a_located_error_in_the_python_one(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", str(GRAMMARS / "klavins.gg"), "--engine", "kinematic", "--max-time", "10"]) == 0
+    assert main(["simulate", str(GRAMMARS / "klavins.gg"), "--engine", "kinematic-reference", "--max-time", "10"]) == 1
     err = capsys.readouterr().err
     assert "[unsupported-rule]" in err and "Traceback" not in err
 

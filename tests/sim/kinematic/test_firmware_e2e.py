@@ -1,8 +1,8 @@
 """From ``.gg`` to assembled robot: ``ggc firmware`` writes the controller, gcc compiles it with
 -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion, the kinematic world runs it (invariants
 checked every step) and the target assembles with exactly |V| modules — also with 10% radio
-loss and with ASA. The hexapod, the larger grammars and random trees are in the slow tier.
-Rule sets the protocol cannot carry out are a located error, not a stall."""
+loss and with ASA; klavins.gg's join of two structures too. The hexapod, the larger grammars and
+random trees are in the slow tier."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 from scipy.stats import mannwhitneyu  # type: ignore[import-untyped]
 
 from ggc.commands.main import main
-from ggc.diagnostics import GgcError
 from ggc.pipeline import compile_source
 from ggc.randtree import random_tree, tree_to_gg
 from ggc.sim.kinematic.controller import Config, Controller, load_controller
@@ -71,14 +70,47 @@ def test_snake5_assembles_with_asa(snake5):
     assert_assembled(assemble(ctl, n, 4, msi=60.0), n)
 
 
-def test_a_join_of_two_structures_is_a_located_error(tmp_path):
-    ctl, n = build(GRAMMARS / "klavins.gg", tmp_path)
-    with pytest.raises(GgcError, match=r"rule r3 joins two structures \(q and q\)") as err:
-        SwarmWorld(ctl, n, KinematicParams(), 1)
-    assert [d.code for d in err.value.diagnostics] == ["unsupported-rule"]
-    # r3 is the join (q q => r - r); r1 and r2 are the pair and its reversal.
-    rules = {e["rule"]: (e["own"], e["partner"]) for e in ctl.tables["entries"] if e["action"] == "connect"}
-    assert sorted(rules) == [1, 3]
+@pytest.fixture(scope="module")
+def klavins(tmp_path_factory) -> tuple[Controller, int]:
+    return build(GRAMMARS / "klavins.gg", tmp_path_factory.mktemp("klavins"))
+
+
+def test_klavins_tables_have_a_join_with_ports(klavins):
+    ctl, n = klavins
+    assert n == 4
+    # r3 is the join (q q => r - r, both sides in structures); r1 and r2 the pair and its reversal.
+    rules = {e["rule"]: (e["own"], e["partner"], e["own_port"], e["partner_port"])
+             for e in ctl.tables["entries"] if e["action"] == "connect" and e["role"] == 0}
+    assert rules == {1: (0, 0, "N", "S"), 3: (2, 2, "E", "W")}
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_klavins_pairs_join_into_a_line_of_four(klavins, seed):
+    """Two pairs p - q form from free modules; the pilot of one carries its pair to the other's
+    offer and the join q q => r - r is applied on both sides as the connector closes."""
+    ctl, n = klavins
+    w = assemble(ctl, n, seed)
+    assert_assembled(w, n)
+    assert w.applied[3] == 1 and sorted(w.state.tolist()) == [1, 1, 3, 3]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_klavins_joins_with_message_loss(klavins, seed):
+    ctl, n = klavins
+    w = assemble(ctl, n, seed, loss=0.1)
+    assert_assembled(w, n)
+    assert w.lost > 0
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_klavins_with_eight_modules_builds_one_line_of_four(klavins, seed):
+    """Eight modules: the first line of four completes with exactly 4 modules; the others are
+    free modules or pairs (the grammar allows a second line later)."""
+    ctl, _ = klavins
+    w = assemble(ctl, 8, seed)
+    assert w.completed and w.completed_size == 4 and w.violations == []
+    sizes = [len(s) for s in w.structures()]
+    assert sizes[0] == 4 and all(k == 2 for k in sizes[1:])
 
 
 @pytest.fixture(scope="module")

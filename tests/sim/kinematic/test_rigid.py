@@ -10,7 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from ggc.sim.kinematic.rigid import heading_of_orientation, move_rigidly, orientation_of_heading
+from ggc.sim.kinematic.rigid import heading_of_orientation, move_rigidly, orientation_of_heading, plan_carry
 from ggc.sim.kinematic.state import F64, B
 
 
@@ -97,3 +97,45 @@ def test_what_cannot_move_rigidly_is_refused() -> None:
         move_rigidly(pos, th, box, alive, LINE, 10.0, turns=1, pivot=3)
     with pytest.raises(ValueError, match="member"):
         move_rigidly(pos, th, box, alive, np.array([], dtype=np.int64), 10.0)
+
+
+def test_a_carry_plan_goes_round_what_stands_in_the_way() -> None:
+    # A pair (pilot 0 at (2, 5), member 1 south of it) and a wall of squares at x = 5 from
+    # y = 2 to 8; the goal (8, 5) lies beyond it, docking at a module east of the goal.
+    pts = [(2.0, 5.0, True), (2.0, 4.0, True), *[(5.0, float(y), True) for y in range(2, 9)], (9.0, 5.0, True)]
+    pos = np.array([(x, y) for x, y, _ in pts])
+    box = np.array([b for _, _, b in pts])
+    th = np.full(len(pts), math.pi / 2)
+    alive = np.ones(len(pts), dtype=bool)
+    pair = np.array([0, 1])
+    out = np.array([-1.0, 0.0])                 # the goal's face is east: the slide comes from the west
+    path = plan_carry(pos, box, alive, pair, 0, np.array([8.0, 5.0]), out, 12.0)
+    assert path is not None
+    assert np.array_equal(path[-1], [8.0, 5.0]) and np.array_equal(path[-2], [7.0, 5.0])
+    # Every stretch but the first lies on an axis, and the structure is free all along it.
+    here = pos[0]
+    for k, wp in enumerate(path):
+        if k:
+            assert np.count_nonzero(wp != path[k - 1]) == 1
+        for t in np.linspace(0.0, 1.0, 21):
+            at = here + t * (wp - here)
+            assert move_rigidly(pos, th, box, alive, pair, 12.0, shift=at - pos[0]) is not None
+        here = wp
+    # The approach point beyond the wall is reached round its end (y > 8.5 or y < 1.5 for the pair).
+    assert any(wp[1] >= 9.0 or wp[1] <= 1.5 for wp in path)
+
+
+def test_no_carry_plan_where_no_way_is_free() -> None:
+    pos, th, box, alive = world([(6.0, 5.0, True)])
+    line = np.array([0, 1, 2])
+    out = np.array([-1.0, 0.0])
+    # The docking cell outside the arena, or taken by another module.
+    assert plan_carry(pos, box, alive, line, 2, np.array([9.8, 5.0]), out, 10.0) is None
+    assert plan_carry(pos, box, alive, line, 2, np.array([6.0, 5.0]), out, 10.0) is None
+    # Walled in: a ring of squares round the line.
+    ring = [(float(x), float(y), True) for x in range(1, 8) for y in (3, 7)] + [(1.0, 4.0, True), (1.0, 5.0, True),
+                                                                              (1.0, 6.0, True), (7.0, 4.0, True),
+                                                                              (7.0, 5.0, True), (7.0, 6.0, True)]
+    pos, th, box, alive = world(ring)
+    assert plan_carry(pos, box, alive, line, 2, np.array([5.0, 8.5]), np.array([0.0, -1.0]), 10.0) is None
+    assert plan_carry(pos, box, alive, line, 2, np.array([5.0, 5.5]), np.array([0.0, -1.0]), 10.0) is not None
