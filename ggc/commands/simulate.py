@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from ggc.commands.argtypes import positive_int, positive_number, probability, seed_int
+from ggc.commands.argtypes import positive_int, positive_number, probability, seconds, seed_int
 from ggc.commands.common import (
     Subparsers,
     add_input_options,
@@ -57,6 +58,14 @@ def register(sub: Subparsers) -> None:
     g.add_argument("--mpp", type=probability, metavar="P", help="message propagation probability (default 1)")
     g.add_argument("--psplit", type=probability, metavar="Q",
                    help="probability that a seed of equal size decomposes (default 0)")
+    w = s.add_argument_group("the firmware world's radio and camera (--engine kinematic)")
+    w.add_argument("--loss", type=probability, metavar="P",
+                   help="probability that a radio message is lost (default 0; docked ports never lose one)")
+    w.add_argument("--latency", type=seconds, metavar="S", help="radio delivery delay in seconds (default 0)")
+    w.add_argument("--radio-range", type=positive_number, metavar="R",
+                   help="how far a radio message reaches, in module sides (default: the whole arena)")
+    w.add_argument("--occlusion", action="store_true",
+                   help="the camera does not see a module hidden behind a nearer one")
     s.add_argument("--max-time", type=positive_number, metavar="T",
                    help="give up a trial at T frames (thesis, default 200000), time units (ssa, "
                         "default 20000) or seconds (kinematic, default 3600)")
@@ -103,6 +112,25 @@ def exact_curve(spec: RunSpec, results: Sequence[TrialResult]) -> ExactCurve | N
     return (res.curve_times, res.curve_probability) if res.curve_times else None
 
 
+def world_params(args: argparse.Namespace) -> Any:
+    """The KinematicParams of ``--loss``, ``--latency``, ``--radio-range`` and ``--occlusion``
+    over the engine's own, or None when none is given; UsageError unless the engine is the
+    firmware world (whose modules' controllers talk by radio and whose camera is native)."""
+    given = {"loss": args.loss, "latency": args.latency, "radio_range": args.radio_range,
+             "occlusion": True if args.occlusion else None}
+    given = {k: v for k, v in given.items() if v is not None}
+    if not given:
+        return None
+    from ggc.sim.engine import get_engine
+    from ggc.sim.kinematic.params import FIRMWARE_ENGINES
+
+    if args.engine not in FIRMWARE_ENGINES:
+        flag = "--" + next(iter(given)).replace("_", "-")
+        raise UsageError(f"{flag} is the firmware world's: it needs --engine kinematic, not {args.engine}")
+    engine: Any = get_engine(args.engine)
+    return dataclasses.replace(engine.kparams, **given)
+
+
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the trials; write the results, the animation and the plot asked for; a summary."""
     from ggc.emit import sim_results
@@ -121,9 +149,11 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
                         psplit=args.psplit if args.psplit is not None else 0.0)
     if args.animate and not args.engine.startswith("kinematic"):
         raise UsageError("--animate needs --engine kinematic (or kinematic-reference, kinematic-ps)")
+    kparams = world_params(args)
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
-    spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials)
+    spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials,
+                   kparams)
     if args.plot:  # checked before the trials run, so that a bad path costs nothing
         check_plot(args.plot)
     if args.animate:
@@ -140,7 +170,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if args.out is not None:
         how = {"command": {"name": "simulate", "arguments": command_arguments(args)}}
         record = reproducibility(args.file, sources[args.file].text, how,
-                                 getattr(get_engine(args.engine), "kparams", None),
+                                 kparams if kparams is not None else getattr(get_engine(args.engine), "kparams", None),
                                  controller_record(args.engine, rs))
         write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series,
                                                    record=record))
@@ -148,7 +178,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         from ggc.sim.kinematic.animation import write_animation
 
         write_animation(args.animate, rs, n, spec.params, args.seed,
-                        getattr(get_engine(args.engine), "kparams", None), args.engine)
+                        kparams if kparams is not None else getattr(get_engine(args.engine), "kparams", None),
+                        args.engine)
     if args.plot:
         unit = get_engine(args.engine).time_unit
         title = f"{rs.target.name}: {args.engine}, N = {n}, FRR {rs.frr:g}" + (

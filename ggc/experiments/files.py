@@ -30,7 +30,7 @@ from ggc.plotting import DEFAULT_DPI, MAX_DPI, plot_format
 from ggc.progress import ProgressFactory
 from ggc.rules.ir import RuleSet
 from ggc.sim.asa import ASAParams
-from ggc.sim.kinematic.params import FIRMWARE_ENGINES, REFERENCE_ONLY, KinematicParams
+from ggc.sim.kinematic.params import FIRMWARE_ENGINES, FIRMWARE_ONLY, REFERENCE_ONLY, KinematicParams
 from ggc.sim.params import SimParams
 
 __all__ = ["Experiment", "Outputs", "AnalysisSpec", "LayoutSpec", "read_experiment", "execute", "journals",
@@ -242,6 +242,10 @@ def read_experiment(path: str) -> Experiment:
     if reference and engine in FIRMWARE_ENGINES:
         _Fields._fail(path, f"[kinematic] {reference[0]}: the firmware world of engine {engine!r} has no such "
                             "parameter (it is the Python world's: engine \"kinematic-reference\")")
+    firmware = [k for k in FIRMWARE_ONLY if k in kin]
+    if firmware and engine.startswith("kinematic") and engine not in FIRMWARE_ENGINES:
+        _Fields._fail(path, f"[kinematic] {firmware[0]}: the Python world of engine {engine!r} has no such "
+                            "parameter (it is the firmware world's: engine \"kinematic\")")
     grid: dict[str, tuple[Any, ...]] = {}
     if kind == "sweep":
         g = _Fields(path, "grid", top.get("grid", (dict,), required=True))

@@ -164,7 +164,8 @@ def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
     made (a command and its arguments, or an experiment file and its SHA-256), the versions of
     ggc, Python and :data:`KEY_DEPENDENCIES`, and for a kinematic engine every field of its
     :class:`~ggc.sim.kinematic.params.KinematicParams` (but for the firmware world, which ran a
-    ``controller``, the Python world's own fields, ``REFERENCE_ONLY``), and the ``controller`` it ran
+    ``controller``, the Python world's own fields, ``REFERENCE_ONLY``; for the Python world, the
+    firmware world's radio, ``RADIO``), and the ``controller`` it ran
     (:func:`controller_record`). No time or host: the same run on the same installation records
     the same."""
     import dataclasses
@@ -184,11 +185,12 @@ def reproducibility(input_path: str, input_text: str, how: dict[str, Any],
         "input": {"path": input_path, "sha256": hashlib.sha256(input_text.encode("utf-8")).hexdigest()},
         **how, "versions": versions}
     if kinematic is not None:
-        from ggc.sim.kinematic.params import REFERENCE_ONLY
+        from ggc.sim.kinematic.params import RADIO, REFERENCE_ONLY
 
-        # The firmware world (a controller ran) has no use for the Python world's own fields:
-        # recording them, at defaults it never read, would suggest they shaped the run.
-        skip = REFERENCE_ONLY if controller is not None else ()
+        # The firmware world (a controller ran) has no use for the Python world's own fields,
+        # nor the Python world for the radio's: recording them, at defaults never read, would
+        # suggest they shaped the run.
+        skip = REFERENCE_ONLY if controller is not None else RADIO
         out["kinematic"] = {f.name: getattr(kinematic, f.name) for f in dataclasses.fields(kinematic)
                             if f.name not in skip}
     if controller is not None:

@@ -59,6 +59,15 @@ def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
     assert kin["arena"] == 9.5 and kin["wander_time"] == [2, 4] and kin["speed"] == 1.0
     # The firmware world ran: the Python world's own fields (never read) are not recorded.
     assert not {"relay", "detach_rate", "decompose_rate", "embedding"} & set(kin)
+    assert (kin["loss"], kin["latency"], kin["radio_range"]) == (0.0, 0.0, None)
+
+
+def test_the_python_world_records_no_radio(tmp_path: Path) -> None:
+    p = _write(tmp_path, '[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic-reference"\nmodules = 6\n'
+                         'trials = 1\nseed = 2\nmax_time = 20\n[output]\nresults = "r.json"\n')
+    assert main(["run", str(p), "--out-dir", str(tmp_path)]) == 0
+    kin = json.loads((tmp_path / "r.json").read_text())["reproduce"]["kinematic"]
+    assert kin["relay"] is True and not {"loss", "latency", "radio_range"} & set(kin)
 
 
 @pytest.mark.parametrize("body, message", [
@@ -100,6 +109,10 @@ def test_the_kinematic_world_comes_from_the_file(tmp_path: Path) -> None:
      "[panels] varies one of msi, mpp, psplit"),
     ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\n[output]\nresults = "r.json"\n'
      'animate = "a.mp4"\n', "an animation is .html or .gif"),
+    ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic-ps"\n[kinematic]\nloss = 0.1\n'
+     '[output]\nresults = "r.json"\n', "[kinematic] loss: the Python world of engine 'kinematic-ps' has no such"),
+    ('[experiment]\nkind = "run"\n[simulation]\nengine = "kinematic"\n[kinematic]\nloss = 1.5\n'
+     '[output]\nresults = "r.json"\n', "loss must be a probability"),
 ])
 def test_a_bad_experiment_file_names_the_field(body: str, message: str, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:

@@ -90,6 +90,38 @@ def test_usage_errors_exit_2(tmp_path: Path, argv: list[str], capsys: pytest.Cap
     assert "[usage]" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--engine", "kinematic-reference", "--loss", "0.1"], "--loss is the firmware world's: it needs --engine kinematic"),
+    (["--engine", "ssa", "--radio-range", "5"], "--radio-range is the firmware world's"),
+    (["--engine", "kinematic-ps", "--occlusion"], "--occlusion is the firmware world's"),
+    (["--engine", "kinematic", "--loss", "1.5"], "a probability is in [0, 1]"),
+    (["--engine", "kinematic", "--latency", "-1"], "0 or more"),
+    (["--engine", "kinematic", "--radio-range", "0"], "--radio-range"),
+])
+def test_the_radio_is_the_firmware_worlds(tmp_path: Path, argv: list[str], message: str,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    assert run("simulate", SNAKE, "--out", str(tmp_path / "r.json"), *argv) == 2
+    err = capsys.readouterr().err
+    assert "[usage]" in err and message in err and not (tmp_path / "r.json").exists()
+
+
+def test_loss_latency_and_range_shape_the_firmware_world_and_are_recorded(tmp_path: Path) -> None:
+    """snake5 among 8 modules with ASA: radio messages are sent; with loss, latency and a range
+    fewer of them arrive, and the results file records the radio it ran with."""
+    base = ["simulate", SNAKE, "--engine", "kinematic", "--modules", "8", "--asa", "--msi", "20",
+            "--seed", "3", "--max-time", "300", "--no-series"]
+    assert run(*base, "--out", str(tmp_path / "a.json")) == 0
+    assert run(*base, "--loss", "0.3", "--latency", "0.5", "--radio-range", "4", "--occlusion",
+               "--out", str(tmp_path / "b.json")) == 0
+    a, b = (json.loads((tmp_path / f).read_text()) for f in ("a.json", "b.json"))
+    kin = b["reproduce"]["kinematic"]
+    assert (kin["loss"], kin["latency"], kin["radio_range"], kin["occlusion"]) == (0.3, 0.5, 4, True)
+    assert a["reproduce"]["kinematic"]["loss"] == 0.0
+    ma, mb = a["trials"][0]["messages"], b["trials"][0]["messages"]
+    assert ma["sent"] > 0 and mb["sent"] > 0  # copies received per message sent: fewer
+    assert mb["received"] / mb["sent"] < ma["received"] / ma["sent"]
+
+
 def test_missing_input_is_an_input_error(tmp_path: Path) -> None:
     assert run("simulate", str(tmp_path / "nope.gg"), "--out", str(tmp_path / "r.json")) == 1
 

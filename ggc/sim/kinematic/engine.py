@@ -35,7 +35,13 @@ from ggc.progress import Progress
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kernel.native import _cache_dir, _compiler, _prepare, _write_atomic
 from ggc.sim.kinematic.controller import MODE_NAMES, Config, Controller, ControllerError, load_controller
-from ggc.sim.kinematic.params import DEFAULT_MAX_SECONDS, FIRMWARE_ENGINES, REFERENCE_ONLY, KinematicParams
+from ggc.sim.kinematic.params import (
+    DEFAULT_MAX_SECONDS,
+    FIRMWARE_ENGINES,
+    FIRMWARE_ONLY,
+    REFERENCE_ONLY,
+    KinematicParams,
+)
 from ggc.sim.kinematic.swarm import SwarmWorld
 from ggc.sim.kinematic.world import World
 from ggc.sim.metrics import Series, TrialResult
@@ -197,6 +203,10 @@ def run_world(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int,
     steps (and reaches ``max_seconds`` when the trial ends, complete or not)."""
     _check_trial(ruleset, n_modules)
     kp = kparams if kparams is not None else KinematicParams()
+    default = KinematicParams()
+    odd = [f for f in FIRMWARE_ONLY if getattr(kp, f) != getattr(default, f)]
+    if odd:
+        raise ValueError(f"the Python world has no {', '.join(odd)} (the firmware world's, engine kinematic)")
     w = World(ruleset, n_modules, kp, seed, params.asa)
     sampler = _Sampler(params.sample_cap)
     _run_steps(w, w, params, kp, sampler, on_step, progress)
@@ -359,14 +369,14 @@ class _SwarmView:
 
 
 def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, controller: Controller,
-              kparams: KinematicParams | None = None, loss: float = 0.0, latency: float = 0.0,
+              kparams: KinematicParams | None = None, loss: float | None = None, latency: float | None = None,
               on_step: Callable[[SwarmWorld], None] | None = None,
               progress: Progress | None = None) -> tuple[KinematicTrialResult, SwarmWorld]:
     """One trial in which the compiled module controller takes every decision
     (:class:`~ggc.sim.kinematic.swarm.SwarmWorld`, invariants checked every step), with the
     result in the format of :func:`run_world`'s. The controller's parameters come from
-    ``params.asa`` and ``kparams`` (:func:`swarm_config`); ``loss`` and ``latency`` are the
-    radio's. ``failed_dockings`` counts approaches given up, ``dockings`` construction rules
+    ``params.asa`` and ``kparams`` (:func:`swarm_config`); the radio's loss, latency and range
+    are ``kparams``', ``loss`` and ``latency`` (when given) override its two. ``failed_dockings`` counts approaches given up, ``dockings`` construction rules
     applied. ``controller``: the controller built from ``ruleset``'s firmware files
     (:func:`firmware_controller`, :func:`load_controller`; the simulator does not write firmware
     itself, the emitters are a layer above it). ``on_step`` and ``progress`` as in
@@ -374,7 +384,8 @@ def run_swarm(ruleset: RuleSet, n_modules: int, params: SimParams, seed: int, co
     _check_trial(ruleset, n_modules)
     kp = kparams if kparams is not None else KinematicParams()
     ctl = controller
-    w = SwarmWorld(ctl, n_modules, kp, seed, swarm_config(params, kp), loss=loss, latency=latency)
+    w = SwarmWorld(ctl, n_modules, kp, seed, swarm_config(params, kp), loss=kp.loss if loss is None else loss,
+                   latency=kp.latency if latency is None else latency, radio_range=kp.radio_range)
     view = _SwarmView(w)
     sampler = _Sampler(params.sample_cap)
     approach = MODE_NAMES.index("approach")

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 __all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE", "FIRMWARE_ENGINES",
-           "REFERENCE_ONLY"]
+           "REFERENCE_ONLY", "FIRMWARE_ONLY"]
 
 #: The engines whose modules run the compiled module controller (the firmware world); the other
 #: kinematic engines take their decisions in Python.
@@ -19,6 +19,13 @@ FIRMWARE_ENGINES = ("kinematic",)
 #: counterpart for them (the controller always relays a request to the growth point; structures
 #: detach and decompose at the controller's own pace; the layout is ``ggc firmware``'s).
 REFERENCE_ONLY = ("relay", "detach_rate", "decompose_rate", "embedding")
+#: The KinematicParams fields of the firmware world only: the radio between the modules'
+#: controllers (the Python world's decisions send no messages that could be lost or delayed)
+#: and the native camera's occlusion.
+FIRMWARE_ONLY = ("occlusion", "loss", "latency", "radio_range")
+#: The fields the firmware world added after results files first recorded KinematicParams: a
+#: results file of another engine leaves them out (they did not shape its run).
+RADIO = ("loss", "latency", "radio_range")
 
 #: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
 #: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and
@@ -80,6 +87,14 @@ class KinematicParams:
     relay: bool = True
     #: A docking attempt that has not reached its pose after this long is abandoned (s).
     approach_timeout: float = 60.0
+    #: (firmware world) The probability that a radio message (a broadcast's copy to each
+    #: receiver, or a unicast) is lost; messages on a docked port are never lost.
+    loss: float = 0.0
+    #: (firmware world) A radio message's delivery delay (s; rounded to whole steps of ``dt``).
+    latency: float = 0.0
+    #: (firmware world) How far a radio message reaches (units, centre to centre); None: the
+    #: whole arena.
+    radio_range: float | None = None
     #: Which grid embedding to build: "auto" (ggc.layout's z3 layout when it imports and
     #: solves the target, else backtracking) or "backtracking".
     embedding: str = "auto"
@@ -98,6 +113,12 @@ class KinematicParams:
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:
                 raise ValueError(f"{name} must be a range 0 < low <= high, not {(lo, hi)}")
+        if not (0 <= self.loss <= 1):
+            raise ValueError(f"loss must be a probability (from 0 to 1), not {self.loss}")
+        if not (self.latency >= 0 and math.isfinite(self.latency)):
+            raise ValueError(f"latency must be a number >= 0, not {self.latency}")
+        if self.radio_range is not None and not (self.radio_range > 0 and math.isfinite(self.radio_range)):
+            raise ValueError(f"radio_range must be a positive number, not {self.radio_range}")
         if self.arena is not None and not self.arena > 2:
             raise ValueError(f"arena must be larger than 2, not {self.arena}")
         if self.embedding not in ("auto", "backtracking"):
