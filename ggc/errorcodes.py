@@ -235,6 +235,9 @@ NO_C_COMPILER: Final = _code("no-c-compiler", "the kinematic engine runs the com
                              "kinematic-reference)", _S)
 CONTROLLER_BUILD: Final = _code("controller-build", "the module controller of the kinematic engine cannot be "
                                 "compiled or loaded", _S)
+FIRMWARE_MISMATCH: Final = _code("firmware-mismatch", "--firmware DIR holds no firmware folder, or one "
+                                 "whose tables (firmware.json) are another rule set's than the input's "
+                                 "(write it again with ggc firmware FILE -o DIR)", _S)
 BAD_COMPILER: Final = _code("bad-compiler", "CC names no working C compiler, which the thesis and ssa "
                             "engines' C kernel and the kinematic engine's controller and world are "
                             "built with (fix or unset CC)", _S, EXIT_USAGE)

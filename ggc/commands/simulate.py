@@ -66,6 +66,9 @@ def register(sub: Subparsers) -> None:
                    help="how far a radio message reaches, in module sides (default: the whole arena)")
     w.add_argument("--occlusion", action="store_true",
                    help="the camera does not see a module hidden behind a nearer one")
+    w.add_argument("--firmware", metavar="DIR",
+                   help="run the controller of DIR, a ggc firmware folder for this input whose C sources "
+                        "may be edited (default: the files ggc firmware writes, built in the cache)")
     s.add_argument("--max-time", type=positive_number, metavar="T",
                    help="give up a trial at T frames (thesis, default 200000), time units (ssa, "
                         "default 20000) or seconds (kinematic, default 3600)")
@@ -135,6 +138,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     """Run the trials; write the results, the animation and the plot asked for; a summary."""
     from ggc.emit import sim_results
     from ggc.sim.engine import ASAParams, SimParams, get_engine
+    from ggc.sim.kinematic.params import FIRMWARE_ENGINES
     from ggc.sim.metrics import summarize
     from ggc.sim.plots import plot_run
     from ggc.sim.results import RunSpec, controller_record, reproducibility, run_trials
@@ -160,10 +164,16 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         from ggc.sim.kinematic.animation import check_animation_path
 
         check_animation_path(args.animate)
+    if args.firmware is not None and args.engine not in FIRMWARE_ENGINES:
+        raise UsageError(f"--firmware runs a module controller: it needs --engine kinematic, not {args.engine}")
     if args.engine.startswith("kinematic"):
         from ggc.experiments.firmware import install
 
         install()
+        if args.firmware is not None:
+            from ggc.sim.kinematic.engine import use_firmware_folder
+
+            use_firmware_folder(rs, args.firmware)
     with ProgressDisplay(args.progress) as display:
         results = run_trials(spec, args.jobs, display("ggc simulate"),
                              lambda label: display("ggc simulate: " + label))

@@ -84,11 +84,12 @@ def load_kernel_before_workers(trials: Sequence[Trial]) -> None:
 
 def worker_setup() -> tuple[Any, tuple[Any, ...]]:
     """The ``initializer`` and ``initargs`` of a pool of trial workers: a spawned worker (macOS,
-    Windows) gets the firmware source of this process (forked ones inherit it anyway)."""
+    Windows) gets the firmware source and ``--firmware`` folders of this process (forked ones
+    inherit them anyway)."""
     kinematic = sys.modules.get("ggc.sim.kinematic.engine")
     if kinematic is None:
         return None, ()
-    return kinematic.set_firmware_source, (kinematic.firmware_source(),)
+    return kinematic.init_worker, (kinematic.firmware_source(), kinematic.firmware_folders())
 
 
 def run_trial(trial: Trial, progress: Progress | None = None) -> TrialResult:
@@ -150,12 +151,17 @@ KEY_DEPENDENCIES = ("numpy", "scipy", "matplotlib", "z3-solver", "lark")
 def controller_record(engine: str, ruleset: RuleSet) -> dict[str, Any] | None:
     """What a results file records of the controller an engine runs: for the firmware world
     (``kinematic``) the SHA-256 of the firmware files its modules run (building the controller
-    if this process has not); None for every other engine."""
+    if this process has not) and, when they came from ``--firmware DIR``, the folder; None for
+    every other engine."""
     if engine not in FIRMWARE_ENGINES:
         return None
-    from ggc.sim.kinematic.engine import firmware_controller
+    from ggc.sim.kinematic.engine import firmware_controller, firmware_folders
 
-    return {"decisions": "firmware", "firmware_sha256": firmware_controller(ruleset).sha256}
+    out = {"decisions": "firmware", "firmware_sha256": firmware_controller(ruleset).sha256}
+    folder = firmware_folders().get(ruleset)
+    if folder is not None:
+        out["folder"] = folder
+    return out
 
 
 def reproducibility(input_path: str, input_text: str, how: dict[str, Any],

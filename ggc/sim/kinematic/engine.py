@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 import math
+import os
 import shutil
 import tempfile
 from collections.abc import Callable, Mapping
@@ -30,7 +32,7 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from ggc.diagnostics import Diagnostic, GgcError
-from ggc.errorcodes import CONTROLLER_BUILD, NO_C_COMPILER
+from ggc.errorcodes import CONTROLLER_BUILD, FIRMWARE_MISMATCH, NO_C_COMPILER
 from ggc.progress import Progress
 from ggc.rules.ir import RuleKind, RuleSet
 from ggc.sim.kernel.native import _cache_dir, _compiler, _prepare, _write_atomic
@@ -49,6 +51,7 @@ from ggc.sim.params import SimParams, check_memory
 
 __all__ = ["KinematicEngine", "KinematicTrialResult", "run_world", "run_swarm", "FirmwareSource",
            "set_firmware_source", "firmware_source", "firmware_controller", "Firmware", "swarm_config",
+           "use_firmware_folder", "firmware_folders", "init_worker",
            "REFERENCE_ONLY", "FIRMWARE_ENGINES"]
 
 
@@ -306,6 +309,85 @@ def firmware_controller(ruleset: RuleSet) -> Firmware:
     got = Firmware(ctl, sha)
     _built[ruleset] = got
     return got
+
+
+#: The firmware folders this process runs instead of the files its source writes, by rule set.
+_folders: dict[RuleSet, str] = {}
+
+
+def _behaviour(tables: Mapping[str, Any]) -> tuple[Any, ...]:
+    """What of firmware.json a rule set decides: the target, the states' labels and every
+    entry but its ports (which come from the layout ``ggc firmware`` was asked for)."""
+    return (tables.get("target"), [s.get("label") for s in tables.get("states", [])],
+            [{k: v for k, v in e.items() if k not in ("own_port", "partner_port")}
+             for e in tables.get("entries", [])])
+
+
+def use_firmware_folder(ruleset: RuleSet, folder: str | os.PathLike[str]) -> Firmware:
+    """Make the ``kinematic`` engine of this process (and of the worker processes
+    :func:`ggc.sim.results.run_trials` starts) run the controller built from ``folder``, a
+    ``ggc firmware`` output for ``ruleset`` whose C sources may have been edited, instead of
+    the files :func:`set_firmware_source`'s source writes; the SHA-256 recorded is the folder's
+    files'. GgcError ``firmware-mismatch`` when the folder lacks a firmware file or its tables
+    are another rule set's (the layout's ports may differ), ``controller-build`` when it does
+    not build, and :func:`firmware_controller`'s errors."""
+    base = Path(folder)
+    path = str(base / "firmware.json")
+    hint = "write it with ggc firmware FILE -o DIR from the same input (and --target, --frr, --start)"
+    try:
+        tables = json.loads((base / "firmware.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not JSON"
+        raise GgcError(Diagnostic(f"--firmware {folder}: no firmware.json of ggc firmware ({why})",
+                                  FIRMWARE_MISMATCH, path=path, hint=hint)) from None
+    source = firmware_source()
+    if source is None:
+        raise RuntimeError("use_firmware_folder compares the folder with the rule set's firmware: call "
+                           "ggc.sim.kinematic.engine.set_firmware_source first")
+    files = source(ruleset)
+    ours = json.loads(files["firmware.json"])
+    if not isinstance(tables, dict) or _behaviour(tables) != _behaviour(ours):
+        got = tables.get("target") if isinstance(tables, dict) else None
+        raise GgcError(Diagnostic(
+            f"--firmware {folder}: its tables are not those of target '{ruleset.target.name}' as compiled "
+            f"here (the folder's target: {got!r}; {len(tables.get('entries', [])) if isinstance(tables, dict) else 0}"
+            f" entries, this rule set's: {len(ours['entries'])})", FIRMWARE_MISMATCH, path=path, hint=hint))
+    if _compiler(way_out="or use --engine kinematic-reference (the Python decision logic)") is None:
+        raise GgcError(Diagnostic("no C compiler (cc, gcc, clang) on PATH: the kinematic engine runs the "
+                                  "module controller compiled from the rule set's firmware", NO_C_COMPILER,
+                                  hint="install gcc (or clang)"))
+    try:
+        ctl = load_controller(base)
+    except ControllerError as exc:
+        raise GgcError(Diagnostic(f"the module controller of {folder} cannot be built: {exc}", CONTROLLER_BUILD,
+                                  path=str(base / "ggc_controller.c"))) from None
+    # Over the files the source writes, as firmware_controller's (not layout.json and size.txt;
+    # the folder's firmware.json and ggc_rules.* name its input file, the source's do not).
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        try:
+            text = (base / name).read_bytes()
+        except OSError as exc:
+            raise GgcError(Diagnostic(f"--firmware {folder}: {name}: {exc.strerror or exc}", FIRMWARE_MISMATCH,
+                                      path=str(base / name), hint=hint)) from None
+        digest.update(name.encode("utf-8") + b"\0" + text + b"\0")
+    got = Firmware(ctl, digest.hexdigest())
+    _built[ruleset] = got
+    _folders[ruleset] = str(folder)
+    return got
+
+
+def firmware_folders() -> dict[RuleSet, str]:
+    """The folders :func:`use_firmware_folder` installed in this process, by rule set."""
+    return dict(_folders)
+
+
+def init_worker(source: FirmwareSource | None, folders: Mapping[RuleSet, str]) -> None:
+    """A spawned worker process's set-up: the firmware source and folders of its parent
+    (:func:`ggc.sim.results.worker_setup`; forked workers inherit them)."""
+    set_firmware_source(source)
+    for rs, folder in folders.items():
+        use_firmware_folder(rs, folder)
 
 
 def swarm_config(params: SimParams, kparams: KinematicParams) -> Config:

@@ -185,6 +185,73 @@ def test_the_results_record_the_firmware_that_ran(tmp_path: Path) -> None:
     assert "controller" not in json.loads(ref.read_text())["reproduce"]
 
 
+@pytest.fixture
+def own_folders():  # type: ignore[no-untyped-def]
+    """--firmware installs a folder for the process: forget it after the test."""
+    yield
+    for rs in engine_mod.firmware_folders():
+        engine_mod._built.pop(rs, None)
+    engine_mod._folders.clear()
+
+
+@pytest.mark.usefixtures("own_folders")
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_simulate_runs_the_controller_of_a_firmware_folder(tmp_path: Path, jobs: str) -> None:
+    """`ggc firmware` writes the folder a robot is flashed with; `--firmware` simulates exactly
+    it: the same trials as the engine's own build, the folder's digest recorded, an edited
+    source rebuilt and recorded as such."""
+    import hashlib
+
+    fw = tmp_path / "fw"
+    assert main(["firmware", SNAKE, "-o", str(fw), "-q"]) == 0
+    run = ["simulate", SNAKE, "--engine", "kinematic", "--modules", "6", "--trials", "2", "--seed", "4",
+           "--max-time", "200", "--no-series", "-q", "--jobs", jobs]
+    assert main([*run, "-o", str(tmp_path / "own.json")]) == 0
+    assert main([*run, "--firmware", str(fw), "-o", str(tmp_path / "fw.json")]) == 0
+    own, ran = (json.loads((tmp_path / f).read_text()) for f in ("own.json", "fw.json"))
+    assert ran["trials"] == own["trials"]
+
+    def digest() -> str:
+        h = hashlib.sha256()
+        for name in sorted(firmware_files(grammar("snake5"))):
+            h.update(name.encode() + b"\0" + (fw / name).read_bytes() + b"\0")
+        return h.hexdigest()
+
+    assert ran["reproduce"]["controller"] == {"decisions": "firmware", "firmware_sha256": digest(),
+                                              "folder": str(fw)}
+    with (fw / "ggc_controller.c").open("a", encoding="utf-8") as f:
+        f.write("/* flashed on 12 robots */\n")
+    engine_mod._folders.clear()
+    assert main([*run, "--firmware", str(fw), "-o", str(tmp_path / "edited.json")]) == 0
+    edited = json.loads((tmp_path / "edited.json").read_text())
+    assert edited["trials"] == own["trials"]
+    assert edited["reproduce"]["controller"]["firmware_sha256"] == digest() != ran["reproduce"]["controller"][
+        "firmware_sha256"]
+
+
+@pytest.mark.usefixtures("own_folders")
+def test_a_firmware_folder_of_another_rule_set_or_that_does_not_build_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fw = tmp_path / "fw"
+    assert main(["firmware", str(GRAMMARS / "star.gg"), "-o", str(fw), "-q"]) == 0
+    out = tmp_path / "r.json"
+    base = ["simulate", SNAKE, "--engine", "kinematic", "--max-time", "20", "-o", str(out), "-q"]
+    assert main([*base, "--firmware", str(fw)]) == 1
+    err = capsys.readouterr().err
+    assert f"{fw}/firmware.json: error:" in err and "[firmware-mismatch]" in err and "'star'" in err
+    assert main([*base, "--firmware", str(tmp_path / "none")]) == 1
+    assert "no firmware.json" in capsys.readouterr().err
+    fw = tmp_path / "fw5"
+    assert main(["firmware", SNAKE, "-o", str(fw), "-q"]) == 0
+    with (fw / "ggc_controller.c").open("a", encoding="utf-8") as f:
+        f.write("#error a robot builder's typo\n")
+    assert main([*base, "--firmware", str(fw)]) == 1
+    err = capsys.readouterr().err
+    assert "[controller-build]" in err and "Traceback" not in err
+    assert main(["simulate", SNAKE, "--engine", "kinematic-reference", "--firmware", str(fw)]) == 2
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_simulate_shows_the_progress_of_kinematic_trials_and_nothing_else_changes(
         tmp_path: Path, jobs: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
