@@ -316,17 +316,35 @@ def test_a_kinematic_sweep_shows_each_trials_world_time(tmp_path: Path, monkeypa
     assert any(x.startswith("ggc sweep: 100% 2/2") for x in lines), lines
 
 
-def test_a_spawned_worker_gets_the_firmware_source() -> None:
-    # Fork (Linux) inherits it; spawn (macOS, Windows) starts a fresh interpreter, which the
-    # pool's initializer gives the source.
+@pytest.mark.usefixtures("own_folders")
+def test_a_spawned_worker_gets_the_firmware_source_and_folders(tmp_path: Path) -> None:
+    # Fork (Linux) inherits them; spawn (macOS, Windows) starts a fresh interpreter, which the
+    # pool's initializer gives the source and the --firmware folders.
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     from ggc.sim.results import Trial, run_trial, worker_setup
 
     init, initargs = worker_setup()
-    assert initargs == (firmware_files,)
+    assert initargs == (firmware_files, {})
     trial = Trial(grammar("snake5"), "kinematic", 5, SimParams(max_time=30.0), 1)
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=init,
                              initargs=initargs) as pool:
         assert pool.submit(run_trial, trial).result() == run_trial(trial)
+    fw = tmp_path / "fw"
+    assert main(["firmware", SNAKE, "-o", str(fw), "-q"]) == 0
+    engine_mod.use_firmware_folder(grammar("snake5"), fw)
+    init, initargs = worker_setup()
+    assert initargs == (firmware_files, {grammar("snake5"): str(fw)})
+
+    def digest() -> str:
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=init,
+                                 initargs=initargs) as pool:
+            return pool.submit(_firmware_digest, grammar("snake5")).result()
+
+    assert digest() == firmware_controller(grammar("snake5")).sha256
+
+
+def _firmware_digest(rs):  # type: ignore[no-untyped-def]
+    """In a worker: the digest of the firmware its kinematic engine runs for ``rs``."""
+    return firmware_controller(rs).sha256
