@@ -131,7 +131,10 @@ def world_params(args: argparse.Namespace) -> Any:
         flag = "--" + next(iter(given)).replace("_", "-")
         raise UsageError(f"{flag} is the firmware world's: it needs --engine kinematic, not {args.engine}")
     engine: Any = get_engine(args.engine)
-    return dataclasses.replace(engine.kparams, **given)
+    try:
+        return dataclasses.replace(engine.kparams, **given)
+    except ValueError as exc:
+        raise UsageError(f"the firmware world's radio: {exc}") from None
 
 
 def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:

@@ -97,6 +97,7 @@ def test_usage_errors_exit_2(tmp_path: Path, argv: list[str], capsys: pytest.Cap
     (["--engine", "kinematic", "--loss", "1.5"], "a probability is in [0, 1]"),
     (["--engine", "kinematic", "--latency", "-1"], "0 or more"),
     (["--engine", "kinematic", "--radio-range", "0"], "--radio-range"),
+    (["--engine", "kinematic", "--latency", "1e308"], "latency must be a number >= 0 of at most"),
 ])
 def test_the_radio_is_the_firmware_worlds(tmp_path: Path, argv: list[str], message: str,
                                           capsys: pytest.CaptureFixture[str]) -> None:

@@ -315,12 +315,16 @@ def firmware_controller(ruleset: RuleSet) -> Firmware:
 _folders: dict[RuleSet, str] = {}
 
 
-def _behaviour(tables: Mapping[str, Any]) -> tuple[Any, ...]:
+def _behaviour(tables: Any) -> tuple[Any, ...] | None:
     """What of firmware.json a rule set decides: the target, the states' labels and every
-    entry but its ports (which come from the layout ``ggc firmware`` was asked for)."""
-    return (tables.get("target"), [s.get("label") for s in tables.get("states", [])],
-            [{k: v for k, v in e.items() if k not in ("own_port", "partner_port")}
-             for e in tables.get("entries", [])])
+    entry but its ports (which come from the layout ``ggc firmware`` was asked for); None when
+    ``tables`` does not have that shape."""
+    try:
+        return (tables.get("target"), [s.get("label") for s in tables.get("states", [])],
+                [{k: v for k, v in e.items() if k not in ("own_port", "partner_port")}
+                 for e in tables.get("entries", [])])
+    except (AttributeError, TypeError):
+        return None
 
 
 def use_firmware_folder(ruleset: RuleSet, folder: str | os.PathLike[str]) -> Firmware:
@@ -346,12 +350,14 @@ def use_firmware_folder(ruleset: RuleSet, folder: str | os.PathLike[str]) -> Fir
                            "ggc.sim.kinematic.engine.set_firmware_source first")
     files = source(ruleset)
     ours = json.loads(files["firmware.json"])
-    if not isinstance(tables, dict) or _behaviour(tables) != _behaviour(ours):
-        got = tables.get("target") if isinstance(tables, dict) else None
+    theirs = _behaviour(tables)
+    if theirs is None or theirs != _behaviour(ours):
+        got = theirs[0] if theirs is not None else None
+        count = len(theirs[2]) if theirs is not None else 0
         raise GgcError(Diagnostic(
             f"--firmware {folder}: its tables are not those of target '{ruleset.target.name}' as compiled "
-            f"here (the folder's target: {got!r}; {len(tables.get('entries', [])) if isinstance(tables, dict) else 0}"
-            f" entries, this rule set's: {len(ours['entries'])})", FIRMWARE_MISMATCH, path=path, hint=hint))
+            f"here (the folder's target: {got!r}; {count} entries, this rule set's: {len(ours['entries'])})",
+            FIRMWARE_MISMATCH, path=path, hint=hint))
     if _compiler(way_out="or use --engine kinematic-reference (the Python decision logic)") is None:
         raise GgcError(Diagnostic("no C compiler (cc, gcc, clang) on PATH: the kinematic engine runs the "
                                   "module controller compiled from the rule set's firmware", NO_C_COMPILER,

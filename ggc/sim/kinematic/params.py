@@ -7,6 +7,7 @@ module), times in seconds, angles in radians.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 __all__ = ["KinematicParams", "DEFAULT_MAX_SECONDS", "DOCK_ROOM", "PLAYER_STAGE", "FIRMWARE_ENGINES",
@@ -115,8 +116,9 @@ class KinematicParams:
                 raise ValueError(f"{name} must be a range 0 < low <= high, not {(lo, hi)}")
         if not (0 <= self.loss <= 1):
             raise ValueError(f"loss must be a probability (from 0 to 1), not {self.loss}")
-        if not (self.latency >= 0 and math.isfinite(self.latency)):
-            raise ValueError(f"latency must be a number >= 0, not {self.latency}")
+        if not (self.latency >= 0 and math.isfinite(self.latency / self.dt)):
+            raise ValueError(f"latency must be a number >= 0 of at most {sys.float_info.max * self.dt:.3g} s "
+                             f"(whole steps of dt {self.dt:g} s), not {self.latency}")
         if self.radio_range is not None and not (self.radio_range > 0 and math.isfinite(self.radio_range)):
             raise ValueError(f"radio_range must be a positive number, not {self.radio_range}")
         if self.arena is not None and not self.arena > 2:

@@ -241,6 +241,12 @@ def test_a_firmware_folder_of_another_rule_set_or_that_does_not_build_is_refused
     assert f"{fw}/firmware.json: error:" in err and "[firmware-mismatch]" in err and "'star'" in err
     assert main([*base, "--firmware", str(tmp_path / "none")]) == 1
     assert "no firmware.json" in capsys.readouterr().err
+    odd = tmp_path / "odd"
+    odd.mkdir()
+    (odd / "firmware.json").write_text('{"states": [1, 2], "entries": 5}', encoding="utf-8")
+    assert main([*base, "--firmware", str(odd)]) == 1
+    err = capsys.readouterr().err
+    assert "[firmware-mismatch]" in err and "internal error" not in err
     fw = tmp_path / "fw5"
     assert main(["firmware", SNAKE, "-o", str(fw), "-q"]) == 0
     with (fw / "ggc_controller.c").open("a", encoding="utf-8") as f:
