@@ -157,6 +157,8 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if args.animate and not args.engine.startswith("kinematic"):
         raise UsageError("--animate needs --engine kinematic (or kinematic-reference, kinematic-ps)")
     kparams = world_params(args)
+    # The world the trials run in: the one the options give, else the engine's own.
+    world = kparams if kparams is not None else getattr(get_engine(args.engine), "kparams", None)
     rs = load_input(args, sources).ruleset
     n = simulation_modules(args, rs)
     spec = RunSpec(rs, args.engine, n, SimParams(max_time=args.max_time, asa=asa), args.seed, args.trials,
@@ -183,7 +185,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
     if args.out is not None:
         how = {"command": {"name": "simulate", "arguments": command_arguments(args)}}
         record = reproducibility(args.file, sources[args.file].text, how,
-                                 kparams if kparams is not None else getattr(get_engine(args.engine), "kparams", None),
+                                 world,
                                  controller_record(args.engine, rs))
         write_output(args.out, sim_results.convert(spec, results, source=args.file, series=not args.no_series,
                                                    record=record))
@@ -191,8 +193,7 @@ def run(args: argparse.Namespace, sources: dict[str, SourceFile]) -> int:
         from ggc.sim.kinematic.animation import write_animation
 
         write_animation(args.animate, rs, n, spec.params, args.seed,
-                        kparams if kparams is not None else getattr(get_engine(args.engine), "kparams", None),
-                        args.engine)
+                        world, args.engine)
     if args.plot:
         unit = get_engine(args.engine).time_unit
         title = f"{rs.target.name}: {args.engine}, N = {n}, FRR {rs.frr:g}" + (

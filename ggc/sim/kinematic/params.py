@@ -20,13 +20,13 @@ FIRMWARE_ENGINES = ("kinematic",)
 #: counterpart for them (the controller always relays a request to the growth point; structures
 #: detach and decompose at the controller's own pace; the layout is ``ggc firmware``'s).
 REFERENCE_ONLY = ("relay", "detach_rate", "decompose_rate", "embedding")
-#: The KinematicParams fields of the firmware world only: the radio between the modules'
-#: controllers (the Python world's decisions send no messages that could be lost or delayed)
-#: and the native camera's occlusion.
-FIRMWARE_ONLY = ("occlusion", "loss", "latency", "radio_range")
-#: The fields the firmware world added after results files first recorded KinematicParams: a
-#: results file of another engine leaves them out (they did not shape its run).
+#: The KinematicParams fields of the radio between the modules' controllers, which the
+#: firmware world added after results files first recorded KinematicParams: a results file of
+#: another engine leaves them out (they did not shape its run).
 RADIO = ("loss", "latency", "radio_range")
+#: The KinematicParams fields of the firmware world only: the radio (the Python world's
+#: decisions send no messages that could be lost or delayed) and the native camera's occlusion.
+FIRMWARE_ONLY = ("occlusion", *RADIO)
 
 #: Room a structure's outermost cell needs beyond its edge for a module to dock there: the
 #: approach point lies 1.25 beyond the docking cell's centre (APPROACH_OFFSET in world.py) and
